@@ -1,0 +1,262 @@
+//! The fields of METHOD.md §3 and the output table.
+//!
+//! Names used in configs and column headers (tensor components `T_ab`, a = first index = plane
+//! normal, b = force direction; vectors `u_a`):
+//!
+//! | name | field | kind |
+//! |---|---|---|
+//! | `rho` | mass density ρ | scalar |
+//! | `phi` | packing fraction ρ/ρ_p | scalar |
+//! | `u` | velocity | vector |
+//! | `iota` | inertia per unit mass ι (isotropic for spheres: the scalar ι₁₁) | scalar |
+//! | `omega` | spin ω = (ρι)⁻¹ Σ h I ω_i | vector |
+//! | `K` | mean kinetic energy ½(u·u + ω·ι·ω) | scalar |
+//! | `Kf` | fluctuation kinetic energy K′ | scalar |
+//! | `E` | energy per unit mass (= K + K′ + U exactly) | scalar |
+//! | `U` | intrinsic energy per unit mass | scalar |
+//! | `T` | stress T_kin + T_c (+ T_b with walls), tension positive | tensor |
+//! | `T_kin`, `T_c` | its kinetic and contact parts | tensor |
+//! | `M` | couple stress M_kin + M_c | tensor |
+//! | `M_kin`, `M_c` | its parts | tensor |
+//! | `Mp` | spin supply M′ | vector |
+//! | `qE` | energy flux q_E (an influx; the usual heat flux is −q_E) | vector |
+//! | `Gamma` | energy source Γ (minus the collisional dissipation) | scalar |
+//! | `eta` | heat source per unit mass η | scalar |
+//!
+//! Ratios by ρ (u, ι, ω, K, K′, E, U, η) are NaN where ρ = 0.
+
+pub mod sums;
+
+use crate::error::CgError;
+use crate::probe::Components;
+use grainfield_core::units::Dimension;
+
+/// Whether a field is a scalar, a vector or a second-order tensor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rank {
+    /// One value.
+    Scalar,
+    /// Three components.
+    Vector,
+    /// Nine components, row-major.
+    Tensor,
+}
+
+/// A field the averager can compute.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[allow(missing_docs)]
+pub enum Field {
+    Rho,
+    Phi,
+    U,
+    Iota,
+    Omega,
+    K,
+    Kf,
+    E,
+    UInt,
+    T,
+    TKin,
+    TC,
+    M,
+    MKin,
+    MC,
+    Mp,
+    QE,
+    Gamma,
+    Eta,
+}
+
+impl Field {
+    /// Every field, in output order.
+    pub const ALL: [Field; 19] = [
+        Field::Rho,
+        Field::Phi,
+        Field::U,
+        Field::Iota,
+        Field::Omega,
+        Field::K,
+        Field::Kf,
+        Field::E,
+        Field::UInt,
+        Field::T,
+        Field::TKin,
+        Field::TC,
+        Field::M,
+        Field::MKin,
+        Field::MC,
+        Field::Mp,
+        Field::QE,
+        Field::Gamma,
+        Field::Eta,
+    ];
+
+    /// The config and column name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Field::Rho => "rho",
+            Field::Phi => "phi",
+            Field::U => "u",
+            Field::Iota => "iota",
+            Field::Omega => "omega",
+            Field::K => "K",
+            Field::Kf => "Kf",
+            Field::E => "E",
+            Field::UInt => "U",
+            Field::T => "T",
+            Field::TKin => "T_kin",
+            Field::TC => "T_c",
+            Field::M => "M",
+            Field::MKin => "M_kin",
+            Field::MC => "M_c",
+            Field::Mp => "Mp",
+            Field::QE => "qE",
+            Field::Gamma => "Gamma",
+            Field::Eta => "eta",
+        }
+    }
+
+    /// Parses a config name.
+    pub fn parse(name: &str) -> Result<Field, CgError> {
+        Field::ALL.iter().copied().find(|f| f.name() == name).ok_or_else(|| CgError::UnknownField {
+            name: name.to_string(),
+            valid: Field::ALL.map(|f| f.name()).join(", "),
+        })
+    }
+
+    /// Scalar, vector or tensor.
+    pub fn rank(&self) -> Rank {
+        match self {
+            Field::U | Field::Omega | Field::Mp | Field::QE => Rank::Vector,
+            Field::T | Field::TKin | Field::TC | Field::M | Field::MKin | Field::MC => Rank::Tensor,
+            _ => Rank::Scalar,
+        }
+    }
+
+    /// Physical dimension (for unit conversion at output).
+    pub fn dimension(&self) -> Dimension {
+        match self {
+            Field::Rho => Dimension::DENSITY,
+            Field::Phi => Dimension::NONE,
+            Field::U => Dimension::VELOCITY,
+            Field::Iota => Dimension::SPECIFIC_INERTIA,
+            Field::Omega => Dimension::ANGULAR_VELOCITY,
+            Field::K | Field::Kf | Field::E | Field::UInt => Dimension::SPECIFIC_ENERGY,
+            Field::T | Field::TKin | Field::TC => Dimension::STRESS,
+            Field::M | Field::MKin | Field::MC => Dimension::COUPLE_STRESS,
+            Field::Mp => Dimension::TORQUE_DENSITY,
+            Field::QE => Dimension::ENERGY_FLUX,
+            Field::Gamma => Dimension::POWER_DENSITY,
+            Field::Eta => Dimension::SPECIFIC_POWER,
+        }
+    }
+
+    /// Column names of this field for the given component basis.
+    pub fn columns(&self, components: Components) -> Vec<String> {
+        let c = components.names();
+        match self.rank() {
+            Rank::Scalar => vec![self.name().to_string()],
+            Rank::Vector => c.iter().map(|a| format!("{}_{a}", self.name())).collect(),
+            Rank::Tensor => {
+                let mut v = Vec::with_capacity(9);
+                for a in c {
+                    for b in c {
+                        v.push(format!("{}_{a}{b}", self.name()));
+                    }
+                }
+                v
+            }
+        }
+    }
+
+    /// Number of columns.
+    pub fn width(&self) -> usize {
+        match self.rank() {
+            Rank::Scalar => 1,
+            Rank::Vector => 3,
+            Rank::Tensor => 9,
+        }
+    }
+}
+
+/// The averager's output: one row per (time, probe), named columns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldTable {
+    /// Column names: `t`, the probe coordinates, then the field components.
+    pub columns: Vec<String>,
+    /// Rows of values, each as long as `columns`.
+    pub rows: Vec<Vec<f64>>,
+    /// The fields in the table, in column order, with their first column index.
+    pub fields: Vec<(Field, usize)>,
+}
+
+impl FieldTable {
+    /// Index of a column by name.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// The values of one column.
+    pub fn values(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.column(name)?;
+        Some(self.rows.iter().map(|r| r[k]).collect())
+    }
+
+    /// Value at a row by column name (panics on an unknown name: for tests and examples).
+    pub fn get(&self, row: usize, name: &str) -> f64 {
+        let k = self.column(name).unwrap_or_else(|| panic!("no column '{name}' in {:?}", self.columns));
+        self.rows[row][k]
+    }
+}
+
+impl FieldTable {
+    /// Multiplies every field column by `factor(field)`, the time column by `time_factor`
+    /// and the coordinate columns by `length_factor` (θ is left alone): a unit conversion.
+    pub fn scale_units(&mut self, factor: impl Fn(Field) -> f64, time_factor: f64, length_factor: f64) {
+        let first_field = self.fields.first().map_or(self.columns.len(), |f| f.1);
+        let mut col_factor = vec![1.0; self.columns.len()];
+        col_factor[0] = time_factor;
+        for (k, name) in self.columns.iter().enumerate().take(first_field).skip(1) {
+            if name != "theta" {
+                col_factor[k] = length_factor;
+            }
+        }
+        for (f, start) in &self.fields {
+            let s = factor(*f);
+            col_factor[*start..*start + f.width()].iter_mut().for_each(|c| *c = s);
+        }
+        for row in &mut self.rows {
+            for (v, s) in row.iter_mut().zip(&col_factor) {
+                *v *= s;
+            }
+        }
+    }
+
+    /// Appends, for each stress field (T, T_kin, T_c), its compression-positive form
+    /// S = −Tᵀ as columns `S_ab`, `S_kin_ab`, `S_c_ab` (the geomechanics and MercuryDPM
+    /// convention; Goldhirsch's σ is Tᵀ).
+    pub fn add_compression_positive(&mut self, components: crate::probe::Components) {
+        let stresses: Vec<(Field, usize)> =
+            self.fields.iter().copied().filter(|(f, _)| matches!(f, Field::T | Field::TKin | Field::TC)).collect();
+        let c = components.names();
+        for (f, start) in stresses {
+            let prefix = match f {
+                Field::T => "S",
+                Field::TKin => "S_kin",
+                _ => "S_c",
+            };
+            for a in 0..3 {
+                for b in 0..3 {
+                    self.columns.push(format!("{prefix}_{}{}", c[a], c[b]));
+                }
+            }
+            for row in &mut self.rows {
+                for a in 0..3 {
+                    for b in 0..3 {
+                        row.push(-row[start + 3 * b + a]);
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! Per-probe sums of the two passes, and the fields derived from them.
+//!
+//! Pass 1 gives the densities Σ h m, Σ h m v, Σ h I, Σ h I ω, Σ h E_i, Σ h ε_i, Σ h H_i and
+//! from them u, ι, ω (METHOD.md §3). Pass 2 needs u and ω at the probe (or at each particle)
+//! for the fluctuations v′ = v − u, ω′ = ω_i − ω and adds the fluctuation and contact sums.
+//! Every vector and tensor is stored in the probe's local basis (see [`crate::probe`]).
+
+use crate::field::Field;
+use grainfield_core::math::{Tensor3, TENSOR_ZERO};
+use grainfield_core::Vec3;
+
+/// Sums of pass 1 (densities).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DensitySums {
+    /// ρ = Σ h m.
+    pub mass: f64,
+    /// ρu = Σ h m v.
+    pub momentum: Vec3,
+    /// ρι = Σ h I.
+    pub inertia: f64,
+    /// ρι·ω = Σ h I ω_i.
+    pub spin: Vec3,
+    /// ρE = Σ h (ε + K_i).
+    pub energy: f64,
+    /// ρU = Σ h ε.
+    pub intrinsic: f64,
+    /// ρη = Σ h H.
+    pub heat: f64,
+}
+
+impl DensitySums {
+    /// u = ρu/ρ (NaN where ρ = 0).
+    pub fn velocity(&self) -> Vec3 {
+        self.momentum / self.mass
+    }
+
+    /// ω = (ρι)⁻¹ ρι·ω (NaN where ρ = 0).
+    pub fn spin_velocity(&self) -> Vec3 {
+        self.spin / self.inertia
+    }
+
+    /// Adds `other` scaled by `w`.
+    pub fn add_scaled(&mut self, other: &DensitySums, w: f64) {
+        self.mass += w * other.mass;
+        self.momentum += w * other.momentum;
+        self.inertia += w * other.inertia;
+        self.spin += w * other.spin;
+        self.energy += w * other.energy;
+        self.intrinsic += w * other.intrinsic;
+        self.heat += w * other.heat;
+    }
+}
+
+/// Sums of pass 2 (fluctuations and contacts).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FluxSums {
+    /// Σ h (m v′·v′ + I ω′·ω′) = 2ρK′.
+    pub fluctuation_energy: f64,
+    /// T_kin = −Σ h m v′⊗v′.
+    pub stress_kinetic: Tensor3,
+    /// T_c = Σ ψ d⊗f.
+    pub stress_contact: Tensor3,
+    /// M_kin = −Σ h v′⊗(I ω_i).
+    pub couple_kinetic: Tensor3,
+    /// M_c = ½ Σ ψ d⊗(m_ij − m_ji).
+    pub couple_contact: Tensor3,
+    /// M′ = ½ Σ (m_ij + m_ji)(h_i + h_j).
+    pub spin_supply: Vec3,
+    /// Kinetic part of q_E.
+    pub energy_flux_kinetic: Vec3,
+    /// Contact part of q_E.
+    pub energy_flux_contact: Vec3,
+    /// Γ = ½ Σ (h_i + h_j)(W_ij + W_ji + Q_ij + Q_ji).
+    pub energy_source: f64,
+}
+
+impl Default for FluxSums {
+    fn default() -> Self {
+        FluxSums {
+            fluctuation_energy: 0.0,
+            stress_kinetic: TENSOR_ZERO,
+            stress_contact: TENSOR_ZERO,
+            couple_kinetic: TENSOR_ZERO,
+            couple_contact: TENSOR_ZERO,
+            spin_supply: Vec3::ZERO,
+            energy_flux_kinetic: Vec3::ZERO,
+            energy_flux_contact: Vec3::ZERO,
+            energy_source: 0.0,
+        }
+    }
+}
+
+/// `acc += w a⊗b`.
+#[inline]
+pub fn add_outer(acc: &mut Tensor3, w: f64, a: Vec3, b: Vec3) {
+    let wa = a * w;
+    for (k, row) in acc.iter_mut().enumerate() {
+        row[0] += wa[k] * b.x;
+        row[1] += wa[k] * b.y;
+        row[2] += wa[k] * b.z;
+    }
+}
+
+fn add(a: &Tensor3, b: &Tensor3) -> Tensor3 {
+    let mut out = *a;
+    for k in 0..3 {
+        for l in 0..3 {
+            out[k][l] += b[k][l];
+        }
+    }
+    out
+}
+
+fn flat(t: &Tensor3) -> [f64; 9] {
+    [t[0][0], t[0][1], t[0][2], t[1][0], t[1][1], t[1][2], t[2][0], t[2][1], t[2][2]]
+}
+
+/// The values of one field from the sums (`particle_density` converts ρ to φ).
+pub fn field_values(field: Field, d: &DensitySums, f: &FluxSums, particle_density: f64, out: &mut Vec<f64>) {
+    let u = d.velocity();
+    let w = d.spin_velocity();
+    let iota = d.inertia / d.mass;
+    match field {
+        Field::Rho => out.push(d.mass),
+        Field::Phi => out.push(d.mass / particle_density),
+        Field::U => out.extend(u.to_array()),
+        Field::Iota => out.push(iota),
+        Field::Omega => out.extend(w.to_array()),
+        Field::K => out.push(0.5 * (u.length_squared() + iota * w.length_squared())),
+        Field::Kf => out.push(0.5 * f.fluctuation_energy / d.mass),
+        Field::E => out.push(d.energy / d.mass),
+        Field::UInt => out.push(d.intrinsic / d.mass),
+        Field::T => out.extend(flat(&add(&f.stress_kinetic, &f.stress_contact))),
+        Field::TKin => out.extend(flat(&f.stress_kinetic)),
+        Field::TC => out.extend(flat(&f.stress_contact)),
+        Field::M => out.extend(flat(&add(&f.couple_kinetic, &f.couple_contact))),
+        Field::MKin => out.extend(flat(&f.couple_kinetic)),
+        Field::MC => out.extend(flat(&f.couple_contact)),
+        Field::Mp => out.extend(f.spin_supply.to_array()),
+        Field::QE => out.extend((f.energy_flux_kinetic + f.energy_flux_contact).to_array()),
+        Field::Gamma => out.push(f.energy_source),
+        Field::Eta => out.push(d.heat / d.mass),
+    }
+}

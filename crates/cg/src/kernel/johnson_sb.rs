@@ -1,0 +1,424 @@
+//! The Johnson S_B kernels of Zhu & Yu (2002), eqs. 30–33 (METHOD §4).
+//!
+//! With u = ln((L + r)/(L − r)), i.e. r = L tanh(u/2), both kernels become Gaussians in u:
+//! f(t) dt = σ/√(2π) e^{−σ²u²/2} du exactly, and 4πr²φ dr = (c/2) tanh²(u/2) e^{−σ²u²/2} du.
+//! Hence
+//! - c(σ) = 2 / I₂, I_k = ∫₀^∞ tanh^k(u/2) e^{−σ²u²/2} du;
+//! - ⟨r²⟩ = L² I₄/I₂ for φ, so the per-component variance is L² I₄/(3 I₂);
+//! - ⟨t²⟩ = L² · 2σ I₂/√(2π) = L² · 4σ/(c√(2π)) for f.
+//!
+//! I₂ and I₄ are computed once at construction by adaptive Gauss–Kronrod (relative error
+//! ≲ 1e-14); the integrands are smooth and decay like a Gaussian, and u is cut at σu = 12
+//! (tail < e^{−72}).
+
+use super::line::{Chord, Line, LineKernel};
+use super::quadrature::{integrate, GaussLegendre, MAX_GL_POINTS};
+use super::KernelError;
+use grainfield_core::Vec3;
+use std::f64::consts::{FRAC_1_SQRT_2, PI};
+
+/// Default number of Gauss–Legendre points on the clipped chord (METHOD §5: error 5e-11 of φ(0)
+/// for L = 4 and segments of length 0.5–1.5).
+pub const DEFAULT_QUADRATURE_POINTS: usize = 16;
+
+/// Chords longer than this fraction of L are split into equal Gauss–Legendre panels. 0.375 L
+/// is 1.5 at L = 4, the longest segment of METHOD §5's error figures, so every chord keeps that
+/// accuracy: a full diameter (a wall ray through the centre, 2L) with 16 points in one panel
+/// errs by 6.5e-6 φ(0), in 6 panels by 3e-9 φ(0). Segments up to 0.375 L use one panel.
+pub const SB_PANEL_FRACTION: f64 = 0.375;
+
+/// I_k(σ) = ∫₀^∞ tanh^k(u/2) e^{−σ²u²/2} du, computed as (1/σ) ∫₀^12 tanh^k(v/2σ) e^{−v²/2} dv.
+fn tanh_moment(sigma: f64, k: i32) -> f64 {
+    let f = |v: f64| (0.5 * v / sigma).tanh().powi(k) * (-0.5 * v * v).exp();
+    integrate(f, 0.0, 12.0, 1e-14, 0.0) / sigma
+}
+
+/// Checks L and σ of an S_B kernel (space or time).
+fn check_params(what: &str, l: f64, sigma: f64) -> Result<(), KernelError> {
+    if !(l.is_finite() && l > 0.0) {
+        return Err(KernelError(format!(
+            "{what} Johnson S_B kernel: the support L must be finite and > 0, got L = {l}"
+        )));
+    }
+    if !sigma.is_finite() {
+        return Err(KernelError(format!(
+            "{what} Johnson S_B kernel: sigma must be finite, got sigma = {sigma}"
+        )));
+    }
+    // σ = 1/√2 itself is allowed, to 1e-12 relative so that any rounding of 1/√2 passes.
+    if sigma < FRAC_1_SQRT_2 * (1.0 - 1e-12) {
+        return Err(KernelError(format!(
+            "{what} Johnson S_B kernel: sigma = {sigma} is below 1/√2 ≈ 0.70711; for sigma < 1/√2 the kernel is \
+             bimodal (its maximum moves off the centre and it is not monotone in the distance), so it is refused \
+             (METHOD §4). Use sigma ≥ 1/√2; the paper uses sigma = 1"
+        )));
+    }
+    Ok(())
+}
+
+/// The spatial Johnson S_B kernel φ(r) = c(σ)/[4π L (L² − r²)] · exp[−(σ²/2) ln²((L+r)/(L−r))]
+/// for r < L, with the Gauss–Legendre rule used on clipped chords.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JohnsonSbKernel {
+    l: f64,
+    sigma: f64,
+    c: f64,
+    l2: f64,
+    /// c/(4πL).
+    pref: f64,
+    /// σ²/2.
+    half_s2: f64,
+    /// 2 L σ² (for the gradient: ∂ ln φ/∂r = [2r − 2σ²L u]/(L² − r²)).
+    two_l_s2: f64,
+    std: f64,
+    /// Boxed: the fixed 64-node arrays would make every `SpaceKernel` over 1 kB.
+    gl: Box<GaussLegendre>,
+    /// 1/(longest chord piece per Gauss–Legendre panel).
+    inv_panel: f64,
+}
+
+impl JohnsonSbKernel {
+    /// Builds the kernel: validates L > 0 and σ ≥ 1/√2 and computes c(σ), the standard
+    /// deviation and the default 16-point Gauss–Legendre rule.
+    pub fn new(l: f64, sigma: f64) -> Result<Self, KernelError> {
+        check_params("space", l, sigma)?;
+        let i2 = tanh_moment(sigma, 2);
+        let i4 = tanh_moment(sigma, 4);
+        let c = 2.0 / i2;
+        Ok(JohnsonSbKernel {
+            l,
+            sigma,
+            c,
+            l2: l * l,
+            pref: c / (4.0 * PI * l),
+            half_s2: 0.5 * sigma * sigma,
+            two_l_s2: 2.0 * l * sigma * sigma,
+            std: l * (i4 / (3.0 * i2)).sqrt(),
+            gl: Box::new(GaussLegendre::new(DEFAULT_QUADRATURE_POINTS)),
+            inv_panel: 1.0 / (SB_PANEL_FRACTION * l),
+        })
+    }
+
+    /// Replaces the Gauss–Legendre rule by an n-point one, 1 ≤ n ≤ 64.
+    pub fn with_quadrature_points(mut self, n: usize) -> Result<Self, KernelError> {
+        if !(1..=MAX_GL_POINTS).contains(&n) {
+            return Err(KernelError(format!(
+                "Johnson S_B kernel: the number of Gauss-Legendre points must be in 1..={MAX_GL_POINTS}, got {n}"
+            )));
+        }
+        self.gl = Box::new(GaussLegendre::new(n));
+        Ok(self)
+    }
+
+    /// Support radius L.
+    #[inline]
+    pub fn l(&self) -> f64 {
+        self.l
+    }
+
+    /// Inverse width σ.
+    #[inline]
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+
+    /// Normalisation constant c(σ).
+    #[inline]
+    pub fn c(&self) -> f64 {
+        self.c
+    }
+
+    /// Number of Gauss–Legendre points on a clipped chord.
+    #[inline]
+    pub fn quadrature_points(&self) -> usize {
+        self.gl.len()
+    }
+
+    /// Per-component standard deviation √(⟨r²⟩/3).
+    #[inline]
+    pub fn std_dev(&self) -> f64 {
+        self.std
+    }
+
+    /// φ(r) from r²: one sqrt, one division, one ln, one exp. With D = L² − r²,
+    /// (L + r)/(L − r) = (L + r)²/D, so 1/D serves both factors. (ln of the ratio rather than
+    /// ln_1p: the absolute error of u = ln((L+r)/(L−r)) is a few ulps of 1, which changes φ by
+    /// a relative σ²u·1e-16 ≲ 1e-15, and ln is ~10 ns faster than ln_1p.)
+    #[inline]
+    pub fn value_r2(&self, r2: f64) -> f64 {
+        if r2 < self.l2 {
+            let r = r2.sqrt();
+            let inv = 1.0 / (self.l2 - r2);
+            let lr = self.l + r;
+            let u = (lr * lr * inv).ln();
+            self.pref * inv * (-self.half_s2 * u * u).exp()
+        } else {
+            0.0
+        }
+    }
+
+    /// (φ, g) with ∇φ(x) = g x. From ∂φ/∂r = φ (2r − 2Lσ²u)/(L² − r²), u = ln((L+r)/(L−r)):
+    /// g = φ (2 − 2Lσ² u/r)/(L² − r²). u/r is taken from the series
+    /// (2/L)(1 + q²/3 + q⁴/5 + q⁶/7 + q⁸/9), q = r/L, for q < 0.01 (truncation q¹⁰/11 < 1e-20),
+    /// so g(0) = 2φ(0)(1 − 2σ²)/L² (negative exactly when σ > 1/√2) and u/r keeps ~1e-14
+    /// relative accuracy at every r.
+    #[inline]
+    fn value_and_radial(&self, r2: f64) -> (f64, f64) {
+        if r2 >= self.l2 || r2.is_nan() {
+            return (0.0, 0.0);
+        }
+        let r = r2.sqrt();
+        let inv = 1.0 / (self.l2 - r2);
+        let lr = self.l + r;
+        let u = (lr * lr * inv).ln();
+        let phi = self.pref * inv * (-self.half_s2 * u * u).exp();
+        let q2 = r2 / self.l2;
+        let u_over_r = if q2 < 1e-4 {
+            (2.0 / self.l) * (1.0 + q2 * (1.0 / 3.0 + q2 * (0.2 + q2 * (1.0 / 7.0 + q2 / 9.0))))
+        } else {
+            u / r
+        };
+        (phi, phi * (2.0 - self.two_l_s2 * u_over_r) * inv)
+    }
+
+    /// ∇φ(x), analytic; 0 at x = 0 and outside the support.
+    #[inline]
+    pub fn gradient(&self, x: Vec3) -> Vec3 {
+        x * self.value_and_radial(x.length_squared()).1
+    }
+
+    /// Number of equal Gauss–Legendre panels for a chord of length `len`.
+    #[inline]
+    fn panels(&self, len: f64) -> usize {
+        let k = len * self.inv_panel;
+        if k <= 1.0 {
+            1
+        } else {
+            k.ceil() as usize
+        }
+    }
+
+    /// Short description.
+    pub fn describe(&self) -> String {
+        format!(
+            "johnson-sb L={} sigma={} c(sigma)={:.10} gl={}",
+            self.l,
+            self.sigma,
+            self.c,
+            self.gl.len()
+        )
+    }
+}
+
+impl LineKernel for JohnsonSbKernel {
+    #[inline]
+    fn support2(&self) -> f64 {
+        self.l2
+    }
+
+    #[inline]
+    fn point(&self, r2: f64) -> f64 {
+        self.value_r2(r2)
+    }
+
+    #[inline]
+    fn point_gradient(&self, x: Vec3) -> Vec3 {
+        self.gradient(x)
+    }
+
+    /// Gauss–Legendre on the clipped chord (in equal panels of at most [`SB_PANEL_FRACTION`] L).
+    /// No boundary terms are needed anywhere: φ and all its derivatives vanish at the support
+    /// sphere.
+    #[inline]
+    fn chord_integral(&self, b2: f64, chord: &Chord) -> f64 {
+        let panels = self.panels(chord.len);
+        let hw = 0.5 * chord.len / panels as f64;
+        let mut acc = 0.0;
+        for j in 0..panels {
+            let pm = chord.lo + hw * (2 * j + 1) as f64;
+            for (t, w) in self.gl.nodes().iter().zip(self.gl.half_weights()) {
+                let p = pm + hw * t;
+                acc += w * self.value_r2(b2 + p * p);
+            }
+        }
+        acc * chord.len / panels as f64
+    }
+
+    /// ∫ ∇φ dp with ∇φ = g(r) x, x = b + p n̂: the component along n̂ is exact,
+    /// ∫ g p dp = ∫ (dφ/dp) dp = φ(hi) − φ(lo) (φ = 0 at a clipped end), so the divergence
+    /// identities d·∇ψ = φ(a + d) − φ(a) and n·∇ψ_ray = −φ(a) hold to rounding for any number of
+    /// points; the perpendicular part b ∫ g dp uses the same Gauss–Legendre panels as the value.
+    /// No chord-end terms: φ vanishes smoothly at the support sphere and the segment ends do not
+    /// move relative to a.
+    #[inline]
+    fn chord_gradient(&self, line: &Line, chord: &Chord) -> Vec3 {
+        let panels = self.panels(chord.len);
+        let hw = 0.5 * chord.len / panels as f64;
+        let mut g0 = 0.0;
+        for j in 0..panels {
+            let pm = chord.lo + hw * (2 * j + 1) as f64;
+            for (t, w) in self.gl.nodes().iter().zip(self.gl.half_weights()) {
+                let p = pm + hw * t;
+                g0 += w * self.value_and_radial(line.b2 + p * p).1;
+            }
+        }
+        let end = |p: f64, clipped: bool| {
+            if clipped {
+                0.0
+            } else {
+                self.value_r2(line.b2 + p * p)
+            }
+        };
+        let along = end(chord.hi, chord.hi_clipped) - end(chord.lo, chord.lo_clipped);
+        line.bvec * (g0 * chord.len / panels as f64) + line.n * along
+    }
+}
+
+/// The time Johnson S_B kernel f(t) = (σ/√(2π)) · 2L/(L² − t²) · exp[−(σ²/2) ln²((L+t)/(L−t))]
+/// for |t| < L.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JohnsonSbTimeKernel {
+    l: f64,
+    sigma: f64,
+    l2: f64,
+    /// 2Lσ/√(2π).
+    pref: f64,
+    half_s2: f64,
+    two_l_s2: f64,
+    std: f64,
+}
+
+impl JohnsonSbTimeKernel {
+    /// Builds the kernel (L > 0, σ ≥ 1/√2) and its standard deviation L √(2σ I₂/√(2π)).
+    pub fn new(l: f64, sigma: f64) -> Result<Self, KernelError> {
+        check_params("time", l, sigma)?;
+        let i2 = tanh_moment(sigma, 2);
+        Ok(JohnsonSbTimeKernel {
+            l,
+            sigma,
+            l2: l * l,
+            pref: 2.0 * l * sigma / (2.0 * PI).sqrt(),
+            half_s2: 0.5 * sigma * sigma,
+            two_l_s2: 2.0 * l * sigma * sigma,
+            std: l * (2.0 * sigma * i2 / (2.0 * PI).sqrt()).sqrt(),
+        })
+    }
+
+    /// Half-width L.
+    #[inline]
+    pub fn l(&self) -> f64 {
+        self.l
+    }
+
+    /// Inverse width σ.
+    #[inline]
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+
+    /// Standard deviation.
+    #[inline]
+    pub fn std_dev(&self) -> f64 {
+        self.std
+    }
+
+    /// ln((L + t)/(L − t)) computed without cancellation at small |t|.
+    #[inline]
+    fn u(&self, t: f64) -> f64 {
+        let s = t.abs();
+        (2.0 * s / (self.l - s)).ln_1p().copysign(t)
+    }
+
+    /// f(t).
+    #[inline]
+    pub fn value(&self, t: f64) -> f64 {
+        let t2 = t * t;
+        if t2 >= self.l2 || t2.is_nan() {
+            return 0.0;
+        }
+        let u = self.u(t);
+        self.pref / (self.l2 - t2) * (-self.half_s2 * u * u).exp()
+    }
+
+    /// f'(t) = f · (2t − 2Lσ² u)/(L² − t²).
+    #[inline]
+    pub fn derivative(&self, t: f64) -> f64 {
+        let t2 = t * t;
+        if t2 >= self.l2 || t2.is_nan() {
+            return 0.0;
+        }
+        let u = self.u(t);
+        let inv = 1.0 / (self.l2 - t2);
+        self.pref * inv * (-self.half_s2 * u * u).exp() * (2.0 * t - self.two_l_s2 * u) * inv
+    }
+
+    /// Short description.
+    pub fn describe(&self) -> String {
+        format!("johnson-sb L={} sigma={}", self.l, self.sigma)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// METHOD §4: c(1) = 9.1966608411 (printed to 10 decimals: tolerance 5e-11 absolute) and
+    /// the c(σ) column of the table (6 decimals: 5e-7).
+    #[test]
+    fn c_sigma_matches_method_table() {
+        let k = JohnsonSbKernel::new(4.0, 1.0).unwrap();
+        assert!((k.c() - 9.1966608411).abs() < 5e-11, "{}", k.c());
+        for (s, c) in [
+            (0.75, 4.695750),
+            (1.5, 26.004738),
+            (2.0, 57.173167),
+            (3.0, 181.715615),
+        ] {
+            let k = JohnsonSbKernel::new(4.0, s).unwrap();
+            assert!((k.c() - c).abs() < 5e-7, "sigma={s}: {}", k.c());
+        }
+    }
+
+    /// The first form of c(σ) in METHOD §4, [∫₀¹ x²/(1−x²) e^{−(σ²/2)ln²((1+x)/(1−x))} dx]⁻¹,
+    /// integrated directly (different integrand, endpoint essential zero) agrees with the
+    /// tanh form to 1e-12 relative.
+    #[test]
+    fn c_sigma_two_forms_agree() {
+        for s in [FRAC_1_SQRT_2, 1.0, 2.0] {
+            let f = |x: f64| {
+                if x >= 1.0 {
+                    return 0.0;
+                }
+                let u = (2.0 * x / (1.0 - x)).ln_1p();
+                x * x / (1.0 - x * x) * (-0.5 * s * s * u * u).exp()
+            };
+            let c1 = 1.0 / integrate(f, 0.0, 1.0, 1e-14, 0.0);
+            let c2 = JohnsonSbKernel::new(1.0, s).unwrap().c();
+            assert!((c1 / c2 - 1.0).abs() < 1e-12, "sigma={s}: {c1} vs {c2}");
+        }
+    }
+
+    /// value_and_radial agrees with value_r2 and with a central difference of φ(r):
+    /// g r = dφ/dr (step 1e-5, truncation ~1e-10 relative).
+    #[test]
+    fn radial_derivative_is_consistent() {
+        let k = JohnsonSbKernel::new(4.0, 1.0).unwrap();
+        for r in [0.0, 1e-8, 0.3, 1.0, 2.6, 3.5, 3.99] {
+            let (phi, g) = k.value_and_radial(r * r);
+            assert_eq!(phi, k.value_r2(r * r));
+            if r > 0.0 {
+                let h = 1e-5;
+                let fd =
+                    (k.value_r2((r + h) * (r + h)) - k.value_r2((r - h) * (r - h))) / (2.0 * h);
+                assert!(
+                    (g * r - fd).abs() < 1e-9 * k.value_r2(0.0),
+                    "r={r}: {} vs {fd}",
+                    g * r
+                );
+            } else {
+                // g(0) = φ(0) · 2(1 − 2σ²)/L².
+                assert!((g - phi * 2.0 * (1.0 - 2.0) / 16.0).abs() < 1e-15);
+            }
+        }
+    }
+}

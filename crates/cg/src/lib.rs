@@ -1,0 +1,30 @@
+//! grainfield-cg: the Zhu–Yu averaging engine (METHOD.md §3–§8).
+//!
+//! The pipeline, one module per stage, in the order data flows through it:
+//! - [`kernel`]: the space and time weighting functions and their line/ray integrals;
+//! - [`probe`]: where fields are evaluated (Cartesian grids with integrated-out directions,
+//!   point lists, cylindrical rings) and the probe footprints that integrate directions out;
+//! - [`time`]: the renormalised discrete time weights and the streaming window of frames;
+//! - [`neighbor`]: cell lists that find the particles and contacts near a probe;
+//! - [`field`]: which fields exist, the per-probe sums of the two passes, the output table;
+//! - [`averager`]: the compute object that ties them together: parameters in the
+//!   constructor, frames stream through, a [`field::FieldTable`] comes out.
+//!
+//! Conventions are those of `grainfield_core::frame` (f_ij on i from j, d_ij = r_j − r_i) and
+//! METHOD.md §1: T is the Cauchy stress, tension positive, first index the plane normal.
+#![warn(missing_docs)]
+
+pub mod averager;
+pub mod error;
+pub mod field;
+pub mod kernel;
+pub mod neighbor;
+pub mod probe;
+pub mod quadrature;
+pub mod time;
+
+pub use averager::{Averager, AveragerOptions, Fluctuation};
+pub use error::CgError;
+pub use field::{Field, FieldTable};
+pub use kernel::{SpaceKernel, TimeKernel};
+pub use probe::ProbeSet;

@@ -1,0 +1,136 @@
+//! Cell lists: find the points (particle centres, contact midpoints) inside a box.
+//!
+//! Built once per frame when the frame enters the time window and shared by every probe.
+//! Points are binned into cubic cells of a chosen size over their bounding box (CSR storage:
+//! `cell_start` offsets into one index array, no allocation per cell). A query visits the cells
+//! overlapping an axis-aligned box and yields candidate indices; callers apply the exact test.
+
+use grainfield_core::Vec3;
+
+/// A cell list over a fixed set of points.
+#[derive(Clone, Debug, Default)]
+pub struct CellList {
+    origin: Vec3,
+    inv_cell: f64,
+    dims: [usize; 3],
+    cell_start: Vec<u32>,
+    indices: Vec<u32>,
+}
+
+/// Most cells a list may have; larger boxes get larger cells.
+const MAX_CELLS: usize = 1 << 22;
+
+impl CellList {
+    /// Bins `points` into cells of edge ≈ `cell_size` (enlarged if the box would need more than
+    /// 4 M cells). Non-finite points are not binned.
+    pub fn new(points: &[Vec3], cell_size: f64) -> Self {
+        let finite = || points.iter().filter(|p| p.is_finite());
+        let Some(first) = finite().next() else {
+            return CellList::default();
+        };
+        let (mut lo, mut hi) = (*first, *first);
+        for p in finite() {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        let ext = (hi - lo).max(Vec3::splat(1e-12));
+        let mut h = cell_size.max(1e-12);
+        loop {
+            let cells: f64 = (0..3).map(|a| (ext[a] / h).floor() + 1.0).product();
+            if cells <= MAX_CELLS as f64 {
+                break;
+            }
+            h *= 1.5;
+        }
+        let dims = [0, 1, 2].map(|a| (ext[a] / h).floor() as usize + 1);
+        let ncell = dims[0] * dims[1] * dims[2];
+        let inv_cell = 1.0 / h;
+        let cell_of = |p: &Vec3| {
+            let c = ((*p - lo) * inv_cell).floor();
+            let ix = (c.x as usize).min(dims[0] - 1);
+            let iy = (c.y as usize).min(dims[1] - 1);
+            let iz = (c.z as usize).min(dims[2] - 1);
+            (iz * dims[1] + iy) * dims[0] + ix
+        };
+        let mut counts = vec![0u32; ncell + 1];
+        for p in finite() {
+            counts[cell_of(p) + 1] += 1;
+        }
+        for k in 0..ncell {
+            counts[k + 1] += counts[k];
+        }
+        let mut fill = counts.clone();
+        let mut indices = vec![0u32; counts[ncell] as usize];
+        for (i, p) in points.iter().enumerate() {
+            if p.is_finite() {
+                let c = cell_of(p);
+                indices[fill[c] as usize] = i as u32;
+                fill[c] += 1;
+            }
+        }
+        CellList { origin: lo, inv_cell, dims, cell_start: counts, indices }
+    }
+
+    /// Calls `f(i)` for every point whose cell overlaps the box [lo, hi] (a superset of the
+    /// points inside it).
+    #[inline]
+    pub fn for_each_in_box(&self, lo: Vec3, hi: Vec3, mut f: impl FnMut(usize)) {
+        if self.indices.is_empty() {
+            return;
+        }
+        let range = |a: usize| -> Option<(usize, usize)> {
+            let l = ((lo[a] - self.origin[a]) * self.inv_cell).floor();
+            let h = ((hi[a] - self.origin[a]) * self.inv_cell).floor();
+            let top = (self.dims[a] - 1) as f64;
+            if h < 0.0 || l > top || l.is_nan() || h.is_nan() {
+                return None;
+            }
+            Some((l.max(0.0) as usize, h.min(top) as usize))
+        };
+        let (Some((x0, x1)), Some((y0, y1)), Some((z0, z1))) = (range(0), range(1), range(2)) else {
+            return;
+        };
+        for iz in z0..=z1 {
+            for iy in y0..=y1 {
+                let row = (iz * self.dims[1] + iy) * self.dims[0];
+                let start = self.cell_start[row + x0] as usize;
+                let end = self.cell_start[row + x1 + 1] as usize;
+                for &i in &self.indices[start..end] {
+                    f(i as usize);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every point inside a query box is reported (the list may report more, never fewer).
+    #[test]
+    fn box_query_finds_every_point_inside() {
+        let mut pts = Vec::new();
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            pts.push(Vec3::new(rnd() * 10.0, rnd() * 7.0 - 3.0, rnd() * 4.0));
+        }
+        let cl = CellList::new(&pts, 0.7);
+        for q in 0..50 {
+            let c = Vec3::new(rnd() * 12.0 - 1.0, rnd() * 9.0 - 4.0, rnd() * 6.0 - 1.0);
+            let r = 0.3 + q as f64 * 0.05;
+            let (lo, hi) = (c - Vec3::splat(r), c + Vec3::splat(r));
+            let mut found = vec![false; pts.len()];
+            cl.for_each_in_box(lo, hi, |i| found[i] = true);
+            for (i, p) in pts.iter().enumerate() {
+                if p.cmpge(lo).all() && p.cmple(hi).all() {
+                    assert!(found[i], "point {i} missed");
+                }
+            }
+        }
+    }
+}

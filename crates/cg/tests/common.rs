@@ -1,0 +1,104 @@
+//! Shared builders for the averaging tests: lattices, random packings, single contacts.
+#![allow(dead_code)]
+
+use grainfield_cg::field::Field;
+use grainfield_cg::kernel::{SpaceKernel, TimeKernel};
+use grainfield_cg::{Averager, AveragerOptions, FieldTable, Fluctuation, ProbeSet};
+use grainfield_core::{Frame, Particles, Vec3};
+
+/// A small deterministic generator (PCG-like LCG) so tests need no extra crate.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Rng(seed.wrapping_mul(0x9E3779B97F4A7C15) | 1)
+    }
+    pub fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    pub fn normal(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+    pub fn vec(&mut self, scale: f64) -> Vec3 {
+        Vec3::new(self.normal(), self.normal(), self.normal()) * scale
+    }
+}
+
+pub fn sb() -> SpaceKernel {
+    SpaceKernel::johnson_sb(4.0, 1.0).unwrap()
+}
+
+/// Particles of unit diameter and unit mass at the given positions, at rest.
+pub fn particles_at(points: &[Vec3]) -> Particles {
+    let mut p = Particles::default();
+    for (k, x) in points.iter().enumerate() {
+        p.push_sphere(k as u64 + 1, *x, Vec3::ZERO, Vec3::ZERO, 0.5, 1.0);
+    }
+    p
+}
+
+/// Simple-cubic lattice n³ of the given spacing, starting at the origin.
+pub fn simple_cubic(n: usize, spacing: f64) -> Vec<Vec3> {
+    let mut v = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                v.push(Vec3::new(i as f64, j as f64, k as f64) * spacing);
+            }
+        }
+    }
+    v
+}
+
+/// FCC lattice with nearest-neighbour distance 1 (cube edge √2), `n` cells per side.
+pub fn fcc(n: usize) -> Vec<Vec3> {
+    let a = 2f64.sqrt();
+    let basis = [Vec3::ZERO, Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 0.0, 0.5), Vec3::new(0.0, 0.5, 0.5)];
+    let mut v = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                for b in basis {
+                    v.push((Vec3::new(i as f64, j as f64, k as f64) + b) * a);
+                }
+            }
+        }
+    }
+    v
+}
+
+pub fn frame(particles: Particles) -> Frame {
+    Frame { step: 0, time: 0.0, particles, ..Default::default() }
+}
+
+/// One averager run over one frame with no time averaging.
+pub fn average(frames: Vec<Frame>, probes: ProbeSet, fields: &[Field], t: f64, time: TimeKernel) -> FieldTable {
+    average_with(frames, probes, fields, t, time, sb(), Fluctuation::AtProbe, true)
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn average_with(
+    frames: Vec<Frame>,
+    probes: ProbeSet,
+    fields: &[Field],
+    t: f64,
+    time: TimeKernel,
+    space: SpaceKernel,
+    fluctuation: Fluctuation,
+    parallel: bool,
+) -> FieldTable {
+    let options = AveragerOptions {
+        fields: fields.to_vec(),
+        fluctuation,
+        particle_density: Some(6.0 / std::f64::consts::PI),
+        parallel,
+    };
+    let avg = Averager::new(space, time, probes, options).unwrap();
+    avg.run(frames.into_iter().map(Ok::<_, String>), &[t], &|_| {}).unwrap()
+}
+
+pub fn points(p: &[[f64; 3]]) -> ProbeSet {
+    ProbeSet::points(p).unwrap()
+}

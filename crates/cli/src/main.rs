@@ -1,0 +1,67 @@
+//! `grainfield`: from DEM grains to continuum fields.
+//!
+//! The binary is thin: it parses the command line, sets up logging and threads, and calls the
+//! library crates. Each subcommand lives in its own module.
+
+mod average;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// grainfield: Zhu–Yu (2002) averaging of DEM data into continuum fields.
+#[derive(Parser, Debug)]
+#[command(name = "grainfield", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+    /// More log output (-v info, -vv debug); RUST_LOG overrides it.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Average DEM frames into continuum fields as a config file describes.
+    Average {
+        /// The TOML config (`version = 1`).
+        config: PathBuf,
+        /// Output folder (default: `output.dir` of the config, relative to the config file).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: `averaging.threads` of the config, else all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let default_level = match cli.verbose {
+        0 => "warn,grainfield=info",
+        1 => "info",
+        _ => "debug",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default_level));
+    use std::io::IsTerminal;
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_target(false)
+        .init();
+    let result = match cli.command {
+        Command::Average { config, out, threads } => average::run(&config, out.as_deref(), threads),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::FAILURE
+        }
+    }
+}

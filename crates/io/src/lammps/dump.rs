@@ -1,0 +1,700 @@
+//! Generic parser of LAMMPS text dumps (`dump atom/custom/local`), one frame at a time.
+//!
+//! A frame is a block of `ITEM:` sections:
+//!
+//! ```text
+//! ITEM: TIMESTEP                      (optionally preceded by ITEM: UNITS and ITEM: TIME)
+//! <step>
+//! ITEM: NUMBER OF ATOMS               ("NUMBER OF ENTRIES" for dump local)
+//! <n>
+//! ITEM: BOX BOUNDS ff ff ff           (triclinic: ITEM: BOX BOUNDS xy xz yz ff ff ff)
+//! <xlo> <xhi>                         (triclinic: a third number, the tilt factor)
+//! <ylo> <yhi>
+//! <zlo> <zhi>
+//! ITEM: ATOMS <column names...>       ("ITEM: ENTRIES ..." for dump local; trailing space allowed)
+//! <n rows of numbers>
+//! ```
+//!
+//! [`DumpReader::next_header`] reads the header of the next frame, then
+//! [`DumpReader::for_each_row`] hands each row's selected values to a callback, parsing them in
+//! place (split on ASCII whitespace, `str::parse`, buffers reused: no allocation per row). Line
+//! numbers are 1-based and tracked throughout so that every error names its line.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+
+use crate::error::IoError;
+
+/// Which kind of dump a frame comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DumpKind {
+    /// Per-atom rows (`ITEM: NUMBER OF ATOMS`, `ITEM: ATOMS`).
+    Atoms,
+    /// Per-entry rows of `dump local` (`ITEM: NUMBER OF ENTRIES`, `ITEM: ENTRIES`).
+    Entries,
+}
+
+/// The `ITEM: BOX BOUNDS` section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoxBounds {
+    /// Lower bounds (x, y, z). For a triclinic box these are LAMMPS's bounding-box values.
+    pub lo: [f64; 3],
+    /// Upper bounds (x, y, z).
+    pub hi: [f64; 3],
+    /// The 2-letter boundary flags per axis (lower, upper), e.g. `pp`, `fs`; `ff` when the
+    /// header gives none (very old LAMMPS).
+    pub flags: [[u8; 2]; 3],
+    /// Tilt factors (xy, xz, yz) of a triclinic box, `None` for an orthogonal box.
+    pub tilt: Option<[f64; 3]>,
+}
+
+impl BoxBounds {
+    /// Periodic flag per axis: both boundary flags are `p`.
+    pub fn periodic(&self) -> [bool; 3] {
+        self.flags.map(|f| f == [b'p', b'p'])
+    }
+
+    /// True for a triclinic box with a non-zero tilt factor.
+    pub fn is_tilted(&self) -> bool {
+        self.tilt.is_some_and(|t| t.iter().any(|&v| v != 0.0))
+    }
+}
+
+/// The header of one frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DumpHeader {
+    /// The step (`ITEM: TIMESTEP`).
+    pub step: i64,
+    /// Line of the step value.
+    pub step_line: usize,
+    /// `ITEM: TIME`, when the dump has it (`dump_modify time yes`).
+    pub time: Option<f64>,
+    /// `ITEM: UNITS`, when the dump has it (`dump_modify units yes`).
+    pub units: Option<String>,
+    /// Atoms or entries.
+    pub kind: DumpKind,
+    /// Number of rows (`NUMBER OF ATOMS|ENTRIES`).
+    pub rows: usize,
+    /// Box bounds.
+    pub bounds: BoxBounds,
+    /// Column names from `ITEM: ATOMS|ENTRIES`.
+    pub columns: Vec<String>,
+    /// Line of the `ITEM: ATOMS|ENTRIES` line.
+    pub columns_line: usize,
+}
+
+impl DumpHeader {
+    /// Index of the column named `name`.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// Line of row `k` (0-based) of this frame.
+    pub fn row_line(&self, k: usize) -> usize {
+        self.columns_line + 1 + k
+    }
+}
+
+/// How a selected column is parsed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ValueKind {
+    /// A finite `f64` (NaN and infinities are errors).
+    Float,
+    /// A non-negative integer id (`u64`).
+    Int,
+}
+
+/// Which columns of a header to parse, and into which slot of a row.
+///
+/// Float columns fill [`Row::floats`] in the order they were selected, integer columns
+/// [`Row::ints`]; the other columns are only counted. A column may be selected both as a float
+/// and as an integer.
+#[derive(Clone, Debug, Default)]
+pub struct RowSelection {
+    /// Per header column: the float slot and the integer slot, if selected.
+    slots: Vec<(Option<usize>, Option<usize>)>,
+    n_float: usize,
+    n_int: usize,
+}
+
+impl RowSelection {
+    /// A selection over `n_columns` header columns that parses none of them.
+    pub fn new(n_columns: usize) -> Self {
+        RowSelection {
+            slots: vec![(None, None); n_columns],
+            n_float: 0,
+            n_int: 0,
+        }
+    }
+
+    /// Selects header column `column` as `kind`; returns its slot in [`Row::floats`] or
+    /// [`Row::ints`]. Selecting a column again with the same kind returns its existing slot.
+    ///
+    /// # Panics
+    /// If `column` is not below the `n_columns` given to [`RowSelection::new`] (a caller bug,
+    /// never input-dependent: column indices come from the header).
+    pub fn select(&mut self, column: usize, kind: ValueKind) -> usize {
+        assert!(column < self.slots.len(), "column index {column} outside the header");
+        let (fs, is) = &mut self.slots[column];
+        match kind {
+            ValueKind::Float => *fs.get_or_insert_with(|| {
+                self.n_float += 1;
+                self.n_float - 1
+            }),
+            ValueKind::Int => *is.get_or_insert_with(|| {
+                self.n_int += 1;
+                self.n_int - 1
+            }),
+        }
+    }
+
+    /// Number of header columns.
+    pub fn n_columns(&self) -> usize {
+        self.slots.len()
+    }
+}
+
+/// The parsed values of one row, handed to the callback of [`DumpReader::for_each_row`].
+#[derive(Debug)]
+pub struct Row<'a> {
+    /// 0-based row index within the frame.
+    pub index: usize,
+    /// 1-based line number.
+    pub line: usize,
+    /// Selected float columns, in selection order.
+    pub floats: &'a [f64],
+    /// Selected integer columns, in selection order.
+    pub ints: &'a [u64],
+}
+
+/// Streams the frames of one LAMMPS text dump.
+pub struct DumpReader<R> {
+    path: PathBuf,
+    input: R,
+    buf: String,
+    line_no: usize,
+    frames: usize,
+    /// Rows of the last header not consumed yet (skipped by the next `next_header`).
+    pending: Option<DumpHeader>,
+    floats: Vec<f64>,
+    ints: Vec<u64>,
+}
+
+impl DumpReader<BufReader<File>> {
+    /// Opens `path` for reading.
+    pub fn open(path: &Path) -> Result<Self, IoError> {
+        let file = File::open(path).map_err(|e| IoError::io(path, None, e))?;
+        Ok(DumpReader::new(path, BufReader::with_capacity(1 << 16, file)))
+    }
+}
+
+impl<R: BufRead> DumpReader<R> {
+    /// A reader of `input`; `path` is the name used in error messages.
+    pub fn new(path: &Path, input: R) -> Self {
+        DumpReader {
+            path: path.to_path_buf(),
+            input,
+            buf: String::with_capacity(256),
+            line_no: 0,
+            frames: 0,
+            pending: None,
+            floats: Vec::new(),
+            ints: Vec::new(),
+        }
+    }
+
+    /// The file name used in error messages.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Number of frame headers read so far.
+    pub fn frames_read(&self) -> usize {
+        self.frames
+    }
+
+    /// Reads the next line into `self.buf`; false at end of file.
+    fn read_line(&mut self) -> Result<bool, IoError> {
+        self.buf.clear();
+        let n = self
+            .input
+            .read_line(&mut self.buf)
+            .map_err(|e| IoError::io(&self.path, Some(self.line_no + 1), e))?;
+        if n == 0 {
+            return Ok(false);
+        }
+        self.line_no += 1;
+        Ok(true)
+    }
+
+    fn truncated(&self, step: Option<i64>, expected: impl Into<String>) -> IoError {
+        IoError::TruncatedFrame {
+            file: self.path.clone(),
+            line: self.line_no,
+            step,
+            expected: expected.into(),
+        }
+    }
+
+    fn malformed(&self, message: String) -> IoError {
+        IoError::Malformed {
+            file: self.path.clone(),
+            line: self.line_no,
+            message,
+        }
+    }
+
+    fn missing_item(&self, item: &str) -> IoError {
+        IoError::MissingItem {
+            file: self.path.clone(),
+            line: self.line_no,
+            item: item.to_string(),
+            found: shorten(self.buf.trim()),
+        }
+    }
+
+    /// Reads a line that must exist (inside a frame).
+    fn require_line(&mut self, step: Option<i64>, expected: &str) -> Result<(), IoError> {
+        if self.read_line()? {
+            Ok(())
+        } else {
+            Err(self.truncated(step, expected))
+        }
+    }
+
+    /// Reads an `ITEM: <tag>...` line; returns the rest after the tag.
+    fn require_item(&mut self, step: Option<i64>, tag: &str) -> Result<String, IoError> {
+        self.require_line(step, format!("'ITEM: {tag}'").as_str())?;
+        match item_rest(&self.buf, tag) {
+            Some(rest) => Ok(rest.to_string()),
+            None => Err(self.missing_item(tag)),
+        }
+    }
+
+    /// Reads the header of the next frame; `Ok(None)` at the end of the file.
+    ///
+    /// Rows of the previous frame that were not read are skipped (and counted). Blank lines
+    /// between frames and at the end are allowed. A file without any frame is
+    /// [`IoError::EmptyFile`].
+    pub fn next_header(&mut self) -> Result<Option<DumpHeader>, IoError> {
+        if let Some(h) = self.pending.take() {
+            self.skip_rows(&h)?;
+        }
+        // Skip blank lines before the frame.
+        loop {
+            if !self.read_line()? {
+                if self.frames == 0 {
+                    return Err(IoError::EmptyFile {
+                        file: self.path.clone(),
+                    });
+                }
+                return Ok(None);
+            }
+            if !self.buf.trim().is_empty() {
+                break;
+            }
+        }
+        let mut units = None;
+        let mut time = None;
+        // Optional UNITS and TIME items, then TIMESTEP.
+        loop {
+            if let Some(rest) = item_rest(&self.buf, "UNITS") {
+                let _ = rest;
+                self.require_line(None, "the units after 'ITEM: UNITS'")?;
+                units = Some(self.buf.trim().to_string());
+            } else if let Some(rest) = item_rest(&self.buf, "TIMESTEP") {
+                let _ = rest;
+                break;
+            } else if item_rest(&self.buf, "TIME").is_some() {
+                self.require_line(None, "the time after 'ITEM: TIME'")?;
+                let v = self.buf.trim();
+                time =
+                    Some(v.parse::<f64>().map_err(|_| {
+                        self.malformed(format!("ITEM: TIME: expected a number, found '{}'", shorten(v)))
+                    })?);
+            } else {
+                return Err(self.missing_item("TIMESTEP"));
+            }
+            self.require_line(None, "'ITEM: TIMESTEP'")?;
+        }
+        self.require_line(None, "the step after 'ITEM: TIMESTEP'")?;
+        let step_line = self.line_no;
+        let step = {
+            let v = self.buf.trim();
+            v.parse::<i64>().map_err(|_| {
+                self.malformed(format!(
+                    "ITEM: TIMESTEP: expected an integer step, found '{}'",
+                    shorten(v)
+                ))
+            })?
+        };
+        let s = Some(step);
+
+        // NUMBER OF ATOMS | ENTRIES
+        self.require_line(s, "'ITEM: NUMBER OF ATOMS' or 'ITEM: NUMBER OF ENTRIES'")?;
+        let kind = if item_rest(&self.buf, "NUMBER OF ATOMS").is_some() {
+            DumpKind::Atoms
+        } else if item_rest(&self.buf, "NUMBER OF ENTRIES").is_some() {
+            DumpKind::Entries
+        } else {
+            let what = if self.buf.contains("ENTRIES") {
+                "NUMBER OF ENTRIES"
+            } else {
+                "NUMBER OF ATOMS"
+            };
+            return Err(self.missing_item(what));
+        };
+        let count_item = match kind {
+            DumpKind::Atoms => "NUMBER OF ATOMS",
+            DumpKind::Entries => "NUMBER OF ENTRIES",
+        };
+        self.require_line(s, format!("the row count after 'ITEM: {count_item}'").as_str())?;
+        let rows = {
+            let v = self.buf.trim();
+            v.parse::<usize>().map_err(|_| {
+                self.malformed(format!(
+                    "ITEM: {count_item}: expected a non-negative integer, found '{}'",
+                    shorten(v)
+                ))
+            })?
+        };
+
+        // BOX BOUNDS
+        let flags_text = self.require_item(s, "BOX BOUNDS")?;
+        let bounds = self.read_bounds(s, &flags_text)?;
+
+        // ATOMS | ENTRIES
+        let cols_item = match kind {
+            DumpKind::Atoms => "ATOMS",
+            DumpKind::Entries => "ENTRIES",
+        };
+        self.require_line(s, format!("'ITEM: {cols_item} <column names>'").as_str())?;
+        let names = match item_rest(&self.buf, "ATOMS").or_else(|| item_rest(&self.buf, "ENTRIES")) {
+            Some(rest) => rest,
+            None => return Err(self.missing_item(cols_item)),
+        };
+        let columns: Vec<String> = names.split_ascii_whitespace().map(str::to_string).collect();
+        if columns.is_empty() {
+            return Err(self.malformed(format!("ITEM: {cols_item}: no column names")));
+        }
+        let header = DumpHeader {
+            step,
+            step_line,
+            time,
+            units,
+            kind,
+            rows,
+            bounds,
+            columns,
+            columns_line: self.line_no,
+        };
+        self.frames += 1;
+        self.pending = Some(header.clone());
+        Ok(Some(header))
+    }
+
+    fn read_bounds(&mut self, step: Option<i64>, flags_text: &str) -> Result<BoxBounds, IoError> {
+        let words: Vec<&str> = flags_text.split_ascii_whitespace().collect();
+        let (triclinic, flag_words) = match words.as_slice() {
+            ["xy", "xz", "yz", rest @ ..] => (true, rest.to_vec()),
+            rest => (false, rest.to_vec()),
+        };
+        let mut flags = [[b'f', b'f']; 3];
+        if !flag_words.is_empty() {
+            if flag_words.len() != 3 || flag_words.iter().any(|w| w.len() != 2) {
+                return Err(self.malformed(format!(
+                    "ITEM: BOX BOUNDS: expected three 2-letter boundary flags (e.g. 'pp ff fs'), found '{}'",
+                    shorten(flags_text.trim())
+                )));
+            }
+            for (a, w) in flag_words.iter().enumerate() {
+                let b = w.as_bytes();
+                for (k, &c) in b.iter().enumerate() {
+                    if !matches!(c, b'p' | b'f' | b's' | b'm') {
+                        return Err(self.malformed(format!(
+                            "ITEM: BOX BOUNDS: boundary flag '{w}' is not made of p, f, s, m"
+                        )));
+                    }
+                    flags[a][k] = c;
+                }
+            }
+        }
+        let mut lo = [0.0; 3];
+        let mut hi = [0.0; 3];
+        let mut tilt = [0.0; 3];
+        let want = if triclinic { 3 } else { 2 };
+        for a in 0..3 {
+            self.require_line(step, "three lines of box bounds after 'ITEM: BOX BOUNDS'")?;
+            let mut vals = [0.0; 3];
+            let mut n = 0;
+            for tok in self.buf.split_ascii_whitespace() {
+                if n < 3 {
+                    vals[n] = match tok.parse::<f64>() {
+                        Ok(v) if v.is_finite() => v,
+                        _ => {
+                            return Err(self.malformed(format!(
+                                "ITEM: BOX BOUNDS: expected a finite number, found '{}'",
+                                shorten(tok)
+                            )))
+                        }
+                    };
+                }
+                n += 1;
+            }
+            if n != want {
+                let what = if triclinic { "lo hi tilt" } else { "lo hi" };
+                return Err(self.malformed(format!(
+                    "ITEM: BOX BOUNDS: expected {want} numbers ({what}) for axis {}, found {n}",
+                    ["x", "y", "z"][a]
+                )));
+            }
+            lo[a] = vals[0];
+            hi[a] = vals[1];
+            tilt[a] = vals[2];
+        }
+        Ok(BoxBounds {
+            lo,
+            hi,
+            flags,
+            tilt: triclinic.then_some(tilt),
+        })
+    }
+
+    fn skip_rows(&mut self, header: &DumpHeader) -> Result<(), IoError> {
+        for k in 0..header.rows {
+            if !self.read_line()? {
+                return Err(self.truncated(Some(header.step), format!("{} rows, found {k}", header.rows)));
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the rows of the frame whose header was just returned by [`Self::next_header`],
+    /// parsing the columns of `selection` and calling `f` once per row.
+    ///
+    /// Errors: [`IoError::TruncatedFrame`], [`IoError::ColumnCount`],
+    /// [`IoError::InvalidNumber`], [`IoError::NotANumber`], [`IoError::Infinite`], and any
+    /// error `f` returns.
+    ///
+    /// # Panics
+    /// If `selection` was not built for this header's number of columns.
+    pub fn for_each_row<F>(&mut self, header: &DumpHeader, selection: &RowSelection, mut f: F) -> Result<(), IoError>
+    where
+        F: FnMut(Row<'_>) -> Result<(), IoError>,
+    {
+        assert_eq!(
+            selection.n_columns(),
+            header.columns.len(),
+            "row selection built for another header"
+        );
+        match &self.pending {
+            Some(p) if p.step_line == header.step_line => {}
+            _ => {
+                return Err(self.malformed(format!(
+                    "rows of the frame at step {} were already read (reader misuse)",
+                    header.step
+                )))
+            }
+        }
+        self.pending = None;
+        let mut floats = std::mem::take(&mut self.floats);
+        let mut ints = std::mem::take(&mut self.ints);
+        floats.clear();
+        floats.resize(selection.n_float, 0.0);
+        ints.clear();
+        ints.resize(selection.n_int, 0);
+        let ncol = header.columns.len();
+        let result = (|| {
+            for k in 0..header.rows {
+                if !self.read_line()? {
+                    return Err(self.truncated(Some(header.step), format!("{} rows, found {k}", header.rows)));
+                }
+                let mut n = 0;
+                for tok in self.buf.split_ascii_whitespace() {
+                    if n < ncol {
+                        let (fs, is) = selection.slots[n];
+                        if let Some(slot) = fs {
+                            floats[slot] = self.parse_float(tok, &header.columns[n])?;
+                        }
+                        if let Some(slot) = is {
+                            ints[slot] = self.parse_id(tok, &header.columns[n])?;
+                        }
+                    }
+                    n += 1;
+                }
+                if n != ncol {
+                    return Err(IoError::ColumnCount {
+                        file: self.path.clone(),
+                        line: self.line_no,
+                        header_line: header.columns_line,
+                        expected: ncol,
+                        found: n,
+                    });
+                }
+                f(Row {
+                    index: k,
+                    line: self.line_no,
+                    floats: &floats,
+                    ints: &ints,
+                })?;
+            }
+            Ok(())
+        })();
+        self.floats = floats;
+        self.ints = ints;
+        result
+    }
+
+    #[inline]
+    fn parse_float(&self, tok: &str, column: &str) -> Result<f64, IoError> {
+        match tok.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(v) if v.is_nan() => Err(IoError::NotANumber {
+                file: self.path.clone(),
+                line: self.line_no,
+                column: column.to_string(),
+                found: shorten(tok),
+            }),
+            Ok(_) => Err(IoError::Infinite {
+                file: self.path.clone(),
+                line: self.line_no,
+                column: column.to_string(),
+                found: shorten(tok),
+            }),
+            Err(_) => Err(IoError::InvalidNumber {
+                file: self.path.clone(),
+                line: self.line_no,
+                column: column.to_string(),
+                expected: "a number",
+                found: shorten(tok),
+            }),
+        }
+    }
+
+    /// An id: an unsigned integer, or a float with an integral value written without an
+    /// exponent (e.g. `16.0`, as `dump local` may print). `1.23457e+06` (LAMMPS's default `%g`
+    /// for large ids) is refused: its digits are lost.
+    #[inline]
+    fn parse_id(&self, tok: &str, column: &str) -> Result<u64, IoError> {
+        if let Ok(v) = tok.parse::<u64>() {
+            return Ok(v);
+        }
+        if !tok.contains(['e', 'E']) {
+            if let Ok(v) = tok.parse::<f64>() {
+                if v >= 0.0 && v.fract() == 0.0 && v < 9.007_199_254_740_992e15 {
+                    return Ok(v as u64);
+                }
+            }
+        }
+        Err(IoError::InvalidNumber {
+            file: self.path.clone(),
+            line: self.line_no,
+            column: column.to_string(),
+            expected: "an integer id (large ids need dump_modify format float %.10g or wider)",
+            found: shorten(tok),
+        })
+    }
+}
+
+/// The text after `ITEM: <tag>` when `line` is that item (the tag followed by whitespace or
+/// the end of the line); `None` otherwise.
+fn item_rest<'a>(line: &'a str, tag: &str) -> Option<&'a str> {
+    let rest = line.trim_start().strip_prefix("ITEM:")?.trim_start();
+    let rest = rest.strip_prefix(tag)?;
+    if rest.is_empty() || rest.starts_with(|c: char| c.is_ascii_whitespace()) {
+        Some(rest)
+    } else {
+        None
+    }
+}
+
+/// A token or line for an error message, cut to 60 characters.
+fn shorten(s: &str) -> String {
+    const MAX: usize = 60;
+    if s.chars().count() <= MAX {
+        s.to_string()
+    } else {
+        let cut: String = s.chars().take(MAX).collect();
+        format!("{cut}...")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FRAME: &str = "ITEM: TIMESTEP\n7\nITEM: NUMBER OF ENTRIES\n2\nITEM: BOX BOUNDS pp ff fs\n0 1\n0 2\n0 3\nITEM: ENTRIES a b c \n1 2.5 3\n4 5.5 6\n";
+
+    fn reader(text: &str) -> DumpReader<&[u8]> {
+        DumpReader::new(Path::new("t.dump"), text.as_bytes())
+    }
+
+    // Proves: the generic parser reads a header (trailing space after the column names, flags,
+    // entries kind), the selected columns of each row with their line numbers, and stops
+    // cleanly at the end of the file.
+    #[test]
+    fn parses_header_and_rows() {
+        let text = format!("{FRAME}\n{FRAME}");
+        let mut r = reader(&text);
+        for frame in 0..2 {
+            let h = r.next_header().unwrap().unwrap();
+            assert_eq!(h.step, 7);
+            assert_eq!(h.kind, DumpKind::Entries);
+            assert_eq!(h.columns, ["a", "b", "c"]);
+            assert_eq!(h.bounds.periodic(), [true, false, false]);
+            assert_eq!(h.bounds.hi, [1.0, 2.0, 3.0]);
+            let mut sel = RowSelection::new(3);
+            let c = sel.select(2, ValueKind::Float);
+            let a = sel.select(0, ValueKind::Int);
+            let mut got = Vec::new();
+            r.for_each_row(&h, &sel, |row| {
+                got.push((row.line, row.ints[a], row.floats[c]));
+                Ok(())
+            })
+            .unwrap();
+            let base = if frame == 0 { 0 } else { 12 };
+            assert_eq!(got, [(base + 10, 1, 3.0), (base + 11, 4, 6.0)]);
+        }
+        assert!(r.next_header().unwrap().is_none());
+    }
+
+    // Proves: unread rows are skipped by next_header, and a triclinic header is read with its
+    // tilt factors.
+    #[test]
+    fn skips_rows_and_reads_tilt() {
+        let tri = "ITEM: TIMESTEP\n1\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS xy xz yz pp pp pp\n0 1 0.5\n0 1 0\n0 1 0\nITEM: ATOMS id\n1\n";
+        let text = format!("{tri}{tri}");
+        let mut r = reader(&text);
+        let h = r.next_header().unwrap().unwrap();
+        assert_eq!(h.bounds.tilt, Some([0.5, 0.0, 0.0]));
+        assert!(h.bounds.is_tilted());
+        let h2 = r.next_header().unwrap().unwrap();
+        assert_eq!(h2.step_line, 12);
+        assert!(r.next_header().unwrap().is_none());
+    }
+
+    // Proves: NaN written as "nan" / "-nan" and infinities are recognised as such, not as
+    // "non-numeric", so the message says what is wrong.
+    #[test]
+    fn nan_and_inf_tokens() {
+        for (tok, want) in [
+            ("nan", "NaN"),
+            ("-nan", "NaN"),
+            ("inf", "infinite"),
+            ("-inf", "infinite"),
+            ("x1", "expected a number"),
+        ] {
+            let text = FRAME.replace("2.5", tok);
+            let mut r = reader(&text);
+            let h = r.next_header().unwrap().unwrap();
+            let mut sel = RowSelection::new(3);
+            sel.select(1, ValueKind::Float);
+            let err = r.for_each_row(&h, &sel, |_| Ok(())).unwrap_err().to_string();
+            assert!(
+                err.contains(want) && err.contains("t.dump:10:") && err.contains("'b'"),
+                "{tok}: {err}"
+            );
+        }
+    }
+}
