@@ -1,25 +1,29 @@
-//! The averager: kernels, probes and a field list configure it; frames stream through it; a
-//! [`FieldTable`] comes out (METHOD.md §3, §7).
+//! The averager: kernels, probes, a boundary treatment and a field list configure it; frames
+//! stream through it; a [`FieldTable`] comes out (METHOD.md §3, §5–§7, §9).
 //!
 //! For each output time t the frames in the window get their renormalised weights w_k
 //! ([`crate::time`]). Each probe then makes two passes over those frames:
-//! 1. densities ρ, ρu, ρι, ρι·ω, ρE, ρU, ρη, giving u and ω;
+//! 1. densities ρ, ρu, ρι, ρι·ω, ρE, ρU, ρη (with mirror images when asked), giving u and ω;
 //! 2. fluctuations v′ = v_i − u, ω′ = ω_i − ω (at the probe, or with
-//!    [`Fluctuation::AtParticle`] against u and ω evaluated at each particle's position) and
-//!    the contact sums T_c, M_c, M′, q_E, Γ.
+//!    [`Fluctuation::AtParticle`] against u and ω evaluated at each particle's position), the
+//!    pair-contact sums T_c, M_c, M′, q_E, Γ and the wall sums T_b, M_b (or Weinhart's T_w, t);
+//!    and, when asked, the balance residuals from exact kernel derivatives.
 //!
 //! Probes are independent, so the parallel path (rayon over probes) runs exactly the same
 //! arithmetic in the same order per probe as the serial path: the two agree bit for bit.
 
+use crate::boundary::{
+    imaged_entries, periodic_shifts, plain_entries, BoundaryOptions, MirrorMode, ParticleEntries, Treatment,
+};
 use crate::error::CgError;
-use crate::field::sums::{add_outer, field_values, DensitySums, FluxSums};
+use crate::field::sums::{add_outer, field_values, BalanceSums, DensitySums, FluxSums};
 use crate::field::{Field, FieldTable};
 use crate::kernel::{SpaceKernel, TimeKernel};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
 use crate::probe::{ProbeSet, IDENTITY};
 use crate::time::{window_weights, FrameWindow, WindowError};
-use grainfield_core::math::{rotate_vector, rotate_vector_back, Tensor3};
+use grainfield_core::math::{rotate_tensor, rotate_vector, rotate_vector_back, Tensor3};
 use grainfield_core::{Frame, Vec3};
 use rayon::prelude::*;
 
@@ -45,6 +49,10 @@ pub struct AveragerOptions {
     pub particle_density: Option<f64>,
     /// Run probes in parallel with rayon.
     pub parallel: bool,
+    /// Walls, images and periodic directions.
+    pub boundary: BoundaryOptions,
+    /// Gravity g for the momentum residual (input units; default (0, 0, −1)).
+    pub gravity: Vec3,
 }
 
 impl Default for AveragerOptions {
@@ -54,6 +62,8 @@ impl Default for AveragerOptions {
             fluctuation: Fluctuation::AtProbe,
             particle_density: None,
             parallel: true,
+            boundary: BoundaryOptions::default(),
+            gravity: Vec3::new(0.0, 0.0, -1.0),
         }
     }
 }
@@ -65,28 +75,48 @@ struct Needs {
     fluxes: bool,
     /// Pair contact sums with ψ (T_c, M_c, q_E).
     contact_stress: bool,
-    /// Pair torques (M_c, M′, q_E).
+    /// Pair torques (M_c, M′, q_E, Γ).
     torques: bool,
     /// Pair point weights h_i + h_j (M′, Γ).
     contact_sources: bool,
     /// Contact powers (q_E, Γ).
     powers: bool,
+    /// Wall terms (T_b, M_b, t, tq, wall part of q_E).
+    walls: bool,
+    /// Wall torques.
+    wall_torques: bool,
+    /// Balance residuals.
+    balance: bool,
 }
 
 impl Needs {
-    fn of(fields: &[Field]) -> Self {
+    fn of(fields: &[Field], treatment: Treatment) -> Self {
         let mut n = Needs::default();
         for f in fields {
             match f {
-                Field::Kf | Field::T | Field::TKin | Field::M | Field::MKin => n.fluxes = true,
-                Field::TC => {
+                Field::Kf | Field::TKin | Field::MKin => n.fluxes = true,
+                Field::T | Field::TC => {
                     n.fluxes = true;
                     n.contact_stress = true;
+                    n.walls |= *f == Field::T;
                 }
-                Field::MC => {
+                Field::M | Field::MC => {
                     n.fluxes = true;
                     n.contact_stress = true;
                     n.torques = true;
+                    if *f == Field::M {
+                        n.walls = true;
+                        n.wall_torques = true;
+                    }
+                }
+                Field::TB | Field::ForceDensity => {
+                    n.fluxes = true;
+                    n.walls = true;
+                }
+                Field::MB | Field::TorqueDensity => {
+                    n.fluxes = true;
+                    n.walls = true;
+                    n.wall_torques = true;
                 }
                 Field::Mp => {
                     n.fluxes = true;
@@ -98,6 +128,8 @@ impl Needs {
                     n.contact_stress = true;
                     n.torques = true;
                     n.powers = true;
+                    n.walls = true;
+                    n.wall_torques = true;
                 }
                 Field::Gamma => {
                     n.fluxes = true;
@@ -105,18 +137,35 @@ impl Needs {
                     n.powers = true;
                     n.torques = true;
                 }
+                Field::ResMass | Field::ResMom => n.balance = true,
+                Field::ResAng => {
+                    n.balance = true;
+                    n.torques = true;
+                    n.wall_torques = true;
+                }
                 _ => {}
             }
         }
-        if fields.contains(&Field::T) {
-            n.contact_stress = true;
+        if n.balance {
+            n.walls = true;
         }
-        if fields.contains(&Field::M) {
-            n.contact_stress = true;
-            n.torques = true;
+        if treatment == Treatment::None {
+            n.walls = false;
         }
         n
     }
+}
+
+/// Wall contacts as the kernel sees them: one entry per contact and periodic shift.
+#[derive(Clone, Debug, Default)]
+struct WallEntries {
+    /// Particle centre (shifted for periodic ghosts).
+    centre: Vec<Vec3>,
+    /// Index of the wall contact in the frame.
+    source: Vec<u32>,
+    /// Bins by the midpoint of the clipped ray (or of the centre→contact branch).
+    cells: CellList,
+    half_length_max: f64,
 }
 
 /// A frame with its cell lists and derived per-contact data, ready for averaging.
@@ -124,7 +173,13 @@ impl Needs {
 pub struct PreparedFrame {
     /// The frame.
     pub frame: Frame,
-    particle_cells: CellList,
+    plain: ParticleEntries,
+    plain_cells: CellList,
+    /// Entries with mirror images (densities only), when mirror images are on.
+    imaged: Option<(ParticleEntries, CellList)>,
+    /// Pair contacts: start point r_i (shifted for ghosts) and source contact.
+    contact_start: Vec<Vec3>,
+    contact_source: Vec<u32>,
     contact_cells: CellList,
     branches: Vec<Vec3>,
     half_length_max: f64,
@@ -133,6 +188,11 @@ pub struct PreparedFrame {
     powers: Option<(Vec<f64>, Vec<f64>)>,
     /// (m_ij, m_ji) per contact, zero vectors when the fields need none.
     torques: (Vec<Vec3>, Vec<Vec3>),
+    walls: WallEntries,
+    /// m_i^b per wall contact (zero when not needed).
+    wall_torque: Vec<Vec3>,
+    /// W_i^b per wall contact: from the input or f·v_i + m·ω_i (static walls).
+    wall_power: Vec<f64>,
 }
 
 /// The Zhu–Yu averager.
@@ -143,6 +203,8 @@ pub struct Averager {
     probes: ProbeSet,
     options: AveragerOptions,
     needs: Needs,
+    /// Bounding box of every probe's reach (rays are clipped to it).
+    domain: (Vec3, Vec3),
 }
 
 /// An error of [`Averager::run`]: from the frame source or from the averaging.
@@ -186,19 +248,51 @@ pub enum Progress {
     },
 }
 
+/// Per-frame weight w_k and its time derivative ẇ_k.
+type Weighted<'a> = (&'a PreparedFrame, f64, f64);
+
 impl Averager {
     /// An averager of the given kernels over the given probes.
-    pub fn new(space: SpaceKernel, time: TimeKernel, probes: ProbeSet, options: AveragerOptions) -> Result<Self, CgError> {
+    pub fn new(
+        space: SpaceKernel,
+        time: TimeKernel,
+        probes: ProbeSet,
+        options: AveragerOptions,
+    ) -> Result<Self, CgError> {
         if options.fields.is_empty() {
             return Err(CgError::Probes("no fields requested".into()));
         }
         if let Some(rho_p) = options.particle_density {
             if !(rho_p.is_finite() && rho_p > 0.0) {
-                return Err(CgError::Probes(format!("particle density must be positive, got {rho_p}")));
+                return Err(CgError::Probes(format!(
+                    "particle density must be positive, got {rho_p}"
+                )));
             }
         }
-        let needs = Needs::of(&options.fields);
-        Ok(Averager { space, time, probes, options, needs })
+        let needs = Needs::of(&options.fields, options.boundary.treatment);
+        if needs.balance && !probes.footprint().is_point() {
+            return Err(CgError::Probes(
+                "balance residuals are computed at point probes; a grid with n = 1 in a direction integrates it out \
+                 (use n > 1 there, or point or cylindrical probes)"
+                    .into(),
+            ));
+        }
+        let reach = probes.footprint().reach(&space);
+        let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+        for p in 0..probes.len() {
+            for s in probes.samples(p) {
+                lo = lo.min(s.point - reach);
+                hi = hi.max(s.point + reach);
+            }
+        }
+        Ok(Averager {
+            space,
+            time,
+            probes,
+            options,
+            needs,
+            domain: (lo, hi),
+        })
     }
 
     /// The space kernel.
@@ -221,36 +315,80 @@ impl Averager {
         &self.options
     }
 
-    /// Builds cell lists and derived contact data of a frame; checks that the frame has what
-    /// the fields need.
+    fn missing(&self, fields: &[Field], needs: String) -> CgError {
+        let field = self
+            .options
+            .fields
+            .iter()
+            .find(|f| fields.contains(f))
+            .map(|f| f.name())
+            .unwrap_or("?");
+        CgError::MissingData {
+            field: field.to_string(),
+            needs,
+        }
+    }
+
+    /// Builds entries (periodic ghosts, mirror images), cell lists and derived contact data of a
+    /// frame; checks that the frame has what the fields need.
     pub fn prepare(&self, frame: Frame) -> Result<PreparedFrame, CgError> {
         let c = self.space.support_radius();
+        let reach = self.probes.footprint().reach(&self.space).max_element();
+        let bopt = &self.options.boundary;
+        let periodic = bopt.periodic_box(&frame);
         let ps = &frame.particles;
         let pc = &frame.pairs;
-        let needs_contacts = self.needs.contact_stress || self.needs.contact_sources;
-        let (branches, mids): (Vec<Vec3>, Vec<Vec3>) = if needs_contacts {
-            (0..pc.len())
-                .map(|k| {
-                    let d = frame.branch(k);
-                    (d, ps.position[pc.i[k] as usize] + 0.5 * d)
-                })
-                .unzip()
+        let n = pc.len();
+
+        let plain = plain_entries(&frame, periodic.as_ref(), reach);
+        let plain_cells = CellList::new(&plain.position, 0.5 * c);
+        let imaged = match bopt.mirror {
+            MirrorMode::Off => None,
+            mode => {
+                let e = imaged_entries(&plain, &bopt.walls, mode, bopt.image_velocity, reach);
+                let cells = CellList::new(&e.position, 0.5 * c);
+                Some((e, cells))
+            }
+        };
+
+        let needs_contacts = self.needs.contact_stress || self.needs.contact_sources || self.needs.balance;
+        // Minimum-image branch vectors d_ij = r_j − r_i across the periodic directions in force.
+        let branch = |k: usize| {
+            let d = ps.position[pc.j[k] as usize] - ps.position[pc.i[k] as usize];
+            periodic.as_ref().map_or(d, |b| b.minimum_image(d))
+        };
+        let branches: Vec<Vec3> = if needs_contacts {
+            (0..n).map(branch).collect()
         } else {
-            (Vec::new(), Vec::new())
+            Vec::new()
         };
         let half_length_max = branches.iter().map(|d| 0.5 * d.length()).fold(0.0, f64::max);
-        let field_needing = |pred: fn(&Field) -> bool| {
-            self.options.fields.iter().find(|f| pred(f)).map(|f| f.name().to_string()).unwrap_or_default()
-        };
-        let n = pc.len();
-        let torques = if self.needs.torques && n > 0 {
+        let (mut contact_start, mut contact_source, mut mids) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, d) in branches.iter().enumerate() {
+            let start = ps.position[pc.i[k] as usize];
+            let shifts = match &periodic {
+                Some(b) => periodic_shifts(b, start.min(start + *d), start.max(start + *d), reach),
+                None => vec![Vec3::ZERO],
+            };
+            for s in shifts {
+                contact_start.push(start + s);
+                contact_source.push(k as u32);
+                mids.push(start + s + 0.5 * *d);
+            }
+        }
+        let contact_cells = CellList::new(&mids, 0.5 * (c + half_length_max));
+
+        let torques = if (self.needs.torques || self.needs.powers) && n > 0 {
             match (&pc.torque_i, &pc.torque_j) {
                 (Some(a), Some(b)) => (a.clone(), b.clone()),
+                _ if !self.needs.torques && pc.power_i.is_some() && pc.power_j.is_some() => {
+                    (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n])
+                }
                 _ => {
-                    return Err(CgError::MissingData {
-                        field: field_needing(|f| matches!(f, Field::M | Field::MC | Field::Mp | Field::QE | Field::Gamma)),
-                        needs: format!("pair contact torques m_ij and m_ji (frame at step {})", frame.step),
-                    })
+                    return Err(self.missing(
+                        &[Field::M, Field::MC, Field::Mp, Field::QE, Field::Gamma, Field::ResAng],
+                        format!("pair contact torques m_ij and m_ji (frame at step {})", frame.step),
+                    ))
                 }
             }
         } else {
@@ -273,9 +411,103 @@ impl Averager {
         } else {
             None
         };
-        let particle_cells = CellList::new(&ps.position, 0.5 * c);
-        let contact_cells = CellList::new(&mids, 0.5 * (c + half_length_max));
-        Ok(PreparedFrame { frame, particle_cells, contact_cells, branches, half_length_max, powers, torques })
+
+        // Wall contacts.
+        let wc = &frame.walls;
+        let nw = wc.len();
+        let wall_torque = if self.needs.walls && self.needs.wall_torques && nw > 0 {
+            match (&wc.torque, bopt.derive_wall_torque) {
+                (Some(t), _) => t.clone(),
+                (None, true) => (0..nw)
+                    .map(|k| (wc.point[k] - ps.position[wc.particle[k] as usize]).cross(wc.force[k]))
+                    .collect(),
+                (None, false) => {
+                    return Err(self.missing(
+                        &[Field::M, Field::MB, Field::TorqueDensity, Field::QE, Field::ResAng],
+                        format!(
+                            "wall-contact torques (frame at step {}); set boundary.derive_wall_torque = true to use \
+                             (c − r_i) × f, which leaves out any rolling-resistance torque of the wall",
+                            frame.step
+                        ),
+                    ))
+                }
+            }
+        } else {
+            vec![Vec3::ZERO; nw]
+        };
+        let wall_power: Vec<f64> = match &wc.power {
+            Some(p) => p.clone(),
+            None if self.needs.powers => (0..nw)
+                .map(|k| {
+                    let i = wc.particle[k] as usize;
+                    wc.force[k].dot(ps.velocity[i]) + wall_torque[k].dot(ps.spin[i])
+                })
+                .collect(),
+            None => vec![0.0; nw],
+        };
+        let walls = if self.needs.walls {
+            self.wall_entries(&frame, periodic.as_ref(), reach)
+        } else {
+            WallEntries::default()
+        };
+
+        Ok(PreparedFrame {
+            frame,
+            plain,
+            plain_cells,
+            imaged,
+            contact_start,
+            contact_source,
+            contact_cells,
+            branches,
+            half_length_max,
+            powers,
+            torques,
+            walls,
+            wall_torque,
+            wall_power,
+        })
+    }
+
+    /// Wall entries: for Zhu–Yu the ray from the centre along n clipped to the probe domain,
+    /// for Weinhart the branch from the centre to the contact point.
+    fn wall_entries(&self, frame: &Frame, periodic: Option<&grainfield_core::SimBox>, reach: f64) -> WallEntries {
+        let wc = &frame.walls;
+        let ps = &frame.particles;
+        let (lo, hi) = self.domain;
+        let mut e = WallEntries::default();
+        let mut mids = Vec::new();
+        for k in 0..wc.len() {
+            let x = ps.position[wc.particle[k] as usize];
+            let seg = match self.options.boundary.treatment {
+                Treatment::Weinhart => wc.point[k] - x,
+                _ => {
+                    // Exit of the ray x + λn from the box [lo, hi]: beyond it no probe sees it.
+                    let n = wc.normal[k];
+                    let mut lmax: f64 = 0.0;
+                    for a in 0..3 {
+                        if n[a] > 0.0 {
+                            lmax = lmax.max((hi[a] - x[a]) / n[a]);
+                        } else if n[a] < 0.0 {
+                            lmax = lmax.max((lo[a] - x[a]) / n[a]);
+                        }
+                    }
+                    n * lmax.max(0.0)
+                }
+            };
+            let shifts = match periodic {
+                Some(b) => periodic_shifts(b, x.min(x + seg), x.max(x + seg), reach),
+                None => vec![Vec3::ZERO],
+            };
+            for s in shifts {
+                e.centre.push(x + s);
+                e.source.push(k as u32);
+                mids.push(x + s + 0.5 * seg);
+                e.half_length_max = e.half_length_max.max(0.5 * seg.length());
+            }
+        }
+        e.cells = CellList::new(&mids, 0.5 * (self.space.support_radius() + e.half_length_max).max(1e-9));
+        e
     }
 
     /// The material density ρ_p used for φ.
@@ -286,7 +518,9 @@ impl Averager {
         let ps = &frame.particles;
         let dens = |i: usize| ps.mass[i] / (4.0 / 3.0 * std::f64::consts::PI * ps.radius[i].powi(3));
         if ps.is_empty() {
-            return Err(CgError::Frames("cannot infer the particle density from an empty frame".into()));
+            return Err(CgError::Frames(
+                "cannot infer the particle density from an empty frame".into(),
+            ));
         }
         let d0 = dens(0);
         if let Some(i) = (1..ps.len()).find(|&i| (dens(i) - d0).abs() > 1e-9 * d0) {
@@ -312,8 +546,13 @@ impl Averager {
         order.sort_by(|a, b| a.frame.time.total_cmp(&b.frame.time));
         let times: Vec<f64> = order.iter().map(|f| f.frame.time).collect();
         let weights = window_weights(&self.time, t, &times)?;
-        let window: Vec<(&PreparedFrame, f64)> =
-            order.iter().zip(&weights).filter(|(_, w)| **w > 0.0).map(|(f, w)| (*f, *w)).collect();
+        let rates = self.weight_rates(t, &times, &weights);
+        let window: Vec<Weighted> = order
+            .iter()
+            .zip(weights.iter().zip(&rates))
+            .filter(|(_, (w, r))| **w > 0.0 || **r != 0.0)
+            .map(|(f, (w, r))| (*f, *w, *r))
+            .collect();
         let rho_p = self.particle_density(&window[0].0.frame)?;
         let at_particle = match self.options.fluctuation {
             Fluctuation::AtParticle if self.needs.fluxes => Some(self.fields_at_particles(&window)),
@@ -322,10 +561,10 @@ impl Averager {
         let n = self.probes.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let one = |p: usize| {
-            let (d, f) = self.probe_sums(p, &window, at_particle.as_deref());
+            let (d, f, b) = self.probe_sums(p, &window, at_particle.as_deref());
             let mut row = Vec::new();
             for field in &self.options.fields {
-                field_values(*field, &d, &f, rho_p, &mut row);
+                field_values(*field, &d, &f, &b, rho_p, &mut row);
             }
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             if k % 256 == 0 || k == n {
@@ -333,7 +572,37 @@ impl Averager {
             }
             row
         };
-        Ok(if self.options.parallel { (0..n).into_par_iter().map(one).collect() } else { (0..n).map(one).collect() })
+        Ok(if self.options.parallel {
+            (0..n).into_par_iter().map(one).collect()
+        } else {
+            (0..n).map(one).collect()
+        })
+    }
+
+    /// dw_k/dt of the renormalised weights w_k = f(s_k − t)/Σ_j f(s_j − t):
+    /// ẇ_k = (−f′(s_k − t) + w_k Σ_j f′(s_j − t)) / Σ_j f(s_j − t). Zero for a single frame.
+    fn weight_rates(&self, t: f64, times: &[f64], weights: &[f64]) -> Vec<f64> {
+        if !self.needs.balance || matches!(self.time, TimeKernel::None) {
+            return vec![0.0; times.len()];
+        }
+        let inside = |k: usize| weights[k] > 0.0;
+        let total: f64 = (0..times.len())
+            .filter(|&k| inside(k))
+            .map(|k| self.time.value(times[k] - t))
+            .sum();
+        let dtotal: f64 = (0..times.len())
+            .filter(|&k| inside(k))
+            .map(|k| self.time.derivative(times[k] - t))
+            .sum();
+        (0..times.len())
+            .map(|k| {
+                if inside(k) {
+                    (-self.time.derivative(times[k] - t) + weights[k] * dtotal) / total
+                } else {
+                    0.0
+                }
+            })
+            .collect()
     }
 
     /// Streams `source` through the averager for every output time in `times` (sorted
@@ -361,7 +630,11 @@ impl Averager {
                     WindowError::Order(e) => RunError::Average(e),
                 })?;
             let frames: Vec<&PreparedFrame> = window.frames().collect();
-            progress(Progress::Time { index: ti, total: times.len(), frames: frames.len() });
+            progress(Progress::Time {
+                index: ti,
+                total: times.len(),
+                frames: frames.len(),
+            });
             let n = self.probes.len();
             let values = self
                 .average_window(&frames, t, &|done| progress(Progress::Probes { done, total: n }))
@@ -390,11 +663,11 @@ impl Averager {
     }
 
     /// Pass-1 mean velocity and spin at every particle of every window frame.
-    fn fields_at_particles(&self, window: &[(&PreparedFrame, f64)]) -> Vec<Vec<(Vec3, Vec3)>> {
+    fn fields_at_particles(&self, window: &[Weighted]) -> Vec<Vec<(Vec3, Vec3)>> {
         let point = Footprint::point();
         window
             .iter()
-            .map(|(pf, _)| {
+            .map(|(pf, _, _)| {
                 let eval = |x: &Vec3| {
                     let d = self.density_sums(*x, &IDENTITY, &point, window);
                     (d.velocity(), d.spin_velocity())
@@ -408,13 +681,13 @@ impl Averager {
             .collect()
     }
 
-    /// Both passes for probe `p`, summed over its samples.
+    /// Both passes (and the residuals) for probe `p`, summed over its samples.
     fn probe_sums(
         &self,
         p: usize,
-        window: &[(&PreparedFrame, f64)],
+        window: &[Weighted],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
-    ) -> (DensitySums, FluxSums) {
+    ) -> (DensitySums, FluxSums, BalanceSums) {
         let fp = self.probes.footprint();
         let samples = self.probes.samples(p);
         let mut dens = DensitySums::default();
@@ -429,18 +702,34 @@ impl Averager {
                 add_flux(&mut flux, &f, s.weight);
             }
         }
-        (dens, flux)
+        let mut bal = BalanceSums::default();
+        if self.needs.balance {
+            for s in samples {
+                let b = self.balance_sums(s.point, window);
+                bal.mass += s.weight * b.mass;
+                bal.momentum += s.weight * rotate_vector(&s.rotation, b.momentum);
+                bal.angular += s.weight * rotate_vector(&s.rotation, b.angular);
+            }
+        }
+        (dens, flux, bal)
     }
 
-    /// Calls `f(i, h)` for every particle of `pf` with non-zero weight h = W(r_i − point).
+    /// Calls `f(k, h)` for every entry k of `entries` with non-zero weight h = W(x_k − point).
     #[inline]
-    fn for_each_particle(&self, pf: &PreparedFrame, point: Vec3, fp: &Footprint, mut f: impl FnMut(usize, f64)) {
+    fn for_each_entry(
+        &self,
+        entries: &ParticleEntries,
+        cells: &CellList,
+        point: Vec3,
+        fp: &Footprint,
+        mut f: impl FnMut(usize, f64),
+    ) {
         let reach = fp.reach(&self.space);
-        let pos = &pf.frame.particles.position;
+        let pos = &entries.position;
         let c2 = self.space.support_radius().powi(2);
         let is_point = fp.is_point();
-        pf.particle_cells.for_each_in_box(point - reach, point + reach, |i| {
-            let x = pos[i] - point;
+        cells.for_each_in_box(point - reach, point + reach, |k| {
+            let x = pos[k] - point;
             let h = if is_point {
                 let r2 = x.length_squared();
                 if r2 >= c2 {
@@ -451,26 +740,35 @@ impl Averager {
                 fp.point_weight(&self.space, x)
             };
             if h != 0.0 {
-                f(i, h);
+                f(k, h);
             }
         });
     }
 
-    /// Pass 1 at one sample point, vectors in the basis `q`.
-    fn density_sums(&self, point: Vec3, q: &Tensor3, fp: &Footprint, window: &[(&PreparedFrame, f64)]) -> DensitySums {
+    /// Pass 1 at one sample point, vectors in the basis `q` (with images when they are on).
+    fn density_sums(&self, point: Vec3, q: &Tensor3, fp: &Footprint, window: &[Weighted]) -> DensitySums {
         let mut acc = DensitySums::default();
-        for (pf, wk) in window {
+        for (pf, wk, _) in window {
+            if *wk == 0.0 {
+                continue;
+            }
             let ps = &pf.frame.particles;
+            let (entries, cells) = match &pf.imaged {
+                Some((e, c)) => (e, c),
+                None => (&pf.plain, &pf.plain_cells),
+            };
             let mut d = DensitySums::default();
-            self.for_each_particle(pf, point, fp, |i, h| {
+            self.for_each_entry(entries, cells, point, fp, |k, h| {
+                let i = entries.source[k] as usize;
+                let (v, w) = (entries.velocity[k], entries.spin[k]);
                 let m = ps.mass[i];
                 let inertia = ps.inertia[i];
                 let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
                 d.mass += h * m;
-                d.momentum += (h * m) * ps.velocity[i];
+                d.momentum += (h * m) * v;
                 d.inertia += h * inertia;
-                d.spin += (h * inertia) * ps.spin[i];
-                d.energy += h * (eps + ps.kinetic_energy(i));
+                d.spin += (h * inertia) * w;
+                d.energy += h * (eps + 0.5 * (m * v.length_squared() + inertia * w.length_squared()));
                 d.intrinsic += h * eps;
                 if let Some(hs) = &ps.heat_source {
                     d.heat += h * hs[i];
@@ -490,7 +788,7 @@ impl Averager {
         point: Vec3,
         q: &Tensor3,
         fp: &Footprint,
-        window: &[(&PreparedFrame, f64)],
+        window: &[Weighted],
         u_loc: Vec3,
         w_loc: Vec3,
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
@@ -498,21 +796,36 @@ impl Averager {
         let u = rotate_vector_back(q, u_loc);
         let w = rotate_vector_back(q, w_loc);
         let mut acc = FluxSums::default();
-        for (k, (pf, wk)) in window.iter().enumerate() {
+        for (k, (pf, wk, _)) in window.iter().enumerate() {
+            if *wk == 0.0 {
+                continue;
+            }
             let ps = &pf.frame.particles;
             // Cartesian sums for this frame, rotated once at the end.
             let mut f = FluxSums::default();
-            self.for_each_particle(pf, point, fp, |i, h| {
-                let (ui, wi) = match at_particle {
-                    Some(fields) => fields[k][i],
-                    None => (u, w),
-                };
+            // K′ is an energy density: it sees the images, so that E = K + K′ + U holds.
+            if let Some((entries, cells)) = &pf.imaged {
+                self.for_each_entry(entries, cells, point, fp, |e, h| {
+                    let i = entries.source[e] as usize;
+                    let (ui, wi) = at_particle.map_or((u, w), |fields| fields[k][i]);
+                    let vf = entries.velocity[e] - ui;
+                    let wf = entries.spin[e] - wi;
+                    f.fluctuation_energy +=
+                        h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
+                });
+            }
+            let imaged = pf.imaged.is_some();
+            self.for_each_entry(&pf.plain, &pf.plain_cells, point, fp, |e, h| {
+                let i = pf.plain.source[e] as usize;
+                let (ui, wi) = at_particle.map_or((u, w), |fields| fields[k][i]);
                 let m = ps.mass[i];
                 let inertia = ps.inertia[i];
                 let vf = ps.velocity[i] - ui;
                 let wf = ps.spin[i] - wi;
                 let l = inertia * ps.spin[i];
-                f.fluctuation_energy += h * (m * vf.length_squared() + inertia * wf.length_squared());
+                if !imaged {
+                    f.fluctuation_energy += h * (m * vf.length_squared() + inertia * wf.length_squared());
+                }
                 add_outer(&mut f.stress_kinetic, -h * m, vf, vf);
                 add_outer(&mut f.couple_kinetic, -h, vf, l);
                 let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
@@ -521,33 +834,47 @@ impl Averager {
             if self.needs.contact_stress || self.needs.contact_sources {
                 self.contact_flux_sums(pf, point, fp, u, w, &mut f);
             }
+            if self.needs.walls {
+                self.wall_flux_sums(pf, point, fp, u, w, &mut f);
+            }
             add_flux(&mut acc, &f, *wk);
         }
         rotate_flux(q, &mut acc);
         acc
     }
 
-    /// Pair-contact part of pass 2 (Cartesian).
-    fn contact_flux_sums(&self, pf: &PreparedFrame, point: Vec3, fp: &Footprint, u: Vec3, w: Vec3, f: &mut FluxSums) {
-        let ps = &pf.frame.particles;
-        let pc = &pf.frame.pairs;
-        let c = self.space.support_radius();
-        let c2 = c * c;
+    /// Calls `f(entry, a, d)` for pair-contact entries whose segment a + ρd (a = start − point)
+    /// may come within the footprint's reach of `point`.
+    #[inline]
+    fn for_each_contact(&self, pf: &PreparedFrame, point: Vec3, fp: &Footprint, mut f: impl FnMut(usize, Vec3, Vec3)) {
+        let c2 = self.space.support_radius().powi(2);
         let reach = fp.reach(&self.space) + Vec3::splat(pf.half_length_max);
         let is_point = fp.is_point();
-        let needs = self.needs;
-        pf.contact_cells.for_each_in_box(point - reach, point + reach, |k| {
-            let i = pc.i[k] as usize;
-            let a = ps.position[i] - point;
+        pf.contact_cells.for_each_in_box(point - reach, point + reach, |e| {
+            let k = pf.contact_source[e] as usize;
+            let a = pf.contact_start[e] - point;
             let d = pf.branches[k];
             if is_point {
-                // Distance from the probe to the segment a + ρd, ρ ∈ [0, 1].
                 let dd = d.length_squared();
-                let rho = if dd > 0.0 { (-a.dot(d) / dd).clamp(0.0, 1.0) } else { 0.0 };
+                let rho = if dd > 0.0 {
+                    (-a.dot(d) / dd).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
                 if (a + rho * d).length_squared() >= c2 {
                     return;
                 }
             }
+            f(e, a, d);
+        });
+    }
+
+    /// Pair-contact part of pass 2 (Cartesian).
+    fn contact_flux_sums(&self, pf: &PreparedFrame, point: Vec3, fp: &Footprint, u: Vec3, w: Vec3, f: &mut FluxSums) {
+        let pc = &pf.frame.pairs;
+        let needs = self.needs;
+        self.for_each_contact(pf, point, fp, |e, a, d| {
+            let k = pf.contact_source[e] as usize;
             let force = pc.force[k];
             let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
             if needs.contact_stress {
@@ -565,9 +892,8 @@ impl Averager {
                 }
             }
             if needs.contact_sources {
-                let j = pc.j[k] as usize;
                 let hi = fp.point_weight(&self.space, a);
-                let hj = fp.point_weight(&self.space, ps.position[j] - point);
+                let hj = fp.point_weight(&self.space, a + d);
                 let hsum = hi + hj;
                 if hsum != 0.0 {
                     f.spin_supply += (0.5 * hsum) * (mi + mj);
@@ -579,11 +905,112 @@ impl Averager {
             }
         });
     }
+
+    /// Calls `f(contact, a)` for wall-contact entries that may be seen from `point`
+    /// (a = r_i − point).
+    #[inline]
+    fn for_each_wall_contact(&self, pf: &PreparedFrame, point: Vec3, fp: &Footprint, mut f: impl FnMut(usize, Vec3)) {
+        let reach = fp.reach(&self.space) + Vec3::splat(pf.walls.half_length_max);
+        pf.walls.cells.for_each_in_box(point - reach, point + reach, |e| {
+            f(pf.walls.source[e] as usize, pf.walls.centre[e] - point);
+        });
+    }
+
+    /// Wall-contact part of pass 2 (Cartesian): T_b, M_b and the wall part of q_E.
+    fn wall_flux_sums(&self, pf: &PreparedFrame, point: Vec3, fp: &Footprint, u: Vec3, w: Vec3, f: &mut FluxSums) {
+        let wc = &pf.frame.walls;
+        let treatment = self.options.boundary.treatment;
+        self.for_each_wall_contact(pf, point, fp, |k, a| {
+            let force = wc.force[k];
+            let torque = pf.wall_torque[k];
+            let heat = wc.heat.as_ref().map_or(0.0, |h| h[k]);
+            let (psi, d) = match treatment {
+                Treatment::Weinhart => {
+                    let d = wc.point[k] - pf.frame.particles.position[wc.particle[k] as usize];
+                    let hc = fp.point_weight(&self.space, a + d);
+                    f.force_density += hc * force;
+                    f.torque_density += hc * torque;
+                    (fp.segment_weight(&self.space, a, d), d)
+                }
+                _ => (fp.ray_weight(&self.space, a, wc.normal[k]), wc.normal[k]),
+            };
+            if psi != 0.0 {
+                add_outer(&mut f.stress_boundary, psi, d, force);
+                add_outer(&mut f.couple_boundary, psi, d, torque);
+                let s = pf.wall_power[k] + heat - force.dot(u) - torque.dot(w);
+                f.energy_flux_boundary += (psi * s) * d;
+            }
+        });
+    }
+
+    /// Balance residuals at one point (Cartesian), from exact kernel derivatives with the
+    /// plain kernel: with x = r_i − r, ∇_r φ = −∇φ(x), and for a line or ray weight
+    /// ∇_r·(ψ d⊗f) = −(d·∇_a ψ) f.
+    fn balance_sums(&self, point: Vec3, window: &[Weighted]) -> BalanceSums {
+        let kernel = &self.space;
+        let treatment = self.options.boundary.treatment;
+        let g = self.options.gravity;
+        let mut b = BalanceSums::default();
+        let point_fp = Footprint::point();
+        for (pf, wk, rk) in window {
+            let ps = &pf.frame.particles;
+            let pc = &pf.frame.pairs;
+            self.for_each_entry(&pf.plain, &pf.plain_cells, point, &point_fp, |e, h| {
+                let i = pf.plain.source[e] as usize;
+                let x = pf.plain.position[e] - point;
+                let (m, v, inertia, s) = (ps.mass[i], ps.velocity[i], ps.inertia[i], ps.spin[i]);
+                let grad = kernel.gradient(x);
+                let vg = v.dot(grad);
+                // ∂_t terms from the weight rates; ∇·(ρu), ∇·(Σ h m v⊗v), ∇·(Σ h v⊗Iω); −ρg.
+                b.mass += rk * h * m - wk * m * vg;
+                b.momentum += (rk * h * m) * v - (wk * m * vg) * v - (wk * h * m) * g;
+                b.angular += (rk * h * inertia) * s - (wk * vg * inertia) * s;
+            });
+            if *wk == 0.0 {
+                continue;
+            }
+            // −∇·T_c = (d·∇_aψ) f = (φ(r_j − r) − φ(r_i − r)) f; likewise for M_c; −M′.
+            self.for_each_contact(pf, point, &point_fp, |e, a, d| {
+                let k = pf.contact_source[e] as usize;
+                let dpsi = kernel.segment_weight_gradient(a, d).dot(d);
+                b.momentum += (wk * dpsi) * pc.force[k];
+                let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
+                let (hi, hj) = (kernel.value(a), kernel.value(a + d));
+                b.angular += (wk * 0.5 * dpsi) * (mi - mj) - (wk * 0.5 * (hi + hj)) * (mi + mj);
+            });
+            if treatment == Treatment::None {
+                continue;
+            }
+            let wc = &pf.frame.walls;
+            self.for_each_wall_contact(pf, point, &point_fp, |k, a| {
+                let (force, torque) = (wc.force[k], pf.wall_torque[k]);
+                match treatment {
+                    Treatment::Weinhart => {
+                        let d = wc.point[k] - ps.position[wc.particle[k] as usize];
+                        let dpsi = kernel.segment_weight_gradient(a, d).dot(d);
+                        let hc = kernel.value(a + d);
+                        b.momentum += (wk * dpsi) * force - (wk * hc) * force;
+                        b.angular += (wk * dpsi) * torque - (wk * hc) * torque;
+                    }
+                    _ => {
+                        let n = wc.normal[k];
+                        let dpsi = kernel.ray_weight_gradient(a, n).dot(n);
+                        b.momentum += (wk * dpsi) * force;
+                        b.angular += (wk * dpsi) * torque;
+                    }
+                }
+            });
+        }
+        b
+    }
 }
 
 #[inline]
 fn heat_pair(pc: &grainfield_core::PairContacts, k: usize) -> (f64, f64) {
-    (pc.heat_i.as_ref().map_or(0.0, |h| h[k]), pc.heat_j.as_ref().map_or(0.0, |h| h[k]))
+    (
+        pc.heat_i.as_ref().map_or(0.0, |h| h[k]),
+        pc.heat_j.as_ref().map_or(0.0, |h| h[k]),
+    )
 }
 
 fn add_flux(acc: &mut FluxSums, f: &FluxSums, w: f64) {
@@ -593,6 +1020,8 @@ fn add_flux(acc: &mut FluxSums, f: &FluxSums, w: f64) {
         (&mut acc.stress_contact, &f.stress_contact),
         (&mut acc.couple_kinetic, &f.couple_kinetic),
         (&mut acc.couple_contact, &f.couple_contact),
+        (&mut acc.stress_boundary, &f.stress_boundary),
+        (&mut acc.couple_boundary, &f.couple_boundary),
     ] {
         for k in 0..3 {
             for l in 0..3 {
@@ -603,19 +1032,34 @@ fn add_flux(acc: &mut FluxSums, f: &FluxSums, w: f64) {
     acc.spin_supply += w * f.spin_supply;
     acc.energy_flux_kinetic += w * f.energy_flux_kinetic;
     acc.energy_flux_contact += w * f.energy_flux_contact;
+    acc.energy_flux_boundary += w * f.energy_flux_boundary;
     acc.energy_source += w * f.energy_source;
+    acc.force_density += w * f.force_density;
+    acc.torque_density += w * f.torque_density;
 }
 
 fn rotate_flux(q: &Tensor3, f: &mut FluxSums) {
     if *q == IDENTITY {
         return;
     }
-    use grainfield_core::math::rotate_tensor;
-    f.stress_kinetic = rotate_tensor(q, &f.stress_kinetic);
-    f.stress_contact = rotate_tensor(q, &f.stress_contact);
-    f.couple_kinetic = rotate_tensor(q, &f.couple_kinetic);
-    f.couple_contact = rotate_tensor(q, &f.couple_contact);
-    f.spin_supply = rotate_vector(q, f.spin_supply);
-    f.energy_flux_kinetic = rotate_vector(q, f.energy_flux_kinetic);
-    f.energy_flux_contact = rotate_vector(q, f.energy_flux_contact);
+    for t in [
+        &mut f.stress_kinetic,
+        &mut f.stress_contact,
+        &mut f.couple_kinetic,
+        &mut f.couple_contact,
+        &mut f.stress_boundary,
+        &mut f.couple_boundary,
+    ] {
+        *t = rotate_tensor(q, t);
+    }
+    for v in [
+        &mut f.spin_supply,
+        &mut f.energy_flux_kinetic,
+        &mut f.energy_flux_contact,
+        &mut f.energy_flux_boundary,
+        &mut f.force_density,
+        &mut f.torque_density,
+    ] {
+        *v = rotate_vector(q, *v);
+    }
 }

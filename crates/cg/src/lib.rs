@@ -2,6 +2,7 @@
 //!
 //! The pipeline, one module per stage, in the order data flows through it:
 //! - [`kernel`]: the space and time weighting functions and their line/ray integrals;
+//! - [`boundary`]: walls: boundary contact terms, mirror images, periodic ghosts;
 //! - [`probe`]: where fields are evaluated (Cartesian grids with integrated-out directions,
 //!   point lists, cylindrical rings) and the probe footprints that integrate directions out;
 //! - [`time`]: the renormalised discrete time weights and the streaming window of frames;
@@ -15,6 +16,7 @@
 #![warn(missing_docs)]
 
 pub mod averager;
+pub mod boundary;
 pub mod error;
 pub mod field;
 pub mod kernel;

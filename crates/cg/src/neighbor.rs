@@ -68,7 +68,13 @@ impl CellList {
                 fill[c] += 1;
             }
         }
-        CellList { origin: lo, inv_cell, dims, cell_start: counts, indices }
+        CellList {
+            origin: lo,
+            inv_cell,
+            dims,
+            cell_start: counts,
+            indices,
+        }
     }
 
     /// Calls `f(i)` for every point whose cell overlaps the box [lo, hi] (a superset of the

@@ -14,7 +14,10 @@ impl Rng {
         Rng(seed.wrapping_mul(0x9E3779B97F4A7C15) | 1)
     }
     pub fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     }
     pub fn normal(&mut self) -> f64 {
@@ -55,7 +58,12 @@ pub fn simple_cubic(n: usize, spacing: f64) -> Vec<Vec3> {
 /// FCC lattice with nearest-neighbour distance 1 (cube edge √2), `n` cells per side.
 pub fn fcc(n: usize) -> Vec<Vec3> {
     let a = 2f64.sqrt();
-    let basis = [Vec3::ZERO, Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 0.0, 0.5), Vec3::new(0.0, 0.5, 0.5)];
+    let basis = [
+        Vec3::ZERO,
+        Vec3::new(0.5, 0.5, 0.0),
+        Vec3::new(0.5, 0.0, 0.5),
+        Vec3::new(0.0, 0.5, 0.5),
+    ];
     let mut v = Vec::new();
     for i in 0..n {
         for j in 0..n {
@@ -70,7 +78,12 @@ pub fn fcc(n: usize) -> Vec<Vec3> {
 }
 
 pub fn frame(particles: Particles) -> Frame {
-    Frame { step: 0, time: 0.0, particles, ..Default::default() }
+    Frame {
+        step: 0,
+        time: 0.0,
+        particles,
+        ..Default::default()
+    }
 }
 
 /// One averager run over one frame with no time averaging.
@@ -94,6 +107,7 @@ pub fn average_with(
         fluctuation,
         particle_density: Some(6.0 / std::f64::consts::PI),
         parallel,
+        ..Default::default()
     };
     let avg = Averager::new(space, time, probes, options).unwrap();
     avg.run(frames.into_iter().map(Ok::<_, String>), &[t], &|_| {}).unwrap()

@@ -9,7 +9,7 @@ use grainfield_cg::field::Field;
 use grainfield_cg::kernel::{SpaceKernel, TimeKernel};
 use grainfield_cg::probe::{CylindricalMode, ProbeSet};
 use grainfield_cg::Fluctuation;
-use grainfield_core::math::{outer, rotate_tensor, rotate_vector, basis_from_axis};
+use grainfield_core::math::{basis_from_axis, outer, rotate_tensor, rotate_vector};
 use grainfield_core::{Frame, PairContacts, Vec3};
 
 fn tensor(table: &grainfield_cg::FieldTable, row: usize, name: &str) -> [[f64; 3]; 3] {
@@ -24,11 +24,17 @@ fn tensor(table: &grainfield_cg::FieldTable, row: usize, name: &str) -> [[f64; 3
 }
 
 fn vector(table: &grainfield_cg::FieldTable, row: usize, name: &str) -> Vec3 {
-    Vec3::new(table.get(row, &format!("{name}_x")), table.get(row, &format!("{name}_y")), table.get(row, &format!("{name}_z")))
+    Vec3::new(
+        table.get(row, &format!("{name}_x")),
+        table.get(row, &format!("{name}_y")),
+        table.get(row, &format!("{name}_z")),
+    )
 }
 
 fn max_abs_diff(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> f64 {
-    (0..9).map(|k| (a[k / 3][k % 3] - b[k / 3][k % 3]).abs()).fold(0.0, f64::max)
+    (0..9)
+        .map(|k| (a[k / 3][k % 3] - b[k / 3][k % 3]).abs())
+        .fold(0.0, f64::max)
 }
 
 fn two_sphere_contact(force_on_i: Vec3) -> Frame {
@@ -51,9 +57,23 @@ fn two_sphere_contact(force_on_i: Vec3) -> Frame {
 #[test]
 fn pair_contact_stress_reference_values() {
     let f = two_sphere_contact(-Vec3::X);
-    let t = average(vec![f], points(&[[0.5, 0.0, 0.0], [0.5, 1.0, 0.0]]), &[Field::TC], 0.0, TimeKernel::None);
-    assert!((t.get(0, "T_c_xx") + 0.0113753655).abs() < 1e-10, "{}", t.get(0, "T_c_xx"));
-    assert!((t.get(1, "T_c_xx") + 0.0106432399).abs() < 1e-10, "{}", t.get(1, "T_c_xx"));
+    let t = average(
+        vec![f],
+        points(&[[0.5, 0.0, 0.0], [0.5, 1.0, 0.0]]),
+        &[Field::TC],
+        0.0,
+        TimeKernel::None,
+    );
+    assert!(
+        (t.get(0, "T_c_xx") + 0.0113753655).abs() < 1e-10,
+        "{}",
+        t.get(0, "T_c_xx")
+    );
+    assert!(
+        (t.get(1, "T_c_xx") + 0.0106432399).abs() < 1e-10,
+        "{}",
+        t.get(1, "T_c_xx")
+    );
     // Only the xx component: d and f are both along x.
     assert_eq!(t.get(0, "T_c_xy"), 0.0);
 }
@@ -71,15 +91,30 @@ fn single_contact_by_hand() {
     let simpson: f64 = (0..=n)
         .map(|s| {
             let rho = s as f64 / n as f64;
-            let w = if s == 0 || s == n { 1.0 } else if s % 2 == 1 { 4.0 } else { 2.0 };
+            let w = if s == 0 || s == n {
+                1.0
+            } else if s % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             w * k.value(Vec3::X * rho - probe)
         })
         .sum::<f64>()
         / (3.0 * n as f64);
-    let t = average(vec![f.clone()], points(&[probe.to_array()]), &[Field::TC, Field::MC, Field::Mp], 0.0, TimeKernel::None);
+    let t = average(
+        vec![f.clone()],
+        points(&[probe.to_array()]),
+        &[Field::TC, Field::MC, Field::Mp],
+        0.0,
+        TimeKernel::None,
+    );
     let expect_t = outer(Vec3::X * simpson, force);
     assert!(max_abs_diff(&tensor(&t, 0, "T_c"), &expect_t) < 1e-13);
-    let (mi, mj) = (f.pairs.torque_i.as_ref().unwrap()[0], f.pairs.torque_j.as_ref().unwrap()[0]);
+    let (mi, mj) = (
+        f.pairs.torque_i.as_ref().unwrap()[0],
+        f.pairs.torque_j.as_ref().unwrap()[0],
+    );
     let expect_m = outer(Vec3::X * (0.5 * simpson), mi - mj);
     assert!(max_abs_diff(&tensor(&t, 0, "M_c"), &expect_m) < 1e-13);
     let h = k.value(-probe) + k.value(Vec3::X - probe);
@@ -95,8 +130,24 @@ fn single_particle_by_hand() {
     let mut p = particles_at(&[Vec3::new(0.3, -0.2, 0.1)]);
     p.velocity[0] = Vec3::new(0.5, -1.0, 2.0);
     p.spin[0] = Vec3::new(3.0, 0.0, -1.0);
-    let fields = [Field::Rho, Field::U, Field::Omega, Field::Iota, Field::Kf, Field::K, Field::E, Field::TKin, Field::MKin];
-    let t = average(vec![frame(p.clone())], points(&[[0.0, 0.0, 0.0]]), &fields, 0.0, TimeKernel::None);
+    let fields = [
+        Field::Rho,
+        Field::U,
+        Field::Omega,
+        Field::Iota,
+        Field::Kf,
+        Field::K,
+        Field::E,
+        Field::TKin,
+        Field::MKin,
+    ];
+    let t = average(
+        vec![frame(p.clone())],
+        points(&[[0.0, 0.0, 0.0]]),
+        &fields,
+        0.0,
+        TimeKernel::None,
+    );
     let r = Vec3::new(0.3, -0.2, 0.1).length();
     let l = 4.0;
     let phi = 9.1966608411 / (4.0 * std::f64::consts::PI * l * (l * l - r * r))
@@ -115,13 +166,19 @@ fn single_particle_by_hand() {
 /// A random gas frame with contacts between near neighbours (forces and torques random).
 fn random_frame(seed: u64, n: usize, box_len: f64) -> Frame {
     let mut rng = Rng::new(seed);
-    let pts: Vec<Vec3> = (0..n).map(|_| Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * box_len).collect();
+    let pts: Vec<Vec3> = (0..n)
+        .map(|_| Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * box_len)
+        .collect();
     let mut p = particles_at(&pts);
     for i in 0..n {
         p.velocity[i] = rng.vec(1.0);
         p.spin[i] = rng.vec(2.0);
     }
-    let mut pairs = PairContacts { torque_i: Some(Vec::new()), torque_j: Some(Vec::new()), ..Default::default() };
+    let mut pairs = PairContacts {
+        torque_i: Some(Vec::new()),
+        torque_j: Some(Vec::new()),
+        ..Default::default()
+    };
     for i in 0..n {
         for j in (i + 1)..n {
             if (pts[j] - pts[i]).length() < 1.0 {
@@ -150,7 +207,10 @@ fn mass_is_conserved_by_the_average() {
     let avg = ProbeSet::grid([-5.0; 3], [9.0; 3], [1, 1, 1]).unwrap();
     let t = average(vec![f.clone()], avg, &[Field::Rho], 0.0, TimeKernel::None);
     let integral = t.get(0, "rho") * 14f64.powi(3);
-    assert!((integral / total - 1.0).abs() < 1e-6, "box average: {integral} vs {total}");
+    assert!(
+        (integral / total - 1.0).abs() < 1e-6,
+        "box average: {integral} vs {total}"
+    );
     let a = 0.25;
     let grid = ProbeSet::grid([-5.0; 3], [9.0; 3], [56; 3]).unwrap();
     let t = average(vec![f], grid, &[Field::Rho], 0.0, TimeKernel::None);
@@ -172,9 +232,23 @@ fn mass_balance_holds_pointwise() {
         }
         g
     };
-    let probes: Vec<[f64; 3]> = (0..10).map(|k| [1.0 + 0.3 * k as f64, 2.5, 2.0 + 0.1 * k as f64]).collect();
-    let plus = average(vec![shifted(1.0)], points(&probes), &[Field::Rho], 0.0, TimeKernel::None);
-    let minus = average(vec![shifted(-1.0)], points(&probes), &[Field::Rho], 0.0, TimeKernel::None);
+    let probes: Vec<[f64; 3]> = (0..10)
+        .map(|k| [1.0 + 0.3 * k as f64, 2.5, 2.0 + 0.1 * k as f64])
+        .collect();
+    let plus = average(
+        vec![shifted(1.0)],
+        points(&probes),
+        &[Field::Rho],
+        0.0,
+        TimeKernel::None,
+    );
+    let minus = average(
+        vec![shifted(-1.0)],
+        points(&probes),
+        &[Field::Rho],
+        0.0,
+        TimeKernel::None,
+    );
     let k = sb();
     for (row, p) in probes.iter().enumerate() {
         let p = Vec3::from_array(*p);
@@ -213,7 +287,10 @@ fn lattice_densities_match_direct_lattice_sums() {
             4.0 / a.powi(3),
             Vec3::splat(4.0 * a),
             a,
-            vec![(Vec3::splat(a / 4.0), 1.0011342605589062), (Vec3::splat(a / 2.0), 0.9978959158529338)],
+            vec![
+                (Vec3::splat(a / 4.0), 1.0011342605589062),
+                (Vec3::splat(a / 2.0), 0.9978959158529338),
+            ],
             (0.9978959158529338, 1.0011342605589062),
         ),
     ];
@@ -227,7 +304,10 @@ fn lattice_densities_match_direct_lattice_sums() {
         }
         let m = 6;
         let probes: Vec<[f64; 3]> = (0..m * m * m)
-            .map(|k| (origin + Vec3::new((k % m) as f64, ((k / m) % m) as f64, (k / (m * m)) as f64) * (cell / m as f64)).to_array())
+            .map(|k| {
+                (origin + Vec3::new((k % m) as f64, ((k / m) % m) as f64, (k / (m * m)) as f64) * (cell / m as f64))
+                    .to_array()
+            })
             .collect();
         let t = average(vec![f], points(&probes), &[Field::Rho], 0.0, TimeKernel::None);
         for v in t.values("rho").unwrap() {
@@ -294,7 +374,11 @@ fn rigid_rotation() {
         });
         let centroid = swr / sw;
         assert!((vector(&t, row, "u") - omega.cross(centroid - centre)).length() < 1e-12);
-        assert!((centroid - centre - r).length() < 5e-3, "probe {row}: centroid off by {}", (centroid - centre - r).length());
+        assert!(
+            (centroid - centre - r).length() < 5e-3,
+            "probe {row}: centroid off by {}",
+            (centroid - centre - r).length()
+        );
         let rho = t.get(row, "rho");
         let o2 = omega.length_squared();
         let mut expect = outer(omega, omega);
@@ -304,9 +388,21 @@ fn rigid_rotation() {
             }
         }
         let got = tensor(&t, row, "T_kin");
-        assert!(max_abs_diff(&got, &expect) < 5e-3 * rho * 1.97982419 * o2, "{got:?} vs {expect:?}");
+        assert!(
+            max_abs_diff(&got, &expect) < 5e-3 * rho * 1.97982419 * o2,
+            "{got:?} vs {expect:?}"
+        );
     }
-    let ar = average_with(vec![f], points(&probes), &fields, 0.0, TimeKernel::None, sb(), Fluctuation::AtParticle, true);
+    let ar = average_with(
+        vec![f],
+        points(&probes),
+        &fields,
+        0.0,
+        TimeKernel::None,
+        sb(),
+        Fluctuation::AtParticle,
+        true,
+    );
     for row in 0..probes.len() {
         let scale = t.get(row, "rho") * 1.97982419 * omega.length_squared();
         assert!(max_abs_diff(&tensor(&ar, row, "T_kin"), &[[0.0; 3]; 3]) < 1e-2 * scale);
@@ -336,7 +432,13 @@ fn virial_theorem_and_symmetry() {
     for k in 0..f.pairs.len() {
         f.pairs.force[k] = -f.branch(k).normalize() * (1.0 + k as f64 * 0.01);
     }
-    let t = average(vec![f], points(&[[2.0, 2.1, 1.9], [0.5, 3.0, 2.0]]), &[Field::TC], 0.0, TimeKernel::None);
+    let t = average(
+        vec![f],
+        points(&[[2.0, 2.1, 1.9], [0.5, 3.0, 2.0]]),
+        &[Field::TC],
+        0.0,
+        TimeKernel::None,
+    );
     for row in 0..2 {
         let s = tensor(&t, row, "T_c");
         for a in 0..3 {
@@ -369,7 +471,11 @@ fn static_fields_do_not_depend_on_time_sampling() {
         for row in 0..2 {
             for col in 4..single.columns.len() {
                 let (a, b) = (single.rows[row][col], avg.rows[row][col]);
-                assert!((a - b).abs() <= 1e-12 * a.abs().max(1e-3), "Δs {ds} col {}: {a} vs {b}", single.columns[col]);
+                assert!(
+                    (a - b).abs() <= 1e-12 * a.abs().max(1e-3),
+                    "Δs {ds} col {}: {a} vs {b}",
+                    single.columns[col]
+                );
             }
         }
     }
@@ -396,8 +502,20 @@ fn objectivity_under_rotation() {
     }
     let probes = [Vec3::new(2.0, 2.0, 2.0), Vec3::new(1.0, 3.0, 1.5)];
     let fields = [Field::Rho, Field::U, Field::T, Field::M];
-    let a = average(vec![f], points(&probes.map(|p| p.to_array())), &fields, 0.0, TimeKernel::None);
-    let b = average(vec![g], points(&probes.map(|p| rotate_vector(&q, p).to_array())), &fields, 0.0, TimeKernel::None);
+    let a = average(
+        vec![f],
+        points(&probes.map(|p| p.to_array())),
+        &fields,
+        0.0,
+        TimeKernel::None,
+    );
+    let b = average(
+        vec![g],
+        points(&probes.map(|p| rotate_vector(&q, p).to_array())),
+        &fields,
+        0.0,
+        TimeKernel::None,
+    );
     for row in 0..2 {
         assert!((a.get(row, "rho") - b.get(row, "rho")).abs() < 1e-12 * a.get(row, "rho"));
         assert!((rotate_vector(&q, vector(&a, row, "u")) - vector(&b, row, "u")).length() < 1e-12);
@@ -420,9 +538,18 @@ fn ideal_gas_kinetic_stress() {
     let box_len = 14.0;
     let n = 2744;
     let mut rng = Rng::new(21);
-    let pts: Vec<Vec3> = (0..n).map(|_| Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * box_len).collect();
-    let probes: Vec<[f64; 3]> =
-        (0..8).map(|k| [5.0 + 4.0 * (k % 2) as f64, 5.0 + 4.0 * ((k / 2) % 2) as f64, 5.0 + 4.0 * (k / 4) as f64]).collect();
+    let pts: Vec<Vec3> = (0..n)
+        .map(|_| Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * box_len)
+        .collect();
+    let probes: Vec<[f64; 3]> = (0..8)
+        .map(|k| {
+            [
+                5.0 + 4.0 * (k % 2) as f64,
+                5.0 + 4.0 * ((k / 2) % 2) as f64,
+                5.0 + 4.0 * (k / 4) as f64,
+            ]
+        })
+        .collect();
     let k = sb();
     let theta: f64 = 0.7;
     let mut ratio_sum = vec![0.0; probes.len()];
@@ -432,7 +559,13 @@ fn ideal_gas_kinetic_stress() {
         for i in 0..n {
             base.particles.velocity[i] = rng.vec(theta.sqrt());
         }
-        let t = average(vec![base.clone()], points(&probes), &[Field::Rho, Field::TKin], 0.0, TimeKernel::None);
+        let t = average(
+            vec![base.clone()],
+            points(&probes),
+            &[Field::Rho, Field::TKin],
+            0.0,
+            TimeKernel::None,
+        );
         for row in 0..probes.len() {
             let tr = t.get(row, "T_kin_xx") + t.get(row, "T_kin_yy") + t.get(row, "T_kin_zz");
             ratio_sum[row] += -tr / (3.0 * theta * t.get(row, "rho"));
@@ -452,7 +585,10 @@ fn ideal_gas_kinetic_stress() {
     }
     mean_gap /= probes.len() as f64;
     mean_neff_gap /= probes.len() as f64;
-    assert!(mean_gap.abs() < 6e-3, "mean T_kin ratio off the exact conditional mean by {mean_gap}");
+    assert!(
+        mean_gap.abs() < 6e-3,
+        "mean T_kin ratio off the exact conditional mean by {mean_gap}"
+    );
     assert!((mean_neff_gap - 1.0).abs() < 0.25, "Σh²/ρ² · N_eff = {mean_neff_gap}");
 }
 
@@ -469,14 +605,40 @@ fn energy_split_and_parallel_parity() {
         })
         .collect();
     let grid = ProbeSet::grid([0.0; 3], [4.0; 3], [4, 4, 4]).unwrap();
-    let fields = [Field::Rho, Field::K, Field::Kf, Field::E, Field::UInt, Field::T, Field::M, Field::Mp];
+    let fields = [
+        Field::Rho,
+        Field::K,
+        Field::Kf,
+        Field::E,
+        Field::UInt,
+        Field::T,
+        Field::M,
+        Field::Mp,
+    ];
     let time = TimeKernel::johnson_sb(2.0, 1.0).unwrap();
-    let par = average_with(frames.clone(), grid.clone(), &fields, 2.0, time.clone(), sb(), Fluctuation::AtProbe, true);
+    let par = average_with(
+        frames.clone(),
+        grid.clone(),
+        &fields,
+        2.0,
+        time.clone(),
+        sb(),
+        Fluctuation::AtProbe,
+        true,
+    );
     let ser = average_with(frames, grid, &fields, 2.0, time, sb(), Fluctuation::AtProbe, false);
     assert_eq!(par, ser);
     for row in 0..par.rows.len() {
-        let (e, k, kf, u) = (par.get(row, "E"), par.get(row, "K"), par.get(row, "Kf"), par.get(row, "U"));
-        assert!((e - k - kf - u).abs() < 1e-12 * e.abs(), "row {row}: {e} vs {k} + {kf} + {u}");
+        let (e, k, kf, u) = (
+            par.get(row, "E"),
+            par.get(row, "K"),
+            par.get(row, "Kf"),
+            par.get(row, "U"),
+        );
+        assert!(
+            (e - k - kf - u).abs() < 1e-12 * e.abs(),
+            "row {row}: {e} vs {k} + {kf} + {u}"
+        );
     }
 }
 
@@ -506,13 +668,29 @@ fn cylindrical_components() {
         let probes = ProbeSet::cylindrical([0.0; 3], [0.0, 0.0, 1.0], &[2.0, 3.5], &[2.0], mode, 16).unwrap();
         let t = average(vec![f.clone()], probes, &[Field::U], 0.0, TimeKernel::None);
         for row in 0..2 {
-            assert!(t.get(row, "u_r").abs() < 1e-12 && t.get(row, "u_z").abs() < 1e-12, "{mode:?}");
+            assert!(
+                t.get(row, "u_r").abs() < 1e-12 && t.get(row, "u_z").abs() < 1e-12,
+                "{mode:?}"
+            );
             assert!(t.get(row, "u_theta") > 0.0);
         }
     }
-    let sectors = ProbeSet::cylindrical([0.0; 3], [0.0, 0.0, 1.0], &[2.5], &[2.0], CylindricalMode::Sectors, 4).unwrap();
-    let cyl = average(vec![f.clone()], sectors, &[Field::U, Field::TKin], 0.0, TimeKernel::None);
-    let cart = average(vec![f], points(&[[0.0, 2.5, 2.0]]), &[Field::U, Field::TKin], 0.0, TimeKernel::None);
+    let sectors =
+        ProbeSet::cylindrical([0.0; 3], [0.0, 0.0, 1.0], &[2.5], &[2.0], CylindricalMode::Sectors, 4).unwrap();
+    let cyl = average(
+        vec![f.clone()],
+        sectors,
+        &[Field::U, Field::TKin],
+        0.0,
+        TimeKernel::None,
+    );
+    let cart = average(
+        vec![f],
+        points(&[[0.0, 2.5, 2.0]]),
+        &[Field::U, Field::TKin],
+        0.0,
+        TimeKernel::None,
+    );
     // Sector 1 is θ = π/2: e_r = y, e_θ = −x.
     assert!((cyl.get(1, "u_r") - cart.get(0, "u_y")).abs() < 1e-14);
     assert!((cyl.get(1, "u_theta") + cart.get(0, "u_x")).abs() < 1e-14);
@@ -526,10 +704,30 @@ fn integrated_out_direction_matches_dense_sampling() {
     let f = random_frame(17, 40, 3.0);
     let g = SpaceKernel::gaussian(0.5).unwrap();
     let line = ProbeSet::grid([1.5, 1.5, -2.0], [1.5, 1.5, 5.0], [1, 1, 1]).unwrap();
-    let a = average_with(vec![f.clone()], line, &[Field::Rho, Field::TC], 0.0, TimeKernel::None, g.clone(), Fluctuation::AtProbe, true);
+    let a = average_with(
+        vec![f.clone()],
+        line,
+        &[Field::Rho, Field::TC],
+        0.0,
+        TimeKernel::None,
+        g.clone(),
+        Fluctuation::AtProbe,
+        true,
+    );
     let m = 1400;
-    let pts: Vec<[f64; 3]> = (0..m).map(|k| [1.5, 1.5, -2.0 + 7.0 * (k as f64 + 0.5) / m as f64]).collect();
-    let b = average_with(vec![f], points(&pts), &[Field::Rho, Field::TC], 0.0, TimeKernel::None, g, Fluctuation::AtProbe, true);
+    let pts: Vec<[f64; 3]> = (0..m)
+        .map(|k| [1.5, 1.5, -2.0 + 7.0 * (k as f64 + 0.5) / m as f64])
+        .collect();
+    let b = average_with(
+        vec![f],
+        points(&pts),
+        &[Field::Rho, Field::TC],
+        0.0,
+        TimeKernel::None,
+        g,
+        Fluctuation::AtProbe,
+        true,
+    );
     let mean = |name: &str| b.values(name).unwrap().iter().sum::<f64>() / m as f64;
     assert!((a.get(0, "rho") / mean("rho") - 1.0).abs() < 1e-4);
     assert!((a.get(0, "T_c_xx") - mean("T_c_xx")).abs() < 1e-4 * mean("T_c_xx").abs().max(1e-3));

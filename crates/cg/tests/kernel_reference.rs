@@ -61,10 +61,7 @@ fn tanh_sinh<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64, abs_tol: f64) -> f64 {
 /// ∫ over the pieces between consecutive sorted breakpoints.
 fn piecewise<F: Fn(f64) -> f64>(f: &F, mut breaks: Vec<f64>, abs_tol: f64) -> f64 {
     breaks.sort_by(f64::total_cmp);
-    breaks
-        .windows(2)
-        .map(|w| tanh_sinh(f, w[0], w[1], abs_tol))
-        .sum()
+    breaks.windows(2).map(|w| tanh_sinh(f, w[0], w[1], abs_tol)).sum()
 }
 
 /// Reference ∫₀¹ φ(|a + ρd|) dρ: split at sphere crossings and at closest approach.
@@ -137,11 +134,7 @@ impl Rng {
     }
     fn unit(&mut self) -> Vec3 {
         loop {
-            let v = Vec3::new(
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-            );
+            let v = Vec3::new(self.range(-1.0, 1.0), self.range(-1.0, 1.0), self.range(-1.0, 1.0));
             let l2 = v.length_squared();
             if l2 > 1e-4 && l2 <= 1.0 {
                 return v / l2.sqrt();
@@ -194,20 +187,17 @@ fn structured_segments(r: f64) -> Vec<(Vec3, Vec3)> {
         (Vec3::new(-1.5, 0.3, 0.1) * r, x * (1.2 * r)),                 // outside → inside
         (Vec3::new(-1.5, 0.3, 0.1) * r, x * (3.0 * r)),                 // crosses the whole ball
         (Vec3::new(-1.5, 1.2, 0.0) * r, x * (3.0 * r)),                 // passes outside
-        (Vec3::new(1.1, 0.0, 0.0) * r, x * (0.5 * r)), // on the line, beyond the ball
-        (Vec3::new(-2.0, 0.0, 0.0) * r, x * (0.9 * r)), // on the line, before the ball
-        (-x * (0.7 * r), x * (1.4 * r)),               // through the centre, inside
-        (-x * (2.0 * r), x * (4.0 * r)),               // through the centre, long
-        (Vec3::new(-1.0, 0.999, 0.0) * r, x * (2.0 * r)), // nearly tangent
-        (Vec3::new(0.2, 0.1, 0.3) * r, y * (1e-3 * r)), // short
-        (Vec3::new(0.2, 0.1, 0.3) * r, z * (1e-7 * r)), // very short
-        (Vec3::new(0.0, 0.0, 0.0), z * (1e-9 * r)),    // very short at the centre
-        (Vec3::new(0.5, -0.3, 0.2) * r, Vec3::ZERO),   // zero length
-        (
-            Vec3::new(0.5, -0.3, 0.2) * r,
-            Vec3::new(-1.0, 0.6, -0.4) * r,
-        ), // ends mirrored
-        (Vec3::new(0.3, 0.0, 0.0) * r, x * (-0.6 * r)), // ends at equal |x|
+        (Vec3::new(1.1, 0.0, 0.0) * r, x * (0.5 * r)),                  // on the line, beyond the ball
+        (Vec3::new(-2.0, 0.0, 0.0) * r, x * (0.9 * r)),                 // on the line, before the ball
+        (-x * (0.7 * r), x * (1.4 * r)),                                // through the centre, inside
+        (-x * (2.0 * r), x * (4.0 * r)),                                // through the centre, long
+        (Vec3::new(-1.0, 0.999, 0.0) * r, x * (2.0 * r)),               // nearly tangent
+        (Vec3::new(0.2, 0.1, 0.3) * r, y * (1e-3 * r)),                 // short
+        (Vec3::new(0.2, 0.1, 0.3) * r, z * (1e-7 * r)),                 // very short
+        (Vec3::new(0.0, 0.0, 0.0), z * (1e-9 * r)),                     // very short at the centre
+        (Vec3::new(0.5, -0.3, 0.2) * r, Vec3::ZERO),                    // zero length
+        (Vec3::new(0.5, -0.3, 0.2) * r, Vec3::new(-1.0, 0.6, -0.4) * r), // ends mirrored
+        (Vec3::new(0.3, 0.0, 0.0) * r, x * (-0.6 * r)),                 // ends at equal |x|
     ];
     for f in [0.02, 0.05, 0.1, 0.2] {
         v.push((
@@ -221,12 +211,7 @@ fn structured_segments(r: f64) -> Vec<(Vec3, Vec3)> {
 /// Random segments of length in [lmin, lmax]·R starting within 1.3 R of the centre.
 fn random_segments(rng: &mut Rng, r: f64, count: usize, lmin: f64, lmax: f64) -> Vec<(Vec3, Vec3)> {
     (0..count)
-        .map(|_| {
-            (
-                rng.in_ball(1.3 * r),
-                rng.unit() * (r * rng.range(lmin, lmax)),
-            )
-        })
+        .map(|_| (rng.in_ball(1.3 * r), rng.unit() * (r * rng.range(lmin, lmax))))
         .collect()
 }
 
@@ -245,30 +230,14 @@ fn sb_reference_numbers_l4_sigma1() {
     let SpaceKernel::JohnsonSb(inner) = &k else {
         unreachable!()
     };
-    assert!(
-        (inner.c() - 9.1966608411).abs() < 5e-11,
-        "c = {}",
-        inner.c()
-    );
+    assert!((inner.c() - 9.1966608411).abs() < 5e-11, "c = {}", inner.c());
     let phi0 = k.value(Vec3::ZERO);
     assert!((phi0 - 0.0114351096).abs() < 5e-11, "phi(0) = {phi0}");
-    assert!(
-        (k.std_dev() - 1.40706226).abs() < 5e-9,
-        "std = {}",
-        k.std_dev()
-    );
+    assert!((k.std_dev() - 1.40706226).abs() < 5e-9, "std = {}", k.std_dev());
     assert!((k.std_dev().powi(2) - 1.97982419).abs() < 5e-9);
     let t = TimeKernel::johnson_sb(4.0, 1.0).unwrap();
-    assert!(
-        (t.value(0.0) - 0.1994711402).abs() < 5e-11,
-        "f(0) = {}",
-        t.value(0.0)
-    );
-    assert!(
-        (t.std_dev() - 1.66621076).abs() < 5e-9,
-        "std f = {}",
-        t.std_dev()
-    );
+    assert!((t.value(0.0) - 0.1994711402).abs() < 5e-11, "f(0) = {}", t.value(0.0));
+    assert!((t.std_dev() - 1.66621076).abs() < 5e-9, "std f = {}", t.std_dev());
     // Half-maximum radius by bisection (φ is monotone for σ ≥ 1/√2).
     let (mut lo, mut hi) = (0.0, 4.0);
     for _ in 0..100 {
@@ -317,10 +286,7 @@ fn sb_table_of_method_section_4() {
                 t.value(0.0) * l,
             ];
             for (g, want) in got.iter().zip([c, phi0l3, stdphi, stdf, f0l]) {
-                assert!(
-                    (g - want).abs() < 5e-7 * want.max(1.0),
-                    "sigma={s} L={l}: {got:?}"
-                );
+                assert!((g - want).abs() < 5e-7 * want.max(1.0), "sigma={s} L={l}: {got:?}");
             }
             let var = radial_moment(&k, 1) / 3.0;
             assert!(
@@ -391,11 +357,7 @@ fn other_kernels_constants() {
     let g = SpaceKernel::gaussian(w).unwrap();
     let m3 = 1.0 / (g.value(Vec3::ZERO) * (2.0 * PI * w * w).powf(1.5));
     assert!((m3 - 0.9707091).abs() < 5e-8, "{m3}");
-    assert!(
-        (g.std_dev() / w - 0.958029).abs() < 5e-7,
-        "{}",
-        g.std_dev() / w
-    );
+    assert!((g.std_dev() / w - 0.958029).abs() < 5e-7, "{}", g.std_dev() / w);
     assert_eq!(g.support_radius(), 3.0 * w);
     assert_eq!(g.value_r2(9.0 * w * w), 0.0);
     let l = SpaceKernel::lucy(3.0).unwrap();
@@ -406,11 +368,7 @@ fn other_kernels_constants() {
     let tg = TimeKernel::gaussian(w).unwrap();
     let m1 = 1.0 / (tg.value(0.0) * (2.0 * PI).sqrt() * w);
     assert!((m1 - 0.9973002).abs() < 5e-8, "{m1}");
-    assert!(
-        (tg.std_dev() / w - 0.986578).abs() < 5e-7,
-        "{}",
-        tg.std_dev() / w
-    );
+    assert!((tg.std_dev() / w - 0.986578).abs() < 5e-7, "{}", tg.std_dev() / w);
     let u = TimeKernel::uniform(2.0).unwrap();
     assert_eq!(u.value(1.9), 0.25);
     assert_eq!(u.value(2.0), 0.125);
@@ -460,10 +418,7 @@ fn probe_grid_sum() {
             "a = {a}: rms over offsets {rms:.4e}, on a lattice site {:.3e}",
             lattice_error(Vec3::ZERO)
         );
-        assert!(
-            rms > method / 2.0 && rms < method * 2.0,
-            "a = {a}: rms {rms:e}"
-        );
+        assert!(rms > method / 2.0 && rms < method * 2.0, "a = {a}: rms {rms:e}");
         assert!(
             (rms / parseval - 1.0).abs() < 0.01,
             "a = {a}: rms {rms:e} vs {parseval:e}"
@@ -495,16 +450,10 @@ fn invalid_parameters_are_refused() {
     assert!(SpaceKernel::johnson_sb(4.0, f64::INFINITY).is_err());
     for n in [0, 65, 1000] {
         assert!(sb().with_quadrature_points(n).is_err());
-        assert!(SpaceKernel::gaussian(1.0)
-            .unwrap()
-            .with_quadrature_points(n)
-            .is_err());
+        assert!(SpaceKernel::gaussian(1.0).unwrap().with_quadrature_points(n).is_err());
     }
     for n in [1, 4, 8, 16, 33, 64] {
-        assert_eq!(
-            sb().with_quadrature_points(n).unwrap().quadrature_points(),
-            Some(n)
-        );
+        assert_eq!(sb().with_quadrature_points(n).unwrap().quadrature_points(), Some(n));
     }
     assert_eq!(sb().quadrature_points(), Some(16));
     assert_eq!(SpaceKernel::lucy(1.0).unwrap().quadrature_points(), None);
@@ -514,10 +463,7 @@ fn invalid_parameters_are_refused() {
 /// "johnson-sb L=4 sigma=1 c(sigma)=9.1966608411 gl=16").
 #[test]
 fn describe_strings() {
-    assert_eq!(
-        sb().describe(),
-        "johnson-sb L=4 sigma=1 c(sigma)=9.1966608411 gl=16"
-    );
+    assert_eq!(sb().describe(), "johnson-sb L=4 sigma=1 c(sigma)=9.1966608411 gl=16");
     assert_eq!(
         TimeKernel::johnson_sb(4.0, 1.0).unwrap().describe(),
         "johnson-sb L=4 sigma=1"
@@ -526,10 +472,7 @@ fn describe_strings() {
         .unwrap()
         .describe()
         .starts_with("gaussian w=0.5"));
-    assert!(SpaceKernel::lucy(2.0)
-        .unwrap()
-        .describe()
-        .starts_with("lucy c=2"));
+    assert!(SpaceKernel::lucy(2.0).unwrap().describe().starts_with("lucy c=2"));
     assert!(SpaceKernel::heaviside(2.0)
         .unwrap()
         .describe()
@@ -558,10 +501,7 @@ fn sb_segment_quadrature_error_orders() {
     let segs: Vec<(Vec3, Vec3)> = (0..3000)
         .map(|_| (rng.in_ball(4.0), rng.unit() * rng.range(0.5, 1.5)))
         .collect();
-    let refs: Vec<f64> = segs
-        .iter()
-        .map(|&(a, d)| ref_segment(&base, a, d))
-        .collect();
+    let refs: Vec<f64> = segs.iter().map(|&(a, d)| ref_segment(&base, a, d)).collect();
     for (n, stated, max_bound) in [
         (4, 2.2e-5, 2.5e-4),
         (8, 1.0e-7, 1.6e-6),
@@ -576,9 +516,7 @@ fn sb_segment_quadrature_error_orders() {
             .collect();
         let max = errs.iter().copied().fold(0.0, f64::max);
         let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
-        println!(
-            "S_B GL {n:2} points: error / phi(0) rms {rms:.2e}, max {max:.2e} (METHOD: {stated:e})"
-        );
+        println!("S_B GL {n:2} points: error / phi(0) rms {rms:.2e}, max {max:.2e} (METHOD: {stated:e})");
         assert!(max < max_bound, "n={n}: max {max:e}");
         if stated > 0.0 {
             assert!(
@@ -687,10 +625,8 @@ fn limits_of_segment_weights() {
 /// Fourth-order central difference of a scalar function of a at step h along each axis
 /// (truncation h⁴ f⁽⁵⁾/30).
 fn fd_gradient<F: Fn(Vec3) -> f64>(f: F, a: Vec3, h: f64) -> Vec3 {
-    let c = |e: Vec3| {
-        (8.0 * (f(a + e * h) - f(a - e * h)) - (f(a + e * (2.0 * h)) - f(a - e * (2.0 * h))))
-            / (12.0 * h)
-    };
+    let c =
+        |e: Vec3| (8.0 * (f(a + e * h) - f(a - e * h)) - (f(a + e * (2.0 * h)) - f(a - e * (2.0 * h)))) / (12.0 * h);
     Vec3::new(c(Vec3::X), c(Vec3::Y), c(Vec3::Z))
 }
 
@@ -730,9 +666,8 @@ fn point_gradients_match_finite_differences() {
         for i in 0..200 {
             let x = -0.999 * h + 1.998 * h * (i as f64 + 0.5) / 200.0;
             let e = 1e-4 * h;
-            let fd = (8.0 * (t.value(x + e) - t.value(x - e))
-                - (t.value(x + 2.0 * e) - t.value(x - 2.0 * e)))
-                / (12.0 * e);
+            let fd =
+                (8.0 * (t.value(x + e) - t.value(x - e)) - (t.value(x + 2.0 * e) - t.value(x - 2.0 * e))) / (12.0 * e);
             assert!(
                 (t.derivative(x) - fd).abs() < 1e-9 * t.value(0.0) / h + 1e-6 * fd.abs(),
                 "{} at {x}",
@@ -766,28 +701,16 @@ fn line_weight_gradients() {
                 .filter(|(_, d)| d.length() > 1e-4 * r),
         );
         let mut max_fd: f64 = 0.0;
-        let base_tol = if k.quadrature_points() == Some(16) {
-            2e-6
-        } else {
-            1e-9
-        };
+        let base_tol = if k.quadrature_points() == Some(16) { 2e-6 } else { 1e-9 };
         for &(a, d) in &segs {
             let n = d.normalize();
             let g = k.segment_weight_gradient(a, d);
             let gr = k.ray_weight_gradient(a, n);
             // (2) divergence identities.
             let e = (d.dot(g) - (k.value(a + d) - k.value(a))).abs();
-            assert!(
-                e < 1e-13 * phi0,
-                "{} seg identity a={a} d={d}: {e:e}",
-                k.describe()
-            );
+            assert!(e < 1e-13 * phi0, "{} seg identity a={a} d={d}: {e:e}", k.describe());
             let e = (n.dot(gr) + k.value(a)).abs();
-            assert!(
-                e < 1e-13 * phi0,
-                "{} ray identity a={a} n={n}: {e:e}",
-                k.describe()
-            );
+            assert!(e < 1e-13 * phi0, "{} ray identity a={a} n={n}: {e:e}", k.describe());
             // (1) finite differences, away from kinks.
             let b = (a - n * a.dot(n)).length();
             let near = |x: Vec3| (x.length() - r).abs() < 2e-2 * r;
@@ -854,9 +777,7 @@ fn sb_gradients_against_quadrature_of_grad_phi() {
             let reference = Vec3::new(comp(Vec3::X), comp(Vec3::Y), comp(Vec3::Z));
             max_r = max_r.max((k.ray_weight_gradient(a, nn) - reference).length() / scale);
         }
-        println!(
-            "S_B {n} points: gradient error / (phi(0)/L): segments {max_s:.1e}, rays {max_r:.1e}"
-        );
+        println!("S_B {n} points: gradient error / (phi(0)/L): segments {max_s:.1e}, rays {max_r:.1e}");
         assert!(max_s < tol && max_r < tol, "n={n}: {max_s:e} {max_r:e}");
     }
 }

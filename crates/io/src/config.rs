@@ -25,11 +25,14 @@
 
 use crate::error::IoError;
 use crate::lammps::InputConfig;
+use crate::walls_config::WallConfig;
+use grainfield_cg::boundary::{BoundaryOptions, ImageVelocity, MirrorMode, Treatment};
 use grainfield_cg::field::Field;
 use grainfield_cg::kernel::{SpaceKernel, TimeKernel};
 use grainfield_cg::probe::{linspace, CylindricalMode, ProbeSet};
 use grainfield_cg::{AveragerOptions, Fluctuation};
 use grainfield_core::units::UnitScales;
+use grainfield_core::{SimBox, Vec3};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -53,6 +56,76 @@ pub struct AverageConfig {
     /// Unit system of the input and the scales for SI output.
     #[serde(default)]
     pub units: UnitsConfig,
+    /// Boundary treatment, mirror images, periodic directions.
+    #[serde(default)]
+    pub boundary: BoundaryConfig,
+    /// The vessel's walls (the same `[[walls]]` tables as the DEM config).
+    #[serde(default)]
+    pub walls: Vec<WallConfig>,
+}
+
+/// `[boundary]`: how walls enter the fields (METHOD.md §5, §6).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundaryConfig {
+    /// "zhu-yu" (default: boundary rays), "weinhart" (branch to the contact point plus the
+    /// interaction force density `t`) or "none" (Babic: no wall term).
+    #[serde(default)]
+    pub treatment: TreatmentConfig,
+    /// "off" (default), "volume-preserving" or "naive": images for the densities.
+    #[serde(default)]
+    pub mirror: MirrorConfig,
+    /// "reflected" (default) or "unchanged": the velocity images carry.
+    #[serde(default)]
+    pub image_velocity: ImageVelocityConfig,
+    /// Periodic flags per axis; default: the dump's box flags (`pp`). Needs `box` unless the
+    /// dump gives the bounds.
+    pub periodic: Option<[bool; 3]>,
+    /// Box bounds `[[xlo, ylo, zlo], [xhi, yhi, zhi]]` for `periodic` (default: the dump's).
+    #[serde(rename = "box")]
+    pub sim_box: Option<[[f64; 3]; 2]>,
+    /// Derive missing wall torques as (c − r_i) × f (default false: fields needing them refuse).
+    #[serde(default)]
+    pub derive_wall_torque: bool,
+    /// Gravity for the momentum residual, input units (default [0, 0, -1]; SI input: -9.81).
+    pub gravity: Option<[f64; 3]>,
+}
+
+/// Wall-contact treatment.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum TreatmentConfig {
+    /// Boundary rays.
+    #[default]
+    ZhuYu,
+    /// Branch to the contact point plus force density.
+    Weinhart,
+    /// No wall term.
+    None,
+}
+
+/// Mirror images.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum MirrorConfig {
+    /// No images.
+    #[default]
+    Off,
+    /// Volume-preserving.
+    VolumePreserving,
+    /// Naive reflection.
+    Naive,
+}
+
+/// Image velocity.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum ImageVelocityConfig {
+    /// Reflected.
+    #[default]
+    Reflected,
+    /// Unchanged.
+    Unchanged,
 }
 
 /// `[kernel]`: the space and time weighting functions.
@@ -211,6 +284,9 @@ pub struct OutputConfig {
     /// Also write S = −Tᵀ (compression positive) for every stress field, as `S_ab` columns.
     #[serde(default)]
     pub compression_positive: bool,
+    /// Add the balance residual columns `res_mass`, `res_mom_*`, `res_ang_*` and print a summary.
+    #[serde(default)]
+    pub balance: bool,
 }
 
 fn default_out() -> PathBuf {
@@ -342,6 +418,10 @@ impl LoadedConfig {
     fn validate(&self) -> Result<(), IoError> {
         self.config.input.validate(&self.path)?;
         self.fields()?;
+        self.boundary_options()?;
+        if self.config.boundary.mirror != MirrorConfig::Off && self.config.walls.is_empty() {
+            return Err(self.err("boundary.mirror", "mirror images need the vessel's [[walls]]"));
+        }
         self.space_kernel()?;
         self.time_kernel()?;
         self.probe_set()?;
@@ -361,17 +441,71 @@ impl LoadedConfig {
         Ok(())
     }
 
-    /// The requested fields.
+    /// The requested fields (plus the residuals when `output.balance` is on).
     pub fn fields(&self) -> Result<Vec<Field>, IoError> {
         if self.config.output.fields.is_empty() {
             return Err(self.err("output.fields", "no fields requested"));
         }
-        self.config
+        let mut fields: Vec<Field> = self
+            .config
             .output
             .fields
             .iter()
             .map(|n| Field::parse(n).map_err(|e| self.err("output.fields", e.to_string())))
+            .collect::<Result<_, _>>()?;
+        if self.config.output.balance {
+            for f in [Field::ResMass, Field::ResMom, Field::ResAng] {
+                if !fields.contains(&f) {
+                    fields.push(f);
+                }
+            }
+        }
+        Ok(fields)
+    }
+
+    /// The configured walls.
+    pub fn walls(&self) -> Result<Vec<grainfield_core::wall::WallShape>, IoError> {
+        self.config
+            .walls
+            .iter()
+            .enumerate()
+            .map(|(k, w)| w.shape().map_err(|e| self.err(&format!("walls[{k}]"), e)))
             .collect()
+    }
+
+    /// Boundary options of the averager.
+    pub fn boundary_options(&self) -> Result<BoundaryOptions, IoError> {
+        let b = &self.config.boundary;
+        let periodic_box = match (b.periodic, b.sim_box) {
+            (Some(periodic), Some([lo, hi])) => Some(SimBox {
+                lo: Vec3::from_array(lo),
+                hi: Vec3::from_array(hi),
+                periodic,
+            }),
+            (Some(_), None) => None,
+            (None, Some(_)) => return Err(self.err("boundary.box", "`box` is only used with `periodic`")),
+            (None, None) => None,
+        };
+        Ok(BoundaryOptions {
+            treatment: match b.treatment {
+                TreatmentConfig::ZhuYu => Treatment::ZhuYu,
+                TreatmentConfig::Weinhart => Treatment::Weinhart,
+                TreatmentConfig::None => Treatment::None,
+            },
+            mirror: match b.mirror {
+                MirrorConfig::Off => MirrorMode::Off,
+                MirrorConfig::VolumePreserving => MirrorMode::VolumePreserving,
+                MirrorConfig::Naive => MirrorMode::Naive,
+            },
+            image_velocity: match b.image_velocity {
+                ImageVelocityConfig::Reflected => ImageVelocity::Reflected,
+                ImageVelocityConfig::Unchanged => ImageVelocity::Unchanged,
+            },
+            walls: self.walls()?,
+            periodic_box,
+            periodic_flags: b.periodic,
+            derive_wall_torque: b.derive_wall_torque,
+        })
     }
 
     /// The spatial kernel.
@@ -462,6 +596,14 @@ impl LoadedConfig {
             },
             particle_density: self.config.averaging.particle_density.or(self.config.input.density),
             parallel: self.config.averaging.threads != Some(1),
+            boundary: self.boundary_options()?,
+            gravity: match self.config.boundary.gravity {
+                Some(g) => Vec3::from_array(g),
+                None if self.config.units.input == InputUnits::Si => {
+                    Vec3::new(0.0, 0.0, -self.config.units.gravity.unwrap_or(9.81))
+                }
+                None => Vec3::new(0.0, 0.0, -1.0),
+            },
         })
     }
 

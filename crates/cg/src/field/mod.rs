@@ -18,10 +18,19 @@
 //! | `T_kin`, `T_c` | its kinetic and contact parts | tensor |
 //! | `M` | couple stress M_kin + M_c | tensor |
 //! | `M_kin`, `M_c` | its parts | tensor |
+//! | `T_b`, `M_b` | wall (boundary) parts: Zhu–Yu rays, or Weinhart's branch to the contact point | tensor |
+//! | `t`, `tq` | Weinhart's interaction force and torque densities (zero otherwise) | vector |
 //! | `Mp` | spin supply M′ | vector |
 //! | `qE` | energy flux q_E (an influx; the usual heat flux is −q_E) | vector |
 //! | `Gamma` | energy source Γ (minus the collisional dissipation) | scalar |
 //! | `eta` | heat source per unit mass η | scalar |
+//! | `res_mass` | mass residual ∂_tρ + ∇·(ρu) (plain kernel) | scalar |
+//! | `res_mom` | momentum residual ∂_t(ρu) + ∇·(ρu⊗u) − ∇·T − ρg (− t) | vector |
+//! | `res_ang` | angular residual ∂_t(ρι·ω) + ∇·(u⊗ρι·ω) − ∇·M − M′ (− tq) | vector |
+//!
+//! The residuals are computed exactly from kernel derivatives (∂_t of the renormalised time
+//! weights, ∇φ, and d·∇ψ = φ(r_j − r) − φ(r_i − r) for line and ray weights), not by finite
+//! differences on the output grid; with time kernel `none` the ∂_t terms are omitted (static).
 //!
 //! Ratios by ρ (u, ι, ω, K, K′, E, U, η) are NaN where ρ = 0.
 
@@ -61,15 +70,22 @@ pub enum Field {
     M,
     MKin,
     MC,
+    TB,
+    MB,
+    ForceDensity,
+    TorqueDensity,
     Mp,
     QE,
     Gamma,
     Eta,
+    ResMass,
+    ResMom,
+    ResAng,
 }
 
 impl Field {
     /// Every field, in output order.
-    pub const ALL: [Field; 19] = [
+    pub const ALL: [Field; 26] = [
         Field::Rho,
         Field::Phi,
         Field::U,
@@ -85,10 +101,17 @@ impl Field {
         Field::M,
         Field::MKin,
         Field::MC,
+        Field::TB,
+        Field::MB,
+        Field::ForceDensity,
+        Field::TorqueDensity,
         Field::Mp,
         Field::QE,
         Field::Gamma,
         Field::Eta,
+        Field::ResMass,
+        Field::ResMom,
+        Field::ResAng,
     ];
 
     /// The config and column name.
@@ -109,26 +132,46 @@ impl Field {
             Field::M => "M",
             Field::MKin => "M_kin",
             Field::MC => "M_c",
+            Field::TB => "T_b",
+            Field::MB => "M_b",
+            Field::ForceDensity => "t",
+            Field::TorqueDensity => "tq",
             Field::Mp => "Mp",
             Field::QE => "qE",
             Field::Gamma => "Gamma",
             Field::Eta => "eta",
+            Field::ResMass => "res_mass",
+            Field::ResMom => "res_mom",
+            Field::ResAng => "res_ang",
         }
     }
 
     /// Parses a config name.
     pub fn parse(name: &str) -> Result<Field, CgError> {
-        Field::ALL.iter().copied().find(|f| f.name() == name).ok_or_else(|| CgError::UnknownField {
-            name: name.to_string(),
-            valid: Field::ALL.map(|f| f.name()).join(", "),
-        })
+        Field::ALL
+            .iter()
+            .copied()
+            .find(|f| f.name() == name)
+            .ok_or_else(|| CgError::UnknownField {
+                name: name.to_string(),
+                valid: Field::ALL.map(|f| f.name()).join(", "),
+            })
     }
 
     /// Scalar, vector or tensor.
     pub fn rank(&self) -> Rank {
         match self {
-            Field::U | Field::Omega | Field::Mp | Field::QE => Rank::Vector,
-            Field::T | Field::TKin | Field::TC | Field::M | Field::MKin | Field::MC => Rank::Tensor,
+            Field::U
+            | Field::Omega
+            | Field::Mp
+            | Field::QE
+            | Field::ForceDensity
+            | Field::TorqueDensity
+            | Field::ResMom
+            | Field::ResAng => Rank::Vector,
+            Field::T | Field::TKin | Field::TC | Field::TB | Field::M | Field::MKin | Field::MC | Field::MB => {
+                Rank::Tensor
+            }
             _ => Rank::Scalar,
         }
     }
@@ -142,9 +185,13 @@ impl Field {
             Field::Iota => Dimension::SPECIFIC_INERTIA,
             Field::Omega => Dimension::ANGULAR_VELOCITY,
             Field::K | Field::Kf | Field::E | Field::UInt => Dimension::SPECIFIC_ENERGY,
-            Field::T | Field::TKin | Field::TC => Dimension::STRESS,
-            Field::M | Field::MKin | Field::MC => Dimension::COUPLE_STRESS,
-            Field::Mp => Dimension::TORQUE_DENSITY,
+            Field::T | Field::TKin | Field::TC | Field::TB => Dimension::STRESS,
+            Field::M | Field::MKin | Field::MC | Field::MB => Dimension::COUPLE_STRESS,
+            Field::ForceDensity => Dimension::new(-2, 1, -2),
+            Field::TorqueDensity | Field::Mp => Dimension::TORQUE_DENSITY,
+            Field::ResMass => Dimension::new(-3, 1, -1),
+            Field::ResMom => Dimension::new(-2, 1, -2),
+            Field::ResAng => Dimension::TORQUE_DENSITY,
             Field::QE => Dimension::ENERGY_FLUX,
             Field::Gamma => Dimension::POWER_DENSITY,
             Field::Eta => Dimension::SPECIFIC_POWER,
@@ -204,7 +251,9 @@ impl FieldTable {
 
     /// Value at a row by column name (panics on an unknown name: for tests and examples).
     pub fn get(&self, row: usize, name: &str) -> f64 {
-        let k = self.column(name).unwrap_or_else(|| panic!("no column '{name}' in {:?}", self.columns));
+        let k = self
+            .column(name)
+            .unwrap_or_else(|| panic!("no column '{name}' in {:?}", self.columns));
         self.rows[row][k]
     }
 }
@@ -232,17 +281,22 @@ impl FieldTable {
         }
     }
 
-    /// Appends, for each stress field (T, T_kin, T_c), its compression-positive form
-    /// S = −Tᵀ as columns `S_ab`, `S_kin_ab`, `S_c_ab` (the geomechanics and MercuryDPM
+    /// Appends, for each stress field (T, T_kin, T_c, T_b), its compression-positive form
+    /// S = −Tᵀ as columns `S_ab`, `S_kin_ab`, `S_c_ab`, `S_b_ab` (the geomechanics and MercuryDPM
     /// convention; Goldhirsch's σ is Tᵀ).
     pub fn add_compression_positive(&mut self, components: crate::probe::Components) {
-        let stresses: Vec<(Field, usize)> =
-            self.fields.iter().copied().filter(|(f, _)| matches!(f, Field::T | Field::TKin | Field::TC)).collect();
+        let stresses: Vec<(Field, usize)> = self
+            .fields
+            .iter()
+            .copied()
+            .filter(|(f, _)| matches!(f, Field::T | Field::TKin | Field::TC | Field::TB))
+            .collect();
         let c = components.names();
         for (f, start) in stresses {
             let prefix = match f {
                 Field::T => "S",
                 Field::TKin => "S_kin",
+                Field::TB => "S_b",
                 _ => "S_c",
             };
             for a in 0..3 {

@@ -72,6 +72,37 @@ pub struct FluxSums {
     pub energy_flux_contact: Vec3,
     /// Γ = ½ Σ (h_i + h_j)(W_ij + W_ji + Q_ij + Q_ji).
     pub energy_source: f64,
+    /// T_b: wall rays (Zhu–Yu) or branches to the contact point (Weinhart).
+    pub stress_boundary: Tensor3,
+    /// M_b likewise with the wall torques.
+    pub couple_boundary: Tensor3,
+    /// Wall part of q_E.
+    pub energy_flux_boundary: Vec3,
+    /// Weinhart's t = Σ f_i^b φ(c_i^b − r).
+    pub force_density: Vec3,
+    /// Weinhart's torque density Σ m_i^b φ(c_i^b − r).
+    pub torque_density: Vec3,
+}
+
+/// Balance residual sums (plain kernel, exact derivatives).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BalanceSums {
+    /// ∂_tρ + ∇·(ρu).
+    pub mass: f64,
+    /// ∂_t(ρu) + ∇·(ρu⊗u) − ∇·T − ρg (− t).
+    pub momentum: Vec3,
+    /// ∂_t(ρι·ω) + ∇·(u⊗ρι·ω) − ∇·M − M′ (− tq).
+    pub angular: Vec3,
+}
+
+impl Default for BalanceSums {
+    fn default() -> Self {
+        BalanceSums {
+            mass: 0.0,
+            momentum: Vec3::ZERO,
+            angular: Vec3::ZERO,
+        }
+    }
 }
 
 impl Default for FluxSums {
@@ -86,6 +117,11 @@ impl Default for FluxSums {
             energy_flux_kinetic: Vec3::ZERO,
             energy_flux_contact: Vec3::ZERO,
             energy_source: 0.0,
+            stress_boundary: TENSOR_ZERO,
+            couple_boundary: TENSOR_ZERO,
+            energy_flux_boundary: Vec3::ZERO,
+            force_density: Vec3::ZERO,
+            torque_density: Vec3::ZERO,
         }
     }
 }
@@ -111,12 +147,25 @@ fn add(a: &Tensor3, b: &Tensor3) -> Tensor3 {
     out
 }
 
+fn add3(a: &Tensor3, b: &Tensor3, c: &Tensor3) -> Tensor3 {
+    add(&add(a, b), c)
+}
+
 fn flat(t: &Tensor3) -> [f64; 9] {
-    [t[0][0], t[0][1], t[0][2], t[1][0], t[1][1], t[1][2], t[2][0], t[2][1], t[2][2]]
+    [
+        t[0][0], t[0][1], t[0][2], t[1][0], t[1][1], t[1][2], t[2][0], t[2][1], t[2][2],
+    ]
 }
 
 /// The values of one field from the sums (`particle_density` converts ρ to φ).
-pub fn field_values(field: Field, d: &DensitySums, f: &FluxSums, particle_density: f64, out: &mut Vec<f64>) {
+pub fn field_values(
+    field: Field,
+    d: &DensitySums,
+    f: &FluxSums,
+    b: &BalanceSums,
+    particle_density: f64,
+    out: &mut Vec<f64>,
+) {
     let u = d.velocity();
     let w = d.spin_velocity();
     let iota = d.inertia / d.mass;
@@ -130,14 +179,21 @@ pub fn field_values(field: Field, d: &DensitySums, f: &FluxSums, particle_densit
         Field::Kf => out.push(0.5 * f.fluctuation_energy / d.mass),
         Field::E => out.push(d.energy / d.mass),
         Field::UInt => out.push(d.intrinsic / d.mass),
-        Field::T => out.extend(flat(&add(&f.stress_kinetic, &f.stress_contact))),
+        Field::T => out.extend(flat(&add3(&f.stress_kinetic, &f.stress_contact, &f.stress_boundary))),
         Field::TKin => out.extend(flat(&f.stress_kinetic)),
         Field::TC => out.extend(flat(&f.stress_contact)),
-        Field::M => out.extend(flat(&add(&f.couple_kinetic, &f.couple_contact))),
+        Field::M => out.extend(flat(&add3(&f.couple_kinetic, &f.couple_contact, &f.couple_boundary))),
         Field::MKin => out.extend(flat(&f.couple_kinetic)),
         Field::MC => out.extend(flat(&f.couple_contact)),
+        Field::TB => out.extend(flat(&f.stress_boundary)),
+        Field::MB => out.extend(flat(&f.couple_boundary)),
+        Field::ForceDensity => out.extend(f.force_density.to_array()),
+        Field::TorqueDensity => out.extend(f.torque_density.to_array()),
+        Field::ResMass => out.push(b.mass),
+        Field::ResMom => out.extend(b.momentum.to_array()),
+        Field::ResAng => out.extend(b.angular.to_array()),
         Field::Mp => out.extend(f.spin_supply.to_array()),
-        Field::QE => out.extend((f.energy_flux_kinetic + f.energy_flux_contact).to_array()),
+        Field::QE => out.extend((f.energy_flux_kinetic + f.energy_flux_contact + f.energy_flux_boundary).to_array()),
         Field::Gamma => out.push(f.energy_source),
         Field::Eta => out.push(d.heat / d.mass),
     }

@@ -12,7 +12,7 @@ use grainfield_core::Vec3;
 use std::f64::consts::{PI, SQRT_2};
 
 /// Cut-off radius in units of w.
-pub const CUTOFF: f64 = 3.0;
+const CUTOFF: f64 = 3.0;
 
 /// Below this δ = (chord length)/(√2 w) the line integral uses the mid-point Taylor series
 /// instead of the difference of two erf values. The series' first omitted term is
@@ -157,9 +157,7 @@ impl GaussianKernel {
         let h6 = ((64.0 * y2 - 480.0) * y2 + 720.0) * y2 - 120.0;
         let h8 = (((256.0 * y2 - 3584.0) * y2 + 13440.0) * y2 - 13440.0) * y2 + 1680.0;
         let d2 = delta * delta;
-        let series = 1.0
-            + d2 * (h2 / 24.0
-                + d2 * (h4 / 1920.0 + d2 * (h6 / 322_560.0 + d2 * h8 / 92_897_280.0)));
+        let series = 1.0 + d2 * (h2 / 24.0 + d2 * (h4 / 1920.0 + d2 * (h6 / 322_560.0 + d2 * h8 / 92_897_280.0)));
         self.n0 * ((b2 + pm * pm) * self.neg_inv_2w2).exp() * chord.len * series
     }
 }
@@ -201,8 +199,7 @@ impl LineKernel for GaussianKernel {
         let pm = chord.mid();
         let e = (line.b2 + pm * pm + 0.25 * chord.len * chord.len) * self.neg_inv_2w2;
         let diff = 2.0 * self.n0 * e.exp() * (0.5 * pm * chord.len * self.inv_w2).sinh();
-        line.bvec * (-self.inv_w2 * integral) - line.n * diff
-            + jump_terms(self.phi_cut, line, chord)
+        line.bvec * (-self.inv_w2 * integral) - line.n * diff + jump_terms(self.phi_cut, line, chord)
     }
 }
 

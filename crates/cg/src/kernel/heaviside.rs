@@ -57,11 +57,7 @@ impl HeavisideKernel {
 
     /// Short description.
     pub fn describe(&self) -> String {
-        format!(
-            "heaviside c={} (std c/sqrt5={:.10})",
-            self.c,
-            self.std_dev()
-        )
+        format!("heaviside c={} (std c/sqrt5={:.10})", self.c, self.std_dev())
     }
 }
 

@@ -368,12 +368,7 @@ mod tests {
     fn c_sigma_matches_method_table() {
         let k = JohnsonSbKernel::new(4.0, 1.0).unwrap();
         assert!((k.c() - 9.1966608411).abs() < 5e-11, "{}", k.c());
-        for (s, c) in [
-            (0.75, 4.695750),
-            (1.5, 26.004738),
-            (2.0, 57.173167),
-            (3.0, 181.715615),
-        ] {
+        for (s, c) in [(0.75, 4.695750), (1.5, 26.004738), (2.0, 57.173167), (3.0, 181.715615)] {
             let k = JohnsonSbKernel::new(4.0, s).unwrap();
             assert!((k.c() - c).abs() < 5e-7, "sigma={s}: {}", k.c());
         }
@@ -408,13 +403,8 @@ mod tests {
             assert_eq!(phi, k.value_r2(r * r));
             if r > 0.0 {
                 let h = 1e-5;
-                let fd =
-                    (k.value_r2((r + h) * (r + h)) - k.value_r2((r - h) * (r - h))) / (2.0 * h);
-                assert!(
-                    (g * r - fd).abs() < 1e-9 * k.value_r2(0.0),
-                    "r={r}: {} vs {fd}",
-                    g * r
-                );
+                let fd = (k.value_r2((r + h) * (r + h)) - k.value_r2((r - h) * (r - h))) / (2.0 * h);
+                assert!((g * r - fd).abs() < 1e-9 * k.value_r2(0.0), "r={r}: {} vs {fd}", g * r);
             } else {
                 // g(0) = φ(0) · 2(1 − 2σ²)/L².
                 assert!((g - phi * 2.0 * (1.0 - 2.0) / 16.0).abs() < 1e-15);

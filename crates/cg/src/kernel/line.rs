@@ -70,11 +70,7 @@ impl Chord {
         if hi <= lo || hi.is_nan() || lo.is_nan() {
             return None;
         }
-        let len = if lo_clipped || hi_clipped {
-            hi - lo
-        } else {
-            len
-        };
+        let len = if lo_clipped || hi_clipped { hi - lo } else { len };
         Some(Chord {
             lo,
             hi,
@@ -225,13 +221,19 @@ mod tests {
         let c = Chord::segment(-0.3, 0.7, 2.0).unwrap();
         assert_eq!((c.lo, c.len, c.lo_clipped, c.hi_clipped), (-0.3, 0.7, false, false));
         let c = Chord::segment(-3.0, 4.0, 2.0).unwrap();
-        assert_eq!((c.lo, c.hi, c.len, c.lo_clipped, c.hi_clipped), (-2.0, 1.0, 3.0, true, false));
+        assert_eq!(
+            (c.lo, c.hi, c.len, c.lo_clipped, c.hi_clipped),
+            (-2.0, 1.0, 3.0, true, false)
+        );
         let c = Chord::segment(1.0, 4.0, 2.0).unwrap();
         assert_eq!((c.hi, c.len, c.hi_clipped), (2.0, 1.0, true));
         assert!(Chord::segment(2.5, 1.0, 2.0).is_none());
         assert!(Chord::segment(-4.0, 1.0, 2.0).is_none());
         let r = Chord::ray(-5.0, 2.0).unwrap();
-        assert_eq!((r.lo, r.hi, r.len, r.lo_clipped, r.hi_clipped), (-2.0, 2.0, 4.0, true, true));
+        assert_eq!(
+            (r.lo, r.hi, r.len, r.lo_clipped, r.hi_clipped),
+            (-2.0, 2.0, 4.0, true, true)
+        );
         assert!(Chord::ray(2.0, 2.0).is_none());
         let line = Line::new(Vec3::new(1.0, 2.0, 3.0), Vec3::X);
         assert_eq!((line.p0, line.b2, line.bvec), (1.0, 13.0, Vec3::new(0.0, 2.0, 3.0)));

@@ -53,9 +53,7 @@ mod time;
 
 pub use gaussian::{GaussianKernel, GaussianTimeKernel};
 pub use heaviside::HeavisideKernel;
-pub use johnson_sb::{
-    JohnsonSbKernel, JohnsonSbTimeKernel, DEFAULT_QUADRATURE_POINTS, SB_PANEL_FRACTION,
-};
+pub use johnson_sb::{JohnsonSbKernel, JohnsonSbTimeKernel, DEFAULT_QUADRATURE_POINTS, SB_PANEL_FRACTION};
 pub use lucy::LucyKernel;
 pub use quadrature::MAX_GL_POINTS;
 pub use time::TimeKernel;

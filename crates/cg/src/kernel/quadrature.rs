@@ -55,11 +55,7 @@ impl GaussLegendre {
         if n % 2 == 1 {
             nodes[n / 2] = 0.0;
         }
-        GaussLegendre {
-            n,
-            nodes,
-            half_weights,
-        }
+        GaussLegendre { n, nodes, half_weights }
     }
 
     /// Number of points.
@@ -160,11 +156,10 @@ pub fn integrate<F: Fn(f64) -> f64>(f: F, a: f64, b: f64, rel_tol: f64, abs_tol:
             return total;
         }
         // Bisect the panel with the largest error.
-        let (k, _) =
-            panels.iter().enumerate().fold(
-                (0, -1.0),
-                |best, (i, p)| if p.3 > best.1 { (i, p.3) } else { best },
-            );
+        let (k, _) = panels
+            .iter()
+            .enumerate()
+            .fold((0, -1.0), |best, (i, p)| if p.3 > best.1 { (i, p.3) } else { best });
         let (pa, pb, _, _) = panels.swap_remove(k);
         let m = 0.5 * (pa + pb);
         let (v1, e1) = gk15(&f, pa, m);
@@ -192,15 +187,8 @@ mod tests {
                     .zip(gl.half_weights())
                     .map(|(x, w)| w * x.powi(k as i32))
                     .sum();
-                let exact = if k % 2 == 0 {
-                    1.0 / (k as f64 + 1.0)
-                } else {
-                    0.0
-                };
-                assert!(
-                    (mean - exact).abs() < 1e-14,
-                    "n={n} k={k} mean={mean} exact={exact}"
-                );
+                let exact = if k % 2 == 0 { 1.0 / (k as f64 + 1.0) } else { 0.0 };
+                assert!((mean - exact).abs() < 1e-14, "n={n} k={k} mean={mean} exact={exact}");
             }
             // Nodes strictly inside (−1, 1), ascending order not required, symmetric.
             for (x, y) in gl.nodes().iter().zip(gl.nodes().iter().rev()) {

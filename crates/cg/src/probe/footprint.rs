@@ -12,24 +12,27 @@
 //!   segment weight (closed form or clipped Gauss–Legendre); each further averaged direction
 //!   adds a tanh–sinh quadrature over exactly the interval where the integrand is non-zero, so
 //!   the only non-analytic points are the interval's ends, where the double-exponential rule
-//!   keeps its accuracy (~1e-12).
-//! - Contact (segment) and wall (ray) weights: ∫ W(a + ρd) dρ by Gauss–Legendre over exactly
-//!   the ρ-interval where dist(a + ρd, B) < c (a convex function of ρ, so the set is one
-//!   interval, found by golden-section and bisection).
+//!   keeps converging exponentially (Gauss–Legendre stalls at ~1e-5 there).
+//! - Contact (segment) and wall (ray) weights: ∫ W(a + ρd) dρ by the same tanh–sinh rule over
+//!   exactly the ρ-interval where dist(a + ρd, B) < c (a convex function of ρ, so the set is
+//!   one interval, found by golden-section and bisection); W is C^∞, and the interval's ends
+//!   are the only non-analytic points (a 16-point Gauss–Legendre rule there errs by ~1e-6 on a
+//!   long wall ray).
 //!
-//! Cost: a point weight costs 1 (one averaged axis), 41 (two) or 41² (three) kernel line
-//! integrals; a contact weight 16 point weights. Averaged directions must be orthonormal.
+//! Cost: a point weight costs 1 (one averaged axis), 55 (two) or 55² (three) kernel line
+//! integrals; a contact or ray weight 55 point weights. Averaged directions must be
+//! orthonormal.
 
 use crate::kernel::SpaceKernel;
-use crate::quadrature::{GaussLegendre, TanhSinh};
+use crate::quadrature::TanhSinh;
 use grainfield_core::Vec3;
 
 /// Step and half-count of the tanh–sinh rule of each outer (second and third) averaged
-/// direction: 41 points.
-const OUTER_STEP: f64 = 1.0 / 6.0;
-const OUTER_HALF_COUNT: usize = 20;
-/// Gauss–Legendre points along a contact segment or wall ray for averaged footprints.
-const SEGMENT_POINTS: usize = 16;
+/// direction and along contact segments and wall rays: 55 points. With h = 1/8 a laterally
+/// averaged periodic bed reproduces its exact stress to 1.5e-7 (h = 1/6: 1e-6; h = 1/12: < 1e-7
+/// at 2.2× the cost).
+const OUTER_STEP: f64 = 1.0 / 8.0;
+const OUTER_HALF_COUNT: usize = 27;
 
 /// The set of directions a probe averages over.
 #[derive(Clone, Debug)]
@@ -37,7 +40,6 @@ pub struct Footprint {
     /// Averaged directions: unit vector and half-length a_k of the averaging interval.
     axes: Vec<(Vec3, f64)>,
     outer: TanhSinh,
-    along: GaussLegendre,
 }
 
 impl Default for Footprint {
@@ -54,7 +56,10 @@ impl Footprint {
 
     /// A probe averaged along the given (orthonormal) axes over ±half-length each.
     pub fn averaged(axes: Vec<(Vec3, f64)>) -> Self {
-        Footprint { axes, outer: TanhSinh::new(OUTER_STEP, OUTER_HALF_COUNT), along: GaussLegendre::new(SEGMENT_POINTS) }
+        Footprint {
+            axes,
+            outer: TanhSinh::new(OUTER_STEP, OUTER_HALF_COUNT),
+        }
     }
 
     /// True for a plain point probe.
@@ -164,7 +169,7 @@ impl Footprint {
             0.5 * (inside + outside)
         };
         let (l0, l1) = (edge(best, 0.0), edge(best, lambda_max));
-        self.along.integrate(l0, l1, |l| self.point_weight(kernel, a + l * t))
+        self.outer.integrate(l0, l1, |l| self.point_weight(kernel, a + l * t))
     }
 
     /// (1/2h) ∫ g(s) ds over [−h, h] ∩ [lo, hi] by tanh–sinh quadrature.

@@ -93,7 +93,14 @@ impl ProbeSet {
             samples.extend(s);
             offsets.push(samples.len());
         }
-        ProbeSet { coord_names, coords, samples, offsets, footprint, components }
+        ProbeSet {
+            coord_names,
+            coords,
+            samples,
+            offsets,
+            footprint,
+            components,
+        }
     }
 
     /// Cartesian grid over [min, max] with n[a] cells per axis, probes at the cell centres.
@@ -126,12 +133,28 @@ impl ProbeSet {
             for ky in 0..n[1] {
                 for kx in 0..n[0] {
                     let p = Vec3::new(centre(0, kx), centre(1, ky), centre(2, kz));
-                    probes.push((p.to_array().to_vec(), vec![Sample { point: p, weight: 1.0, rotation: IDENTITY }]));
+                    probes.push((
+                        p.to_array().to_vec(),
+                        vec![Sample {
+                            point: p,
+                            weight: 1.0,
+                            rotation: IDENTITY,
+                        }],
+                    ));
                 }
             }
         }
-        let footprint = if axes.is_empty() { Footprint::point() } else { Footprint::averaged(axes) };
-        Ok(Self::from_parts(vec!["x", "y", "z"], probes, footprint, Components::Cartesian))
+        let footprint = if axes.is_empty() {
+            Footprint::point()
+        } else {
+            Footprint::averaged(axes)
+        };
+        Ok(Self::from_parts(
+            vec!["x", "y", "z"],
+            probes,
+            footprint,
+            Components::Cartesian,
+        ))
     }
 
     /// An explicit list of points.
@@ -141,9 +164,23 @@ impl ProbeSet {
         }
         let probes = points
             .iter()
-            .map(|p| (p.to_vec(), vec![Sample { point: Vec3::from_array(*p), weight: 1.0, rotation: IDENTITY }]))
+            .map(|p| {
+                (
+                    p.to_vec(),
+                    vec![Sample {
+                        point: Vec3::from_array(*p),
+                        weight: 1.0,
+                        rotation: IDENTITY,
+                    }],
+                )
+            })
             .collect();
-        Ok(Self::from_parts(vec!["x", "y", "z"], probes, Footprint::point(), Components::Cartesian))
+        Ok(Self::from_parts(
+            vec!["x", "y", "z"],
+            probes,
+            Footprint::point(),
+            Components::Cartesian,
+        ))
     }
 
     /// Cylindrical probes at every (r, z) of the two lists, around `axis` through `origin`.
@@ -167,7 +204,9 @@ impl ProbeSet {
                 if n_theta == 0 {
                     return Err(CgError::Probes("n_theta must be at least 1".into()));
                 }
-                (0..n_theta).map(|k| 2.0 * std::f64::consts::PI * k as f64 / n_theta as f64).collect()
+                (0..n_theta)
+                    .map(|k| 2.0 * std::f64::consts::PI * k as f64 / n_theta as f64)
+                    .collect()
             }
         };
         let o = Vec3::from_array(origin);
@@ -197,8 +236,17 @@ impl ProbeSet {
                 }
             }
         }
-        names = if mode == CylindricalMode::Sectors { vec!["r", "theta", "z"] } else { vec!["r", "z"] };
-        Ok(Self::from_parts(names, probes, Footprint::point(), Components::Cylindrical))
+        names = if mode == CylindricalMode::Sectors {
+            vec!["r", "theta", "z"]
+        } else {
+            vec!["r", "z"]
+        };
+        Ok(Self::from_parts(
+            names,
+            probes,
+            Footprint::point(),
+            Components::Cylindrical,
+        ))
     }
 
     /// Number of probes (output rows per time).

@@ -39,7 +39,9 @@ pub fn window_weights(kernel: &TimeKernel, t: f64, times: &[f64]) -> Result<Vec<
     let l = kernel.half_width();
     let (a, b) = (t - l, t + l);
     let eps = time_eps(t.abs() + l);
-    let inside: Vec<usize> = (0..times.len()).filter(|&k| times[k] >= a - eps && times[k] <= b + eps).collect();
+    let inside: Vec<usize> = (0..times.len())
+        .filter(|&k| times[k] >= a - eps && times[k] <= b + eps)
+        .collect();
     if inside.len() < 2 {
         return Err(CgError::TimeWindow(format!(
             "window [{a}, {b}] around t = {t} holds {} frame(s); at least 2 are needed (frames near it: {})",
@@ -81,7 +83,9 @@ pub fn window_weights(kernel: &TimeKernel, t: f64, times: &[f64]) -> Result<Vec<
         total += w[k];
     }
     if !(total > 0.0) {
-        return Err(CgError::TimeWindow(format!("all frame weights vanish in the window around t = {t}")));
+        return Err(CgError::TimeWindow(format!(
+            "all frame weights vanish in the window around t = {t}"
+        )));
     }
     for x in &mut w {
         *x /= total;
@@ -94,7 +98,10 @@ fn nearest(times: &[f64], t: f64) -> String {
         return "none".into();
     }
     let k = times.partition_point(|s| *s < t);
-    let lo = k.checked_sub(1).map(|i| times[i].to_string()).unwrap_or_else(|| "-".into());
+    let lo = k
+        .checked_sub(1)
+        .map(|i| times[i].to_string())
+        .unwrap_or_else(|| "-".into());
     let hi = times.get(k).map(|s| s.to_string()).unwrap_or_else(|| "-".into());
     format!("{lo} and {hi}")
 }
@@ -111,7 +118,11 @@ pub struct FrameWindow<T> {
 
 impl<T> Default for FrameWindow<T> {
     fn default() -> Self {
-        FrameWindow { frames: VecDeque::new(), exhausted: false, last_time: f64::NEG_INFINITY }
+        FrameWindow {
+            frames: VecDeque::new(),
+            exhausted: false,
+            last_time: f64::NEG_INFINITY,
+        }
     }
 }
 
@@ -203,7 +214,10 @@ mod tests {
         let mut gappy = times.clone();
         gappy.retain(|s| !(1.7..2.3).contains(s));
         let err = window_weights(&k, 2.0, &gappy).unwrap_err().to_string();
-        assert!(err.contains("gap between the frames at 1.6") && err.contains("2.3"), "{err}");
+        assert!(
+            err.contains("gap between the frames at 1.6") && err.contains("2.3"),
+            "{err}"
+        );
         let err = window_weights(&TimeKernel::None, 0.55, &times).unwrap_err().to_string();
         assert!(err.contains("0.5") && err.contains("0.6"), "{err}");
         let w = window_weights(&TimeKernel::None, 0.5, &times).unwrap();
