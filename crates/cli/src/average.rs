@@ -52,6 +52,7 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
         .run(frames, times, &progress)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     bar.finish_and_clear();
+    let balance = cfg.config.output.balance.then(|| balance_summary(&table, &averager));
 
     // Units: the averaging is unit-agnostic (fields come out in the input's units); convert here.
     let units = &cfg.config.units;
@@ -75,7 +76,13 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
 
     let out_dir = cfg.output_dir(out);
     let path = out_dir.join("fields.csv");
-    let comments = header_comments(&cfg, &averager);
+    let mut comments = header_comments(&cfg, &averager);
+    if let Some(lines) = &balance {
+        comments.extend(lines.iter().map(|l| format!("balance: {l}")));
+        for l in lines {
+            println!("{l}");
+        }
+    }
     grainfield_io::csv::write_fields_csv(&path, &table, &comments)?;
     tracing::info!(
         "wrote {} rows x {} columns to {} in {:.2} s",
@@ -85,6 +92,63 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// Maximum and RMS of the momentum residual relative to |ρg|, and of the mass residual relative
+/// to ρ (per reduced time unit), in the bulk and within one kernel radius of a configured wall.
+fn balance_summary(table: &grainfield_cg::FieldTable, averager: &Averager) -> Vec<String> {
+    let col = |name: &str| table.column(name);
+    let (Some(rho), Some(mass), Some(mx)) = (
+        col("rho"),
+        col("res_mass"),
+        table
+            .fields
+            .iter()
+            .find(|f| f.0 == grainfield_cg::Field::ResMom)
+            .map(|f| f.1),
+    ) else {
+        return vec!["balance residuals need the field rho in output.fields".into()];
+    };
+    let g = averager.options().gravity.length();
+    let c = averager.space_kernel().support_radius();
+    let probes = averager.probes();
+    let n = probes.len().max(1);
+    // [bulk, near wall] × (sum of squares, max, count) for momentum and mass.
+    let mut stats = [[(0.0f64, 0.0f64, 0usize); 2]; 2];
+    for (r, row) in table.rows.iter().enumerate() {
+        let p = probes.samples(r % n)[0].point;
+        let near = usize::from(averager.options().boundary.wall_distance(p) < c);
+        if !(row[rho] > 0.0) {
+            continue;
+        }
+        let mom = (row[mx].powi(2) + row[mx + 1].powi(2) + row[mx + 2].powi(2)).sqrt() / (row[rho] * g);
+        let ms = row[mass].abs() / row[rho];
+        for (k, v) in [mom, ms].into_iter().enumerate() {
+            let s = &mut stats[k][near];
+            s.0 += v * v;
+            s.1 = s.1.max(v);
+            s.2 += 1;
+        }
+    }
+    let mut out = Vec::new();
+    for (k, what) in ["momentum residual / |rho g|", "mass residual / rho"]
+        .iter()
+        .enumerate()
+    {
+        for (w, region) in ["bulk", "within one kernel radius of a wall"].iter().enumerate() {
+            let (ss, max, count) = stats[k][w];
+            if count > 0 {
+                out.push(format!(
+                    "{what}, {region} ({count} probe-times): max {max:.3e}, rms {:.3e}",
+                    (ss / count as f64).sqrt()
+                ));
+            }
+        }
+    }
+    if matches!(averager.time_kernel(), grainfield_cg::TimeKernel::None) {
+        out.push("time kernel 'none': the d/dt terms are omitted (static balance)".into());
+    }
+    out
 }
 
 fn header_comments(cfg: &LoadedConfig, averager: &Averager) -> Vec<String> {
@@ -115,6 +179,13 @@ fn header_comments(cfg: &LoadedConfig, averager: &Averager) -> Vec<String> {
             averager.probes().components()
         ),
         format!("fluctuation: {:?}", averager.options().fluctuation),
+        format!(
+            "boundary: treatment {:?}, mirror images {:?} ({:?} velocity; densities only, stresses use the plain kernel), {} walls",
+            averager.options().boundary.treatment,
+            averager.options().boundary.mirror,
+            averager.options().boundary.image_velocity,
+            averager.options().boundary.walls.len()
+        ),
         format!("units: {units}"),
         "stress convention: T_ab is the Cauchy stress, tension positive; a = plane normal (branch direction), b = force direction; traction t_b = n_a T_ab".into(),
     ];
