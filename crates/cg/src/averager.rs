@@ -248,6 +248,9 @@ pub enum Progress {
     },
 }
 
+/// How far (input length units) a wall contact point may lie from the nearest configured wall.
+pub const WALL_CONTACT_TOLERANCE: f64 = 0.02;
+
 /// Per-frame weight w_k and its time derivative ẇ_k.
 type Weighted<'a> = (&'a PreparedFrame, f64, f64);
 
@@ -412,9 +415,27 @@ impl Averager {
             None
         };
 
-        // Wall contacts.
+        // Wall contacts: each must touch one of the configured walls, if any are configured.
         let wc = &frame.walls;
         let nw = wc.len();
+        if !bopt.walls.is_empty() {
+            for k in 0..nw {
+                let c = wc.point[k];
+                let gap = bopt
+                    .walls
+                    .iter()
+                    .map(|w| w.signed_distance(c).abs())
+                    .fold(f64::INFINITY, f64::min);
+                if gap > WALL_CONTACT_TOLERANCE {
+                    return Err(CgError::Frames(format!(
+                        "wall contact of particle {} at step {} (contact point {:?}) lies on no configured wall; the nearest is {gap:.3} away",
+                        ps.id[wc.particle[k] as usize],
+                        frame.step,
+                        c.to_array()
+                    )));
+                }
+            }
+        }
         let wall_torque = if self.needs.walls && self.needs.wall_torques && nw > 0 {
             match (&wc.torque, bopt.derive_wall_torque) {
                 (Some(t), _) => t.clone(),

@@ -62,6 +62,11 @@ impl Footprint {
         }
     }
 
+    /// True when both footprints average over the same directions and extents.
+    pub fn same_as(&self, other: &Footprint) -> bool {
+        self.axes == other.axes
+    }
+
     /// True for a plain point probe.
     pub fn is_point(&self) -> bool {
         self.axes.is_empty()

@@ -249,6 +249,35 @@ impl ProbeSet {
         ))
     }
 
+    /// The probes of several sets in one set (rows in order), so that one pass over the
+    /// frames serves them all. The sets must share the coordinate columns, the component basis
+    /// and the footprint (e.g. cylindrical rings in paper and azimuthal mode).
+    pub fn concat(sets: &[ProbeSet]) -> Result<Self, CgError> {
+        let first = sets
+            .first()
+            .ok_or_else(|| CgError::Probes("no probe sets to join".into()))?;
+        for s in sets {
+            if s.coord_names != first.coord_names
+                || s.components != first.components
+                || !s.footprint.same_as(&first.footprint)
+            {
+                return Err(CgError::Probes(
+                    "probe sets joined into one must share coordinates, components and footprint".into(),
+                ));
+            }
+        }
+        let probes = sets
+            .iter()
+            .flat_map(|s| (0..s.len()).map(move |p| (s.coords[p].clone(), s.samples(p).to_vec())))
+            .collect();
+        Ok(Self::from_parts(
+            first.coord_names.clone(),
+            probes,
+            first.footprint.clone(),
+            first.components,
+        ))
+    }
+
     /// Number of probes (output rows per time).
     pub fn len(&self) -> usize {
         self.coords.len()
