@@ -588,7 +588,7 @@ impl Averager {
                 field_values(*field, &d, &f, &b, rho_p, &mut row);
             }
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            if k % 256 == 0 || k == n {
+            if k.is_multiple_of(256) || k == n {
                 progress(k);
             }
             row

@@ -2,6 +2,9 @@
 //! 5, 6, 7, 10, 12, 13, 14), plus hand-checked single-particle and single-contact cases and
 //! the serial/parallel parity. S_B kernel L = 4, σ = 1 and d = m = 1 unless stated.
 
+// Index loops mirror the component formulas of METHOD (T_ab, particle i) in these tests.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::*;

@@ -3,6 +3,9 @@
 //! balance residual, the particle on a floor and the periodic static bed.
 //! S_B L = 4, σ = 1, d = m = g = 1 unless stated.
 
+// Index loops mirror the component formulas of METHOD (T_ab, particle i) in these tests.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::*;

@@ -12,8 +12,8 @@
 //! (tail < e^{−72}).
 
 use super::line::{Chord, Line, LineKernel};
-use super::quadrature::{integrate, GaussLegendre, MAX_GL_POINTS};
 use super::KernelError;
+use crate::quadrature::{integrate, GaussLegendre, MAX_GL_POINTS};
 use grainfield_core::Vec3;
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 

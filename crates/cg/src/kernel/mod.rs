@@ -48,14 +48,14 @@ mod heaviside;
 mod johnson_sb;
 mod line;
 mod lucy;
-mod quadrature;
+
 mod time;
 
+pub use crate::quadrature::MAX_GL_POINTS;
 pub use gaussian::{GaussianKernel, GaussianTimeKernel};
 pub use heaviside::HeavisideKernel;
 pub use johnson_sb::{JohnsonSbKernel, JohnsonSbTimeKernel, DEFAULT_QUADRATURE_POINTS, SB_PANEL_FRACTION};
 pub use lucy::LucyKernel;
-pub use quadrature::MAX_GL_POINTS;
 pub use time::TimeKernel;
 
 use grainfield_core::Vec3;

@@ -220,7 +220,6 @@ impl ProbeSet {
             }
         };
         let mut probes = Vec::new();
-        let names;
         for &z in heights {
             for &r in radii {
                 match mode {
@@ -236,7 +235,7 @@ impl ProbeSet {
                 }
             }
         }
-        names = if mode == CylindricalMode::Sectors {
+        let names = if mode == CylindricalMode::Sectors {
             vec!["r", "theta", "z"]
         } else {
             vec!["r", "z"]

@@ -28,7 +28,7 @@ pub fn window_weights(kernel: &TimeKernel, t: f64, times: &[f64]) -> Result<Vec<
         let eps = time_eps(t);
         let hit = times.iter().position(|s| (s - t).abs() <= eps).ok_or_else(|| {
             CgError::TimeWindow(format!(
-                "time kernel 'none' needs a frame at exactly t = {t}; nearest frames: {}",
+                "time kernel 'none' needs a frame at exactly t = {t}; {}",
                 nearest(times, t)
             ))
         })?;
@@ -44,7 +44,7 @@ pub fn window_weights(kernel: &TimeKernel, t: f64, times: &[f64]) -> Result<Vec<
         .collect();
     if inside.len() < 2 {
         return Err(CgError::TimeWindow(format!(
-            "window [{a}, {b}] around t = {t} holds {} frame(s); at least 2 are needed (frames near it: {})",
+            "window [{a}, {b}] around t = {t} holds {} frame(s); at least 2 are needed ({})",
             inside.len(),
             nearest(times, t)
         )));
@@ -82,7 +82,7 @@ pub fn window_weights(kernel: &TimeKernel, t: f64, times: &[f64]) -> Result<Vec<
         w[k] = kernel.value(times[k] - t);
         total += w[k];
     }
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return Err(CgError::TimeWindow(format!(
             "all frame weights vanish in the window around t = {t}"
         )));
@@ -93,17 +93,17 @@ pub fn window_weights(kernel: &TimeKernel, t: f64, times: &[f64]) -> Result<Vec<
     Ok(w)
 }
 
+/// The frames held around `t`, for messages (times shown to 12 significant digits, so that
+/// step × timestep round-off does not show).
 fn nearest(times: &[f64], t: f64) -> String {
-    if times.is_empty() {
-        return "none".into();
-    }
+    let show = |x: f64| format!("{}", format!("{x:.11e}").parse::<f64>().unwrap_or(x));
     let k = times.partition_point(|s| *s < t);
-    let lo = k
-        .checked_sub(1)
-        .map(|i| times[i].to_string())
-        .unwrap_or_else(|| "-".into());
-    let hi = times.get(k).map(|s| s.to_string()).unwrap_or_else(|| "-".into());
-    format!("{lo} and {hi}")
+    match (k.checked_sub(1).map(|i| times[i]), times.get(k)) {
+        (None, None) => "no frames are held".into(),
+        (Some(a), None) => format!("the last frame is at {}", show(a)),
+        (None, Some(b)) => format!("the next frame is at {}", show(*b)),
+        (Some(a), Some(b)) => format!("the frames around it are at {} and {}", show(a), show(*b)),
+    }
 }
 
 /// A streaming window of prepared frames, in time order.
@@ -219,7 +219,7 @@ mod tests {
             "{err}"
         );
         let err = window_weights(&TimeKernel::None, 0.55, &times).unwrap_err().to_string();
-        assert!(err.contains("0.5") && err.contains("0.6"), "{err}");
+        assert!(err.contains("around it are at 0.5 and 0.6"), "{err}");
         let w = window_weights(&TimeKernel::None, 0.5, &times).unwrap();
         assert_eq!(w[5], 1.0);
     }

@@ -21,7 +21,7 @@ pub struct Cylinder {
 impl Cylinder {
     /// A cylinder; `None` for a zero axis or a non-positive radius.
     pub fn new(origin: Vec3, axis: Vec3, radius: f64, extent: Option<(f64, f64)>) -> Option<Self> {
-        if !(radius > 0.0) {
+        if radius.is_nan() || radius <= 0.0 {
             return None;
         }
         Some(Cylinder {

@@ -22,7 +22,7 @@ pub struct Plate {
 impl Plate {
     /// A plate; `None` for a zero normal or a negative radius.
     pub fn new(point: Vec3, normal: Vec3, hole_radius: f64) -> Option<Self> {
-        if !(hole_radius >= 0.0) {
+        if hole_radius.is_nan() || hole_radius < 0.0 {
             return None;
         }
         Some(Plate {
