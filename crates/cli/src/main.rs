@@ -4,6 +4,8 @@
 //! library crates. Each subcommand lives in its own module.
 
 mod average;
+mod convert;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -33,6 +35,19 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Run a DEM simulation (particles, walls, contact model) as a config file describes.
+    Simulate {
+        /// The TOML config (`version = 1`).
+        config: PathBuf,
+        /// Output folder (default: `output.dir` of the config, relative to the config file).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: `threads` of the config, else all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Convert DEM frames between LAMMPS, MercuryDPM, CSV and VTU (formats from the names or flags).
+    Convert(convert::ConvertArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +68,8 @@ fn main() -> ExitCode {
         .init();
     let result = match cli.command {
         Command::Average { config, out, threads } => average::run(&config, out.as_deref(), threads),
+        Command::Simulate { config, out, threads } => simulate::run(&config, out.as_deref(), threads),
+        Command::Convert(args) => convert::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -6,12 +6,25 @@
 //! - [`config`]: the `grainfield average` TOML config (`version = 1`, unknown keys rejected).
 //! - [`csv`]: the `fields.csv` writer (atomic: temporary file, then rename).
 //! - [`walls_config`]: the `[[walls]]` tables shared by the DEM and averaging configs.
+//! - [`mercury`]: MercuryDPM `.data`/`.fstat` readers and writers, MercuryCG `.stat` output.
+//! - [`vtk`]: VTK XML output for ParaView (`.vti`, `.vts`, `.vtu`, `.pvd`; binary base64 arrays).
+//! - [`csv_frames`]: DEM frames as CSV tables (particles, contacts, walls) with documented columns.
+//! - [`convert`]: frame format detection and conversion (LAMMPS, MercuryDPM, CSV, VTU).
+//! - [`liggghts`]: LIGGGHTS `compute pair/gran/local` and `wall/gran/local` dumps joined to particle frames.
+//! - [`dem_config`]: the `grainfield simulate` TOML config; [`lammps_writer`]: LAMMPS-style dumps of DEM frames.
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod convert;
 pub mod csv;
+pub mod csv_frames;
+pub mod dem_config;
 pub mod error;
 pub mod lammps;
+pub mod lammps_writer;
+pub mod liggghts;
+pub mod mercury;
+pub mod vtk;
 pub mod walls_config;
 
 pub use error::IoError;

@@ -180,7 +180,7 @@ impl WallConfig {
 mod tests {
     use super::*;
 
-    #[derive(Deserialize)]
+    #[derive(Debug, Deserialize)]
     #[serde(deny_unknown_fields)]
     struct Doc {
         walls: Vec<WallConfig>,

@@ -1,0 +1,101 @@
+//! `grainfield convert IN OUT [--from FMT] [--to FMT]`: convert DEM frames between LAMMPS text
+//! dumps, MercuryDPM `.data`/`.fstat`, CSV frames and VTU (output only). The formats come from
+//! the file names unless given; see `grainfield_io::convert` for the file sets.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use grainfield_io::convert::{convert, detect_format, FrameFormat, ReadOptions, WriteOptions};
+use grainfield_io::lammps::{ContactLayout, WallLayout};
+use grainfield_io::mercury::ParticleShape;
+
+/// Arguments of `grainfield convert`.
+#[derive(clap::Args, Debug)]
+pub struct ConvertArgs {
+    /// Input: a LAMMPS particle dump or dump folder, `RUN.data` (MercuryDPM, with `RUN.fstat`
+    /// when present), `RUN.particles.csv` (with `RUN.contacts.csv`, `RUN.walls.csv`).
+    pub input: PathBuf,
+    /// Output: a folder (LAMMPS), `RUN.data` (writes `.data` + `.fstat`), `RUN.csv` (writes
+    /// `RUN.{particles,contacts,walls}.csv`), `RUN.vtu` (VTU series + `.pvd`).
+    pub output: PathBuf,
+    /// Input format (lammps, mercury, csv); default: from the input name.
+    #[arg(long)]
+    pub from: Option<String>,
+    /// Output format (lammps, mercury, csv, vtu); default: from the output name.
+    #[arg(long)]
+    pub to: Option<String>,
+    /// Time per step, for inputs without times (LAMMPS dumps without ITEM: TIME, CSV without
+    /// a time column).
+    #[arg(long)]
+    pub timestep: Option<f64>,
+    /// Particle density (required for MercuryDPM input; for LAMMPS/CSV without masses).
+    /// Reduced units: 6/pi = 1.9098593.
+    #[arg(long)]
+    pub density: Option<f64>,
+    /// MercuryDPM input particles are discs (m = rho pi R^2), not spheres.
+    #[arg(long)]
+    pub disc: bool,
+    /// LAMMPS pair-contact dump (with a single particle dump as input).
+    #[arg(long)]
+    pub contacts: Option<PathBuf>,
+    /// LAMMPS wall dump, one per wall, in wall order (repeatable).
+    #[arg(long = "wall")]
+    pub walls: Vec<PathBuf>,
+    /// Layout of the LAMMPS contact dump: vector or lammps-pair-local.
+    #[arg(long, default_value = "vector")]
+    pub contact_layout: String,
+    /// Layout of the LAMMPS wall dumps: vector or lammps-wall-gran.
+    #[arg(long, default_value = "vector")]
+    pub wall_layout: String,
+    /// Write the MercuryDPM 2-D `.data` format (x-y plane).
+    #[arg(long)]
+    pub mercury_2d: bool,
+}
+
+/// Runs the conversion.
+pub fn run(args: &ConvertArgs) -> Result<()> {
+    let from = match &args.from {
+        Some(f) => FrameFormat::parse(f)?,
+        None => detect_format(&args.input)?,
+    };
+    let to = match &args.to {
+        Some(f) => FrameFormat::parse(f)?,
+        None => detect_format(&args.output)?,
+    };
+    let contact_layout = match args.contact_layout.as_str() {
+        "vector" => ContactLayout::Vector,
+        "lammps-pair-local" => ContactLayout::LammpsPairLocal,
+        other => bail!("--contact-layout: unknown layout '{other}'; valid: vector, lammps-pair-local"),
+    };
+    let wall_layout = match args.wall_layout.as_str() {
+        "vector" => WallLayout::Vector,
+        "lammps-wall-gran" => WallLayout::LammpsWallGran,
+        other => bail!("--wall-layout: unknown layout '{other}'; valid: vector, lammps-wall-gran"),
+    };
+    let read = ReadOptions {
+        timestep: args.timestep,
+        density: args.density,
+        shape: if args.disc {
+            ParticleShape::Disc
+        } else {
+            ParticleShape::Sphere
+        },
+        contacts: args.contacts.clone(),
+        walls: args.walls.clone(),
+        contact_layout,
+        wall_layout,
+    };
+    let write = WriteOptions {
+        mercury_2d: args.mercury_2d,
+    };
+    let s = convert(&args.input, from, &args.output, to, &read, &write)?;
+    tracing::info!(
+        "converted {} frames from {} ({}) to {} ({})",
+        s.frames,
+        args.input.display(),
+        from.name(),
+        s.output,
+        to.name()
+    );
+    Ok(())
+}
