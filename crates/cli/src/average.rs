@@ -118,7 +118,7 @@ fn balance_summary(table: &grainfield_cg::FieldTable, averager: &Averager) -> Ve
     for (r, row) in table.rows.iter().enumerate() {
         let p = probes.samples(r % n)[0].point;
         let near = usize::from(averager.options().boundary.wall_distance(p) < c);
-        if !(row[rho] > 0.0) {
+        if row[rho].is_nan() || row[rho] <= 0.0 {
             continue;
         }
         let mom = (row[mx].powi(2) + row[mx + 1].powi(2) + row[mx + 2].powi(2)).sqrt() / (row[rho] * g);

@@ -5,6 +5,7 @@
 
 mod average;
 mod convert;
+mod reproduce;
 mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -24,6 +25,21 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Reproduce a paper end to end: simulation, averaging, figures and a report.
+    Reproduce {
+        /// Which paper.
+        #[arg(value_enum)]
+        paper: Paper,
+        /// A scaled hopper that finishes in a few minutes instead of the paper's case.
+        #[arg(long)]
+        quick: bool,
+        /// Output folder (default: reproduce-<paper>-<full|quick> in the current folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Average DEM frames into continuum fields as a config file describes.
     Average {
         /// The TOML config (`version = 1`).
@@ -50,6 +66,14 @@ enum Command {
     Convert(convert::ConvertArgs),
 }
 
+/// Papers `grainfield reproduce` knows.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum Paper {
+    /// Zhu & Yu, Averaging method of granular materials, Phys. Rev. E 66, 021302 (2002), §III.
+    #[value(name = "zhu-yu-2002")]
+    ZhuYu2002,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let default_level = match cli.verbose {
@@ -67,6 +91,12 @@ fn main() -> ExitCode {
         .with_target(false)
         .init();
     let result = match cli.command {
+        Command::Reproduce {
+            paper: Paper::ZhuYu2002,
+            quick,
+            out,
+            threads,
+        } => reproduce::run(quick, out.as_deref(), threads),
         Command::Average { config, out, threads } => average::run(&config, out.as_deref(), threads),
         Command::Simulate { config, out, threads } => simulate::run(&config, out.as_deref(), threads),
         Command::Convert(args) => convert::run(&args),

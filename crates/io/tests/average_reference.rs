@@ -60,7 +60,7 @@ fn dumped_forces() -> HashMap<u64, Vec3> {
     let mut out = HashMap::new();
     r.for_each_row(&h, &sel, |row| {
         out.insert(
-            row.ints[id] as u64,
+            row.ints[id],
             Vec3::new(row.floats[f[0]], row.floats[f[1]], row.floats[f[2]]),
         );
         Ok(())
