@@ -172,14 +172,15 @@ fn main() {
             .unwrap_or(24_000);
         let base = settled(n);
         println!(
-            "dense state: {} particles, {} pair entries ({:.2}/particle), {} pair contacts ({:.2}/particle), {} wall contacts, skin {}",
+            "dense state: {} particles, {} pair entries ({:.2}/particle), {} pair contacts ({:.2}/particle), {} wall contacts, skin {}, max j - i {}",
             n,
             base.neighbors().pair_entries(),
             base.neighbors().pair_entries() as f64 / n as f64,
             base.counters().pair_contacts,
             base.counters().pair_contacts as f64 / n as f64,
             base.counters().wall_contacts,
-            base.params().skin
+            base.params().skin,
+            base.neighbors().max_forward()
         );
         let steps: u64 = std::env::var("GRAINFIELD_BENCH_STEPS")
             .ok()

@@ -22,7 +22,14 @@ fn rolling_torque_never_reverses_the_spin() {
     // Spin about the contact normal: no tangential slip, only the rolling torque acts. One
     // unregularised step would change ω by μ_r m g Δt / I = 1e-3, ten times ω itself.
     s.spin = Vec3::new(0.0, 0.0, 1e-4);
-    let mut sim = Simulation::new(vec![s], vec![plane(Vec3::ZERO, Vec3::Z)], model, params(1e-3, Vec3::new(0.0, 0.0, -1.0)), None).unwrap();
+    let mut sim = Simulation::new(
+        vec![s],
+        vec![plane(Vec3::ZERO, Vec3::Z)],
+        model,
+        params(1e-3, Vec3::new(0.0, 0.0, -1.0)),
+        None,
+    )
+    .unwrap();
     let mut last = 1e-4;
     for _ in 0..2000 {
         sim.step();

@@ -72,6 +72,12 @@ impl NeighborList {
         self.nbr.len()
     }
 
+    /// The largest j − i of the pair list: the reach of a row's writes, which sets the chunk
+    /// size of the parallel pair loop.
+    pub fn max_forward(&self) -> usize {
+        self.max_forward
+    }
+
     /// Number of wall candidate entries.
     pub fn wall_entries(&self) -> usize {
         self.wall_index.len()
