@@ -5,7 +5,9 @@
 //! its `.expected` file (one per non-empty line; most name the file and line, `file:line:`).
 //! A case `NAME` reads `NAME.data` with `NAME.fstat` when that exists (density 6/π).
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
+mod bad_input;
+use bad_input::check_cases;
+
 use std::path::{Path, PathBuf};
 
 use grainfield_io::mercury::{MercuryFrameStream, MercuryOptions};
@@ -51,41 +53,4 @@ fn every_bad_mercury_input_is_refused_with_its_message() {
         run_case,
     );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
-}
-
-/// Runs every `*.expected` case of `dir` with `run`; returns the failures.
-fn check_cases(dir: &Path, required: &[&str], run: fn(&Path, &str) -> Result<(), String>) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .filter_map(|e| {
-            let p = e.ok()?.path();
-            (p.extension()? == "expected").then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
-        })
-        .collect();
-    names.sort();
-    let mut failures = Vec::new();
-    for r in required {
-        if !names.iter().any(|n| n == r) {
-            failures.push(format!("missing case {r}"));
-        }
-    }
-    for name in &names {
-        let expected = std::fs::read_to_string(dir.join(format!("{name}.expected"))).unwrap();
-        let fragments: Vec<&str> = expected.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
-        if fragments.is_empty() {
-            failures.push(format!("{name}.expected is empty"));
-        }
-        match catch_unwind(AssertUnwindSafe(|| run(dir, name))) {
-            Err(_) => failures.push(format!("{name}: PANICKED")),
-            Ok(Ok(())) => failures.push(format!("{name}: accepted, expected an error")),
-            Ok(Err(msg)) => {
-                for f in &fragments {
-                    if !msg.contains(f) {
-                        failures.push(format!("{name}: message\n    {msg}\n  lacks\n    {f}"));
-                    }
-                }
-            }
-        }
-    }
-    failures
 }
