@@ -335,6 +335,8 @@ impl Averager {
     /// Builds entries (periodic ghosts, mirror images), cell lists and derived contact data of a
     /// frame; checks that the frame has what the fields need.
     pub fn prepare(&self, frame: Frame) -> Result<PreparedFrame, CgError> {
+        let mut frame = frame;
+        self.complete_wall_contacts(&mut frame)?;
         let c = self.space.support_radius();
         let reach = self.probes.footprint().reach(&self.space).max_element();
         let bopt = &self.options.boundary;
@@ -488,6 +490,48 @@ impl Averager {
             wall_torque,
             wall_power,
         })
+    }
+
+    /// Fills wall contacts whose input had no contact point (NaN) from the configured walls:
+    /// the nearest wall the particle touches gives the closest point and the normal from the
+    /// centre to it. A contact on no configured wall is an error naming particle and frame.
+    fn complete_wall_contacts(&self, frame: &mut Frame) -> Result<(), CgError> {
+        let walls = &self.options.boundary.walls;
+        let ps = &frame.particles;
+        let wc = &mut frame.walls;
+        for k in 0..wc.len() {
+            if wc.point[k].is_finite() && wc.normal[k].is_finite() {
+                continue;
+            }
+            let i = wc.particle[k] as usize;
+            let (x, radius) = (ps.position[i], ps.radius[i]);
+            if walls.is_empty() {
+                return Err(CgError::Frames(format!(
+                    "wall contact of particle {} at step {} has no contact point or normal in the input; \
+                     configure the vessel's [[walls]] so they can be derived",
+                    ps.id[i], frame.step
+                )));
+            }
+            let touching = walls
+                .iter()
+                .filter_map(|w| w.contact(x, radius + WALL_CONTACT_TOLERANCE))
+                .min_by(|a, b| b.overlap.total_cmp(&a.overlap));
+            let Some(geometry) = touching else {
+                return Err(CgError::Frames(format!(
+                    "wall contact of particle {} at step {} (centre {:?}, radius {radius}) touches none of the configured walls",
+                    ps.id[i],
+                    frame.step,
+                    x.to_array()
+                )));
+            };
+            if !wc.point[k].is_finite() {
+                wc.point[k] = geometry.point;
+            }
+            if !wc.normal[k].is_finite() {
+                wc.normal[k] = geometry.normal;
+            }
+        }
+        Ok(())
     }
 
     /// Wall entries: for Zhu–Yu the ray from the centre along n clipped to the probe domain,

@@ -629,3 +629,71 @@ fn dynamic_balance_converges_in_frame_spacing() {
         fine[1]
     );
 }
+
+/// Walls issue, item 2: a wall contact without contact point and normal (a dump that lacks
+/// them) gets both from the configured walls — the floor particle of case 10 then gives the
+/// same T_b as with explicit data — and a contact that touches no configured wall, or one that
+/// cannot be completed because no walls are configured, is an error naming the particle and
+/// the frame.
+#[test]
+fn wall_contacts_are_completed_from_configured_walls() {
+    let floor_frame = |point: Vec3, normal: Vec3, z: f64| {
+        let mut f = frame(particles_at(&[Vec3::new(0.3, -0.2, z)]));
+        f.step = 7;
+        f.walls = WallContacts {
+            particle: vec![0],
+            wall: vec![0],
+            force: vec![Vec3::Z],
+            point: vec![point],
+            normal: vec![normal],
+            ..Default::default()
+        };
+        f
+    };
+    let probes = ProbeSet::points(&[[0.0, 0.0, 2.0], [0.5, 0.0, 0.5]]).unwrap();
+    let with_floor = BoundaryOptions {
+        walls: vec![floor()],
+        ..Default::default()
+    };
+    let explicit = run(
+        vec![floor_frame(Vec3::new(0.3, -0.2, 0.0), -Vec3::Z, 0.5)],
+        probes.clone(),
+        &[Field::TB],
+        0.0,
+        TimeKernel::None,
+        with_floor.clone(),
+        Vec3::ZERO,
+    );
+    let derived = run(
+        vec![floor_frame(Vec3::NAN, Vec3::NAN, 0.5)],
+        probes.clone(),
+        &[Field::TB],
+        0.0,
+        TimeKernel::None,
+        with_floor.clone(),
+        Vec3::ZERO,
+    );
+    assert_eq!(explicit.rows, derived.rows);
+    let refuse = |f: Frame, b: BoundaryOptions| {
+        let options = AveragerOptions {
+            fields: vec![Field::TB],
+            boundary: b,
+            particle_density: Some(1.9),
+            ..Default::default()
+        };
+        let avg = Averager::new(sb(), TimeKernel::None, probes.clone(), options).unwrap();
+        avg.run(std::iter::once(Ok::<_, String>(f)), &[0.0], &|_| {})
+            .unwrap_err()
+            .to_string()
+    };
+    let far = refuse(floor_frame(Vec3::NAN, Vec3::NAN, 3.0), with_floor);
+    assert!(
+        far.contains("particle 1") && far.contains("step 7") && far.contains("touches none"),
+        "{far}"
+    );
+    let unconfigured = refuse(floor_frame(Vec3::NAN, Vec3::NAN, 0.5), BoundaryOptions::default());
+    assert!(
+        unconfigured.contains("particle 1") && unconfigured.contains("[[walls]]"),
+        "{unconfigured}"
+    );
+}

@@ -11,7 +11,7 @@
 //! | particles | required `id x y z vx vy vz omegax omegay omegaz radius`; optional `mass` (else `density` is needed); explicit `intrinsic_energy`, `heat_source` |
 //! | contacts, `vector` | required `id1 id2 fx fy fz` (f on id1 from id2); groups `cx cy cz` (contact point), `t1x t1y t1z t2x t2y t2z` (m_ij about i, m_ji about j), `w1 w2` (W_ij, W_ji), `q1 q2` (Q_ij, Q_ji) |
 //! | contacts, `lammps-pair-local` | required `id1: c_pp[1]`, `id2: c_pp[2]`, `fn: c_pl[2]`, `ftx fty ftz: c_pl[3..5]`, `branchx branchy branchz: c_pl[12..14]`; optional `dist: c_pl[1]`, `twist: c_pl[11]`; group `rollx rolly rollz: c_pl[7..9]` |
-//! | walls, `vector` | required `id fx fy fz cx cy cz nx ny nz`; group `tx ty tz`; optional `w`, `q` |
+//! | walls, `vector` | required `id fx fy fz`; groups `cx cy cz` (contact point), `nx ny nz` (normal into the wall), `tx ty tz`; optional `w`, `q`. Without the normal it is (point − centre)/\|…\|; without the point both are NaN here and the averager derives them from the configured walls |
 //! | walls, `lammps-wall-gran` | required `id: id`, `flag: f_FIX[1]`, `fx fy fz: f_FIX[2..4]`, `cx cy cz: f_FIX[5..7]` (FIX = the fix name, found in the header when not given) |
 
 use std::fmt;
@@ -224,12 +224,12 @@ const WALLS_VECTOR: &[KeySpec] = &[
     spec("fx", "fx", F, Required),
     spec("fy", "fy", F, Required),
     spec("fz", "fz", F, Required),
-    spec("cx", "cx", F, Required),
-    spec("cy", "cy", F, Required),
-    spec("cz", "cz", F, Required),
-    spec("nx", "nx", F, Required),
-    spec("ny", "ny", F, Required),
-    spec("nz", "nz", F, Required),
+    spec("cx", "cx", F, Group(2)),
+    spec("cy", "cy", F, Group(2)),
+    spec("cz", "cz", F, Group(2)),
+    spec("nx", "nx", F, Group(3)),
+    spec("ny", "ny", F, Group(3)),
+    spec("nz", "nz", F, Group(3)),
     spec("tx", "tx", F, Group(1)),
     spec("ty", "ty", F, Group(1)),
     spec("tz", "tz", F, Group(1)),

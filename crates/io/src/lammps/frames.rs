@@ -627,6 +627,10 @@ impl FrameStream {
             WallLayout::Vector => (r.has_all(wv::T, 3), r.slot(wv::W).is_some(), r.slot(wv::Q).is_some()),
             WallLayout::LammpsWallGran => (false, false, false),
         };
+        let (has_c, has_n) = match layout {
+            WallLayout::Vector => (r.has_all(wv::C, 3), r.has_all(wv::N, 3)),
+            WallLayout::LammpsWallGran => (true, false),
+        };
         let first = b == 0;
         let agree = |have: bool, had: bool, what: &str| -> Result<bool, IoError> {
             if first || have == had {
@@ -663,10 +667,14 @@ impl FrameStream {
                 return Ok(()); // not in contact with this wall
             }
             let i = ids.get(row.ints[slot(r, id_key)], path, row.line)?;
-            let point = v3(ck);
+            // A wall dump without the contact point leaves point and normal NaN: the averager
+            // derives them from its configured walls (or refuses). Without the normal it is
+            // the direction from the centre to the contact point.
+            let point = if has_c { v3(ck) } else { Vec3::NAN };
             let (normal, what) = match layout {
-                WallLayout::Vector => (v3(wv::N), "normal"),
-                WallLayout::LammpsWallGran => (
+                WallLayout::Vector if has_n => (v3(wv::N), "normal"),
+                _ if !has_c => (Vec3::NAN, "normal"),
+                _ => (
                     point - particles.position[i as usize],
                     "contact point − particle centre",
                 ),
@@ -683,7 +691,7 @@ impl FrameStream {
             w.wall.push(wall);
             w.force.push(v3(fk));
             w.point.push(point);
-            w.normal.push(normal / len);
+            w.normal.push(if len.is_nan() { normal } else { normal / len });
             if let Some(t) = w.torque.as_mut() {
                 t.push(v3(wv::T));
             }
