@@ -163,6 +163,9 @@ struct WallEntries {
     centre: Vec<Vec3>,
     /// Index of the wall contact in the frame.
     source: Vec<u32>,
+    /// The ray clipped to the probe domain (Zhu–Yu) or the branch to the contact point
+    /// (Weinhart): a point probe farther than the support radius from it sees nothing.
+    segment: Vec<Vec3>,
     /// Bins by the midpoint of the clipped ray (or of the centre→contact branch).
     cells: CellList,
     half_length_max: f64,
@@ -567,6 +570,7 @@ impl Averager {
             for s in shifts {
                 e.centre.push(x + s);
                 e.source.push(k as u32);
+                e.segment.push(seg);
                 mids.push(x + s + 0.5 * seg);
                 e.half_length_max = e.half_length_max.max(0.5 * seg.length());
             }
@@ -976,8 +980,24 @@ impl Averager {
     #[inline]
     fn for_each_wall_contact(&self, pf: &PreparedFrame, point: Vec3, fp: &Footprint, mut f: impl FnMut(usize, Vec3)) {
         let reach = fp.reach(&self.space) + Vec3::splat(pf.walls.half_length_max);
+        let c2 = self.space.support_radius().powi(2);
+        let is_point = fp.is_point();
         pf.walls.cells.for_each_in_box(point - reach, point + reach, |e| {
-            f(pf.walls.source[e] as usize, pf.walls.centre[e] - point);
+            let a = pf.walls.centre[e] - point;
+            if is_point {
+                // Distance from the probe to the (clipped) ray or branch.
+                let d = pf.walls.segment[e];
+                let dd = d.length_squared();
+                let rho = if dd > 0.0 {
+                    (-a.dot(d) / dd).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                if (a + rho * d).length_squared() >= c2 {
+                    return;
+                }
+            }
+            f(pf.walls.source[e] as usize, a);
         });
     }
 
