@@ -33,7 +33,7 @@ enum Command {
         /// A scaled hopper that finishes in a few minutes instead of the paper's case.
         #[arg(long)]
         quick: bool,
-        /// Output folder (default: reproduce-<paper>-<full|quick> in the current folder).
+        /// Output folder (default: `reproduce-zhu-yu-2002-full` or `-quick` in the current folder).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (default: all cores).

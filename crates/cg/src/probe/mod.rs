@@ -103,7 +103,7 @@ impl ProbeSet {
         }
     }
 
-    /// Cartesian grid over [min, max] with n[a] cells per axis, probes at the cell centres.
+    /// Cartesian grid over [min, max] with `n[a]` cells per axis `a`, probes at the cell centres.
     /// An axis with n = 1 is integrated out over [min, max] (its coordinate column gives the
     /// centre of the extent). min < max is required on such axes.
     pub fn grid(min: [f64; 3], max: [f64; 3], n: [usize; 3]) -> Result<Self, CgError> {
