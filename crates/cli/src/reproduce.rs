@@ -5,7 +5,8 @@
 //! Steps, each writing into the output folder:
 //! 1. `simulation/`: the DEM run of the built-in config (`examples/hopper-zhu-yu-2002.toml`,
 //!    or `examples/hopper-quick.toml` with `--quick`), frames only where they are needed (the
-//!    time window of the averaging and the snapshot at the opening), `discharge.csv` always;
+//!    time window of the averaging and a snapshot one time unit before the opening),
+//!    `discharge.csv` always;
 //! 2. `profiles-paper/`, `profiles-azimuthal/`, `map/`: `grainfield average` runs with the
 //!    paper's S_B kernel (L_p = L_t = 4, σ = 1), densities with volume-preserving images,
 //!    stresses with the boundary rays, balance residuals on the profiles;
@@ -81,7 +82,7 @@ pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>) -> Result<()
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let l_t = 4.0;
 
-    // 1. Simulation: the built-in config with frames at the opening and around t_avg.
+    // 1. Simulation: the built-in config with frames before the opening and around t_avg.
     let mut sim_cfg: toml::Table = toml::from_str(case.config).context("the built-in hopper config")?;
     let sim_dir = out.join("simulation");
     set(
@@ -90,7 +91,7 @@ pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>) -> Result<()
         toml::Value::String("simulation".into()),
     );
     let windows = toml::Value::Array(vec![
-        toml::Value::Array(vec![case.t_open.into(), case.t_open.into()]),
+        toml::Value::Array(vec![(case.t_open - 1.0).into(), (case.t_open - 1.0).into()]),
         toml::Value::Array(vec![(case.t_avg - l_t).into(), (case.t_avg + l_t).into()]),
     ]);
     set(&mut sim_cfg, &["time", "output_windows"], windows);
@@ -192,15 +193,16 @@ pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>) -> Result<()
         &map_t,
         &caption(&format!("azimuthal average over {} points", case.n_theta_map)),
     )?;
+    // The snapshot one time unit before the opening: the settled bed on the closed bottom.
+    let t_settled = case.t_open - 1.0;
     side_views(
         &fig,
         &sim_dir,
-        &[case.t_open, case.t_avg],
+        &[t_settled, case.t_avg],
         &caption("particles with centres in |y| < 0.5"),
     )?;
     let rate = discharge_figure(&fig, &discharge, &case)?;
-    let bottom =
-        bottom_stress(&sim_dir, case.t_open, r)?.map(|s| (s, bed_top(&sim_dir, case.t_open).unwrap_or(f64::NAN)));
+    let bottom = bottom_stress(&sim_dir, t_settled, r)?.map(|s| (s, bed_top(&sim_dir, t_settled).unwrap_or(f64::NAN)));
 
     let report = report_text(
         &case,
@@ -459,29 +461,59 @@ fn map_figures(dir: &Path, map: &Table, caption: &str) -> Result<()> {
     Ok(())
 }
 
-/// The particle frame nearest to `t` among the simulation's dumps.
-fn particles_at(sim_dir: &Path, t: f64) -> Result<grainfield_core::Frame> {
+/// The frame the simulation wrote nearest to time `t` (its particles, and its contacts and
+/// walls when `full`), read from that step's files only.
+fn frame_at(sim_dir: &Path, t: f64, full: bool) -> Result<grainfield_core::Frame> {
     let cfg: toml::Table = toml::from_str(&std::fs::read_to_string(sim_dir.join("average-input.toml"))?)?;
     let input: grainfield_io::lammps::InputConfig = cfg["input"].clone().try_into()?;
-    let timestep = input.timestep.unwrap_or(0.001);
-    let _ = timestep;
-    let only_particles = grainfield_io::lammps::InputConfig {
+    // The dumps are named NAME.<step>.dump; the step nearest t among the particle files.
+    let mut steps: Vec<i64> = std::fs::read_dir(sim_dir)?
+        .filter_map(|e| {
+            let name = e.ok()?.file_name().into_string().ok()?;
+            name.strip_prefix("particles.")?.strip_suffix(".dump")?.parse().ok()
+        })
+        .collect();
+    steps.sort();
+    let probe = grainfield_io::lammps::InputConfig {
+        particles: format!(
+            "particles.{}.dump",
+            steps.first().context("no particle frames were written")?
+        ),
         contacts: None,
         walls: Vec::new(),
+        ..input.clone()
+    };
+    let first = grainfield_io::lammps::open_frames(&probe, sim_dir)?
+        .next()
+        .context("empty particle dump")??;
+    let dt = if first.step != 0 {
+        first.time / first.step as f64
+    } else {
+        0.001
+    };
+    let step = *steps
+        .iter()
+        .min_by(|a, b| ((**a as f64) * dt - t).abs().total_cmp(&((**b as f64) * dt - t).abs()))
+        .expect("non-empty");
+    let at = |pattern: &str| pattern.replace('*', &step.to_string());
+    let input = grainfield_io::lammps::InputConfig {
+        particles: at(&input.particles),
+        contacts: if full { input.contacts.as_deref().map(at) } else { None },
+        walls: if full {
+            input.walls.iter().map(|w| at(w)).collect()
+        } else {
+            Vec::new()
+        },
         ..input
     };
-    let mut best: Option<grainfield_core::Frame> = None;
-    for f in grainfield_io::lammps::open_frames(&only_particles, sim_dir)? {
-        let f = f?;
-        if best.as_ref().is_none_or(|b| (b.time - t).abs() > (f.time - t).abs()) {
-            best = Some(f);
-        }
-    }
-    best.context("no particle frames were written")
+    let frame = grainfield_io::lammps::open_frames(&input, sim_dir)?
+        .next()
+        .context("empty dump")??;
+    Ok(frame)
 }
 
 fn bed_top(sim_dir: &Path, t: f64) -> Option<f64> {
-    let f = particles_at(sim_dir, t).ok()?;
+    let f = frame_at(sim_dir, t, false).ok()?;
     let mut z: Vec<f64> = f.particles.position.iter().map(|p| p.z).collect();
     z.sort_by(f64::total_cmp);
     // The height below which 99 % of the particles lie.
@@ -490,7 +522,7 @@ fn bed_top(sim_dir: &Path, t: f64) -> Option<f64> {
 
 fn side_views(dir: &Path, sim_dir: &Path, times: &[f64], caption: &str) -> Result<()> {
     for (k, &t) in times.iter().enumerate() {
-        let f = particles_at(sim_dir, t)?;
+        let f = frame_at(sim_dir, t, false)?;
         let ps = &f.particles;
         let keep: Vec<usize> = (0..ps.len()).filter(|&i| ps.position[i].y.abs() < 0.5).collect();
         let p = ScatterPlot {
@@ -554,29 +586,18 @@ fn discharge_figure(dir: &Path, d: &Table, case: &Case) -> Result<f64> {
     Ok(rate)
 }
 
-/// Mean normal stress on the bottom just before the opening: Σ |f_z| of the bottom-wall
-/// contacts over the bottom's area (from the snapshot at the opening time).
-fn bottom_stress(sim_dir: &Path, t_open: f64, radius: f64) -> Result<Option<f64>> {
-    let cfg: toml::Table = toml::from_str(&std::fs::read_to_string(sim_dir.join("average-input.toml"))?)?;
-    let input: grainfield_io::lammps::InputConfig = cfg["input"].clone().try_into()?;
-    let mut best: Option<grainfield_core::Frame> = None;
-    for f in grainfield_io::lammps::open_frames(&input, sim_dir)? {
-        let f = f?;
-        if f.time <= t_open + 1e-9
-            && best
-                .as_ref()
-                .is_none_or(|b| (b.time - t_open).abs() > (f.time - t_open).abs())
-        {
-            best = Some(f);
-        }
+/// Mean normal stress on the bottom before the opening: Σ f_z of the floor contacts over the
+/// bottom's area, from the snapshot at `t_settled` (before the plug is removed).
+fn bottom_stress(sim_dir: &Path, t_settled: f64, radius: f64) -> Result<Option<f64>> {
+    let f = frame_at(sim_dir, t_settled, true)?;
+    if (f.time - t_settled).abs() > 1e-6 {
+        return Ok(None);
     }
-    Ok(best.map(|f| {
-        let fz: f64 = (0..f.walls.len())
-            .filter(|&k| f.walls.normal[k].z < -0.9)
-            .map(|k| f.walls.force[k].z)
-            .sum();
-        fz / (std::f64::consts::PI * radius * radius)
-    }))
+    let fz: f64 = (0..f.walls.len())
+        .filter(|&k| f.walls.normal[k].z < -0.9)
+        .map(|k| f.walls.force[k].z)
+        .sum();
+    Ok(Some(fz / (std::f64::consts::PI * radius * radius)))
 }
 
 #[allow(clippy::too_many_arguments)]
