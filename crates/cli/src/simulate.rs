@@ -4,7 +4,8 @@
 //!
 //! Output folder: `discharge.csv` (t, particles left, removed), `particles.<step>.dump`,
 //! `contacts.<step>.dump`, `wall<k>.<step>.dump`, `average-input.toml` (the `[input]` table
-//! that reads them) and, with `time.checkpoint_interval`, `checkpoint.bin`.
+//! that reads them), with `output.formats` containing `"binary"` also `frames.gfb` (every
+//! frame in one binary file, `grainfield_io::binary`) and, with `time.checkpoint_interval`, `checkpoint.bin`.
 
 use std::io::Write;
 use std::path::Path;
@@ -12,6 +13,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use grainfield_dem::prelude::*;
+use grainfield_io::binary::BinaryFrameWriter;
 use grainfield_io::dem_config::{LoadedSimulateConfig, OutputFormat};
 use grainfield_io::lammps_writer::{input_globs, write_frame, DumpSelection};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -51,6 +53,11 @@ pub fn run(config: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<
     let out_dir = cfg.output_dir(out);
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let lammps = cfg.config.output.formats.contains(&OutputFormat::Lammps);
+    let mut binary = if cfg.config.output.formats.contains(&OutputFormat::Binary) {
+        Some(BinaryFrameWriter::create(&out_dir.join("frames.gfb"))?)
+    } else {
+        None
+    };
     let what = DumpSelection {
         contacts: cfg.config.output.contacts,
         walls: cfg.config.output.walls,
@@ -87,9 +94,20 @@ pub fn run(config: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<
         let t = sim.time();
         writeln!(discharge, "{t},{},{}", sim.particle_count(), sim.removed_count())?;
         discharge.flush()?;
-        if lammps && cfg.frames_wanted(t) {
-            let frame = sim.frame();
-            write_frame(&out_dir, &frame, n_walls, None, what)?;
+        if (lammps || binary.is_some()) && cfg.frames_wanted(t) {
+            let mut frame = sim.frame();
+            if lammps {
+                write_frame(&out_dir, &frame, n_walls, None, what)?;
+            }
+            if let Some(b) = binary.as_mut() {
+                if !what.contacts {
+                    frame.pairs = Default::default();
+                }
+                if !what.walls {
+                    frame.walls = Default::default();
+                }
+                b.write_frame(&frame)?;
+            }
             frames_written += 1;
         }
         let e = sim.energies();
@@ -137,13 +155,16 @@ pub fn run(config: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<
             }
         }
         let t_next = sim.params().start_time + next as f64 * dt;
-        if lammps && cfg.frames_wanted(t_next) {
+        if (lammps || binary.is_some()) && cfg.frames_wanted(t_next) {
             sim.step_recorded();
         } else {
             sim.step();
         }
     }
     bar.finish_and_clear();
+    if let Some(b) = binary {
+        b.finish()?;
+    }
     tracing::info!("{}", sim.counters());
     tracing::info!(
         "done in {:.1} s: t = {}, {} particles left, {} removed, {frames_written} frames written to {}",

@@ -1,5 +1,5 @@
 //! Frame conversion between LAMMPS text dumps, MercuryDPM `.data`/`.fstat`, CSV frames and
-//! VTU (output only), with the format chosen from the file names or given explicitly.
+//! VTU (output only) and binary `.gfb`, with the format chosen from the file names or given explicitly.
 //!
 //! A *frame set* is the group of files that together hold the frames of one run:
 //!
@@ -8,6 +8,7 @@
 //! | `lammps` | a particle dump `*.dump`/`*.lammpstrj` (companions by option), or a folder | folder layout of [`crate::lammps_writer`]: `particles.<step>.dump`, `contacts.<step>.dump`, `wall<k>.<step>.dump` |
 //! | `mercury` | `S.data` or `S.fstat` | `S.data` and, when it exists (input) or always (output), `S.fstat` |
 //! | `csv` | `S.particles.csv` (or any `*.csv`) | `S.particles.csv`, `S.contacts.csv`, `S.walls.csv` (the latter two when they exist, on input) |
+//! | `binary` | `S.gfb` | `S.gfb` (one file, every frame and every optional array, bit for bit) |
 //! | `vtu` (output) | `S.vtu` or `S.pvd` | `S.particles.000000.vtu`, `S.contacts.000000.vtu`, …, `S.particles.pvd`, `S.contacts.pvd` |
 //!
 //! What survives a conversion is what both formats can hold: MercuryDPM files have no ids
@@ -37,6 +38,8 @@ pub enum FrameFormat {
     Csv,
     /// VTK unstructured grids (output only).
     Vtu,
+    /// grainfield binary frames `.gfb` ([`crate::binary`]).
+    Binary,
 }
 
 impl FrameFormat {
@@ -47,10 +50,11 @@ impl FrameFormat {
             "mercury" | "mercurydpm" => Ok(FrameFormat::Mercury),
             "csv" => Ok(FrameFormat::Csv),
             "vtu" | "vtk" => Ok(FrameFormat::Vtu),
+            "binary" | "gfb" => Ok(FrameFormat::Binary),
             _ => Err(IoError::Config {
                 file: PathBuf::new(),
                 key: "format".into(),
-                message: format!("unknown frame format '{name}'; valid: lammps, mercury, csv, vtu"),
+                message: format!("unknown frame format '{name}'; valid: lammps, mercury, csv, vtu, binary"),
             }),
         }
     }
@@ -62,6 +66,7 @@ impl FrameFormat {
             FrameFormat::Mercury => "mercury",
             FrameFormat::Csv => "csv",
             FrameFormat::Vtu => "vtu",
+            FrameFormat::Binary => "binary",
         }
     }
 }
@@ -79,10 +84,11 @@ pub fn detect_format(path: &Path) -> Result<FrameFormat, IoError> {
         Some("data" | "fstat") => Ok(FrameFormat::Mercury),
         Some("csv") => Ok(FrameFormat::Csv),
         Some("vtu" | "pvd") => Ok(FrameFormat::Vtu),
+        Some("gfb") => Ok(FrameFormat::Binary),
         _ => Err(IoError::Config {
             file: path.to_path_buf(),
             key: "format".into(),
-            message: "cannot tell the format from the name (.dump/.lammpstrj, .data/.fstat, .csv, .vtu/.pvd, or a folder for LAMMPS); give it with --from/--to".into(),
+            message: "cannot tell the format from the name (.dump/.lammpstrj, .data/.fstat, .csv, .vtu/.pvd, .gfb, or a folder for LAMMPS); give it with --from/--to".into(),
         }),
     }
 }
@@ -205,6 +211,7 @@ pub fn open_frames(path: &Path, format: FrameFormat, opts: &ReadOptions) -> Resu
             let walls = (is_set && w.is_file()).then_some(w.as_path());
             Ok(Box::new(CsvFrames::open(path, contacts, walls, o)?))
         }
+        FrameFormat::Binary => Ok(Box::new(crate::binary::BinaryFrames::open(path)?.into_iter())),
         FrameFormat::Vtu => Err(IoError::Config {
             file: path.to_path_buf(),
             key: "from".into(),
@@ -229,6 +236,7 @@ fn describe_output(path: &Path, format: FrameFormat) -> String {
             let s = stem(path, &[".vtu", ".pvd"]);
             format!("{}.{{particles,contacts}}.*.vtu + .pvd", s.display())
         }
+        FrameFormat::Binary => path.display().to_string(),
     }
 }
 
@@ -338,6 +346,15 @@ pub fn convert(
                 n += 1;
             }
             series.finish()?;
+            n
+        }
+        FrameFormat::Binary => {
+            let mut w = crate::binary::BinaryFrameWriter::create(output)?;
+            for f in frames {
+                w.write_frame(&f?)?;
+            }
+            let n = w.frames();
+            w.finish()?;
             n
         }
     };

@@ -48,7 +48,7 @@
 //!
 //! [output]
 //! dir = "out"
-//! formats = ["lammps"]
+//! formats = ["lammps"]               # and/or "binary" (frames.gfb)
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -336,6 +336,8 @@ pub struct SinkConfig {
 pub enum OutputFormat {
     /// LAMMPS-style text dumps (`lammps_writer`).
     Lammps,
+    /// Every frame appended to one binary file `frames.gfb` ([`crate::binary`]).
+    Binary,
 }
 
 /// `[output]`.

@@ -239,6 +239,33 @@ pub enum IoError {
         /// What is wrong, with what was expected and found.
         message: String,
     },
+
+    /// Corrupt or truncated binary frame data (`.gfb`, [`crate::binary`]).
+    #[error("{}: {}byte {offset}: {field}: {message}", file.display(), FrameNote(*frame))]
+    Binary {
+        /// The file.
+        file: PathBuf,
+        /// The 0-based frame number, when the error is inside a frame.
+        frame: Option<usize>,
+        /// Byte offset in the file where the bad data starts.
+        offset: u64,
+        /// The field (header item or array) that is bad.
+        field: String,
+        /// What is wrong, with what was expected and found.
+        message: String,
+    },
+}
+
+/// `frame K, ` when the frame is known.
+struct FrameNote(Option<usize>);
+
+impl fmt::Display for FrameNote {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            Some(k) => write!(f, "frame {k}, "),
+            None => Ok(()),
+        }
+    }
 }
 
 impl IoError {

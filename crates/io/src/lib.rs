@@ -11,9 +11,11 @@
 //! - [`csv_frames`]: DEM frames as CSV tables (particles, contacts, walls) with documented columns.
 //! - [`convert`]: frame format detection and conversion (LAMMPS, MercuryDPM, CSV, VTU).
 //! - [`liggghts`]: LIGGGHTS `compute pair/gran/local` and `wall/gran/local` dumps joined to particle frames.
+//! - [`binary`]: the compact binary frame format `.gfb` (little-endian columns, frame index for O(1) seeks).
 //! - [`dem_config`]: the `grainfield simulate` TOML config; [`lammps_writer`]: LAMMPS-style dumps of DEM frames.
 #![warn(missing_docs)]
 
+pub mod binary;
 pub mod config;
 pub mod convert;
 pub mod csv;

@@ -39,6 +39,7 @@ fn run_case(dir: &Path, name: &str) -> Result<(), String> {
             .timestep(1.0)
             .open()
             .map_err(|e| e.to_string())?
+            .into()
     };
     for frame in &mut stream {
         frame.map_err(|e| e.to_string())?;

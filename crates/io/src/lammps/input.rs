@@ -33,6 +33,9 @@ pub enum InputFormat {
     /// LAMMPS text dumps (`dump custom` / `dump local`).
     #[default]
     Lammps,
+    /// grainfield binary frames (`.gfb`, [`crate::binary`]): `particles` names the one file,
+    /// which holds contacts and walls too; the other path and column keys are not used.
+    Binary,
 }
 
 fn yes() -> bool {
@@ -45,7 +48,7 @@ fn yes() -> bool {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InputConfig {
-    /// Input format. Default and only value: `"lammps"`.
+    /// Input format: `"lammps"` (default) or `"binary"` (`particles = "frames.gfb"`).
     #[serde(default)]
     pub format: InputFormat,
     /// Particle dumps (`dump custom`): a path or a glob (`*`, `?`, `[...]`); glob matches are
@@ -113,6 +116,22 @@ impl InputConfig {
             key: format!("input.{key}"),
             message,
         };
+        if self.format == InputFormat::Binary {
+            let unused = [
+                ("contacts", self.contacts.is_some()),
+                ("walls", !self.walls.is_empty()),
+                ("wall_fixes", !self.wall_fixes.is_empty()),
+                ("particle_columns", !self.particle_columns.is_empty()),
+                ("contact_columns", !self.contact_columns.is_empty()),
+                ("wall_columns", !self.wall_columns.is_empty()),
+            ];
+            if let Some((k, _)) = unused.iter().find(|(_, given)| *given) {
+                return Err(err(
+                    k,
+                    "not used with format = \"binary\" (the .gfb file holds every table)".into(),
+                ));
+            }
+        }
         if let Some(dt) = self.timestep {
             if !(dt.is_finite() && dt > 0.0) {
                 return Err(err("timestep", format!("expected a positive number, found {dt}")));
@@ -212,10 +231,41 @@ impl InputConfig {
 /// Opens the frames described by `input`; relative paths are relative to `base_dir` (the config
 /// file's folder). Config errors found here name `base_dir` as their file: call
 /// [`InputConfig::validate`] with the config file's path first for exact messages.
-pub fn open_frames(input: &InputConfig, base_dir: &Path) -> Result<FrameStream, IoError> {
+pub fn open_frames(input: &InputConfig, base_dir: &Path) -> Result<InputFrames, IoError> {
     let shown: PathBuf = base_dir.to_path_buf();
     input.validate(&shown)?;
-    input.builder(base_dir)?.open()
+    match input.format {
+        InputFormat::Lammps => Ok(InputFrames::Lammps(input.builder(base_dir)?.open()?)),
+        InputFormat::Binary => Ok(InputFrames::Binary(
+            crate::binary::BinaryFrames::open(&base_dir.join(&input.particles))?.into_iter(),
+        )),
+    }
+}
+
+/// The frames [`open_frames`] streams: LAMMPS dumps or a binary `.gfb` file.
+#[allow(clippy::large_enum_variant)]
+pub enum InputFrames {
+    /// LAMMPS text dumps.
+    Lammps(FrameStream),
+    /// A `.gfb` file.
+    Binary(crate::binary::IntoIter),
+}
+
+impl From<FrameStream> for InputFrames {
+    fn from(s: FrameStream) -> Self {
+        InputFrames::Lammps(s)
+    }
+}
+
+impl Iterator for InputFrames {
+    type Item = Result<grainfield_core::Frame, IoError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        match self {
+            InputFrames::Lammps(s) => s.next(),
+            InputFrames::Binary(b) => b.next(),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -20,4 +20,4 @@ pub mod input;
 pub use columns::{ColumnKeyError, ColumnMap, ColumnTable, ContactLayout, WallLayout};
 pub use dump::{BoxBounds, DumpHeader, DumpKind, DumpReader, Row, RowSelection, ValueKind};
 pub use frames::{expand_paths, natural_cmp, FrameStream, FrameStreamBuilder};
-pub use input::{open_frames, InputConfig, InputFormat};
+pub use input::{open_frames, InputConfig, InputFormat, InputFrames};

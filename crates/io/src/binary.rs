@@ -1,0 +1,783 @@
+//! The compact binary frame format `.gfb` (grainfield binary frames): little-endian,
+//! versioned, structure-of-arrays columns, an index of frame offsets at the end so frame k is
+//! one seek away. The byte layout is documented in `docs/formats.md` ("Binary frames").
+//!
+//! - [`BinaryFrameWriter`] appends frames to a temporary file beside the target and, on
+//!   [`BinaryFrameWriter::finish`], writes the index and the footer and renames the file into
+//!   place (an interrupted run leaves only the temporary file, which is still readable).
+//! - [`BinaryFrames`] opens a file: with a valid footer it reads the index (O(1) per frame);
+//!   without one (an interrupted run) it scans the frame headers from the start. A trailing
+//!   frame that is cut short is reported as an error after the complete frames.
+//!
+//! Every number is stored with its exact bits, so a round trip is bit for bit. Corrupt or
+//! truncated data gives [`IoError::Binary`] naming the file, the frame and the byte offset;
+//! counts are checked against the bytes that remain before anything is allocated.
+
+use std::fs::File;
+use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+use grainfield_core::{Frame, PairContacts, Particles, SimBox, Vec3, WallContacts};
+
+use crate::error::IoError;
+
+/// File magic, bytes 0..4.
+pub const MAGIC: [u8; 4] = *b"GFBF";
+/// Footer magic, the last 8 bytes of a finished file.
+pub const FOOTER_MAGIC: [u8; 8] = *b"GFBFEND\0";
+/// Format version written and read.
+pub const VERSION: u32 = 1;
+/// Bytes of the file header (magic, version, flags, reserved).
+pub const FILE_HEADER_LEN: u64 = 16;
+/// Bytes of a frame header.
+pub const FRAME_HEADER_LEN: u64 = 104;
+/// Bytes of the footer (index offset, frame count, magic).
+pub const FOOTER_LEN: u64 = 24;
+
+/// Bits of the optional-array set in the frame header, in storage order.
+pub mod bits {
+    /// `Particles::intrinsic_energy`.
+    pub const INTRINSIC_ENERGY: u32 = 1 << 0;
+    /// `Particles::heat_source`.
+    pub const HEAT_SOURCE: u32 = 1 << 1;
+    /// `PairContacts::point`.
+    pub const PAIR_POINT: u32 = 1 << 2;
+    /// `PairContacts::torque_i`.
+    pub const PAIR_TORQUE_I: u32 = 1 << 3;
+    /// `PairContacts::torque_j`.
+    pub const PAIR_TORQUE_J: u32 = 1 << 4;
+    /// `PairContacts::power_i`.
+    pub const PAIR_POWER_I: u32 = 1 << 5;
+    /// `PairContacts::power_j`.
+    pub const PAIR_POWER_J: u32 = 1 << 6;
+    /// `PairContacts::heat_i`.
+    pub const PAIR_HEAT_I: u32 = 1 << 7;
+    /// `PairContacts::heat_j`.
+    pub const PAIR_HEAT_J: u32 = 1 << 8;
+    /// `WallContacts::torque`.
+    pub const WALL_TORQUE: u32 = 1 << 9;
+    /// `WallContacts::power`.
+    pub const WALL_POWER: u32 = 1 << 10;
+    /// `WallContacts::heat`.
+    pub const WALL_HEAT: u32 = 1 << 11;
+    /// Every defined bit.
+    pub const ALL: u32 = (1 << 12) - 1;
+}
+
+fn err(file: &Path, frame: Option<usize>, offset: u64, field: &str, message: impl Into<String>) -> IoError {
+    IoError::Binary {
+        file: file.to_path_buf(),
+        frame,
+        offset,
+        field: field.to_string(),
+        message: message.into(),
+    }
+}
+
+fn bit<T>(o: &Option<T>, b: u32) -> u32 {
+    if o.is_some() {
+        b
+    } else {
+        0
+    }
+}
+
+fn optional_bits(f: &Frame) -> u32 {
+    let (p, c, w) = (&f.particles, &f.pairs, &f.walls);
+    bit(&p.intrinsic_energy, bits::INTRINSIC_ENERGY)
+        | bit(&p.heat_source, bits::HEAT_SOURCE)
+        | bit(&c.point, bits::PAIR_POINT)
+        | bit(&c.torque_i, bits::PAIR_TORQUE_I)
+        | bit(&c.torque_j, bits::PAIR_TORQUE_J)
+        | bit(&c.power_i, bits::PAIR_POWER_I)
+        | bit(&c.power_j, bits::PAIR_POWER_J)
+        | bit(&c.heat_i, bits::PAIR_HEAT_I)
+        | bit(&c.heat_j, bits::PAIR_HEAT_J)
+        | bit(&w.torque, bits::WALL_TORQUE)
+        | bit(&w.power, bits::WALL_POWER)
+        | bit(&w.heat, bits::WALL_HEAT)
+}
+
+/// Bytes of the arrays of a frame with these counts and optional bits, `None` on overflow.
+fn body_len(np: u64, nc: u64, nw: u64, opt: u32) -> Option<u64> {
+    let on = |b: u32| u64::from(opt & b != 0);
+    // Particles: id (8) + position, velocity, spin (3 × 24) + radius, mass, inertia (3 × 8).
+    let per_p = 8 + 72 + 24 + 8 * (on(bits::INTRINSIC_ENERGY) + on(bits::HEAT_SOURCE));
+    // Pairs: i, j (2 × 4) + force (24) + optional vectors and scalars.
+    let per_c = 8
+        + 24
+        + 24 * (on(bits::PAIR_POINT) + on(bits::PAIR_TORQUE_I) + on(bits::PAIR_TORQUE_J))
+        + 8 * (on(bits::PAIR_POWER_I) + on(bits::PAIR_POWER_J) + on(bits::PAIR_HEAT_I) + on(bits::PAIR_HEAT_J));
+    // Walls: particle, wall (2 × 4) + force, point, normal (3 × 24) + optional.
+    let per_w = 8 + 72 + 24 * on(bits::WALL_TORQUE) + 8 * (on(bits::WALL_POWER) + on(bits::WALL_HEAT));
+    np.checked_mul(per_p)?
+        .checked_add(nc.checked_mul(per_c)?)?
+        .checked_add(nw.checked_mul(per_w)?)
+}
+
+/// Encodes one frame (frame header + arrays) into `out`, which is cleared first.
+fn encode(f: &Frame, out: &mut Vec<u8>) -> Result<(), String> {
+    let (p, c, w) = (&f.particles, &f.pairs, &f.walls);
+    let (np, nc, nw) = (p.len(), c.len(), w.len());
+    let check = |name: &str, len: usize, n: usize| {
+        if len == n {
+            Ok(())
+        } else {
+            Err(format!("{name}: {len} values, expected {n}"))
+        }
+    };
+    check("particles.id", p.id.len(), np)?;
+    check("particles.velocity", p.velocity.len(), np)?;
+    check("particles.spin", p.spin.len(), np)?;
+    check("particles.radius", p.radius.len(), np)?;
+    check("particles.mass", p.mass.len(), np)?;
+    check("particles.inertia", p.inertia.len(), np)?;
+    let optc = |name: &str, v: &Option<Vec<f64>>, n: usize| v.as_ref().map_or(Ok(()), |v| check(name, v.len(), n));
+    let optv = |name: &str, v: &Option<Vec<Vec3>>, n: usize| v.as_ref().map_or(Ok(()), |v| check(name, v.len(), n));
+    optc("particles.intrinsic_energy", &p.intrinsic_energy, np)?;
+    optc("particles.heat_source", &p.heat_source, np)?;
+    check("pairs.j", c.j.len(), nc)?;
+    check("pairs.force", c.force.len(), nc)?;
+    optv("pairs.point", &c.point, nc)?;
+    optv("pairs.torque_i", &c.torque_i, nc)?;
+    optv("pairs.torque_j", &c.torque_j, nc)?;
+    optc("pairs.power_i", &c.power_i, nc)?;
+    optc("pairs.power_j", &c.power_j, nc)?;
+    optc("pairs.heat_i", &c.heat_i, nc)?;
+    optc("pairs.heat_j", &c.heat_j, nc)?;
+    check("walls.wall", w.wall.len(), nw)?;
+    check("walls.force", w.force.len(), nw)?;
+    check("walls.point", w.point.len(), nw)?;
+    check("walls.normal", w.normal.len(), nw)?;
+    optv("walls.torque", &w.torque, nw)?;
+    optc("walls.power", &w.power, nw)?;
+    optc("walls.heat", &w.heat, nw)?;
+
+    let opt = optional_bits(f);
+    let body = body_len(np as u64, nc as u64, nw as u64, opt).ok_or("frame too large")?;
+    let total = FRAME_HEADER_LEN + body;
+    out.clear();
+    out.reserve(total as usize);
+    out.extend_from_slice(&total.to_le_bytes());
+    out.extend_from_slice(&f.step.to_le_bytes());
+    out.extend_from_slice(&f.time.to_le_bytes());
+    for n in [np, nc, nw] {
+        out.extend_from_slice(&(n as u64).to_le_bytes());
+    }
+    out.extend_from_slice(&opt.to_le_bytes());
+    let (box_flags, lo, hi) = match &f.sim_box {
+        Some(b) => {
+            let mut fl = 1u32;
+            for (a, &per) in b.periodic.iter().enumerate() {
+                if per {
+                    fl |= 2 << a;
+                }
+            }
+            (fl, b.lo, b.hi)
+        }
+        None => (0, Vec3::ZERO, Vec3::ZERO),
+    };
+    out.extend_from_slice(&box_flags.to_le_bytes());
+    for v in [lo, hi] {
+        put_v3(out, &[v]);
+    }
+    let put_f = |out: &mut Vec<u8>, v: &[f64]| {
+        for x in v {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    };
+    let put_u32 = |out: &mut Vec<u8>, v: &[u32]| {
+        for x in v {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    };
+    for x in &p.id {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+    put_v3(out, &p.position);
+    put_v3(out, &p.velocity);
+    put_v3(out, &p.spin);
+    put_f(out, &p.radius);
+    put_f(out, &p.mass);
+    put_f(out, &p.inertia);
+    for v in [&p.intrinsic_energy, &p.heat_source].into_iter().flatten() {
+        put_f(out, v);
+    }
+    put_u32(out, &c.i);
+    put_u32(out, &c.j);
+    put_v3(out, &c.force);
+    for v in [&c.point, &c.torque_i, &c.torque_j].into_iter().flatten() {
+        put_v3(out, v);
+    }
+    for v in [&c.power_i, &c.power_j, &c.heat_i, &c.heat_j].into_iter().flatten() {
+        put_f(out, v);
+    }
+    put_u32(out, &w.particle);
+    put_u32(out, &w.wall);
+    put_v3(out, &w.force);
+    put_v3(out, &w.point);
+    put_v3(out, &w.normal);
+    if let Some(v) = &w.torque {
+        put_v3(out, v);
+    }
+    for v in [&w.power, &w.heat].into_iter().flatten() {
+        put_f(out, v);
+    }
+    debug_assert_eq!(out.len() as u64, total);
+    Ok(())
+}
+
+fn put_v3(out: &mut Vec<u8>, v: &[Vec3]) {
+    for x in v {
+        out.extend_from_slice(&x.x.to_le_bytes());
+        out.extend_from_slice(&x.y.to_le_bytes());
+        out.extend_from_slice(&x.z.to_le_bytes());
+    }
+}
+
+/// Writes `.gfb` files: [`create`](Self::create), [`write_frame`](Self::write_frame) per
+/// frame, then [`finish`](Self::finish) (index, footer, rename into place).
+#[derive(Debug)]
+pub struct BinaryFrameWriter {
+    path: PathBuf,
+    tmp: PathBuf,
+    out: BufWriter<File>,
+    offsets: Vec<u64>,
+    pos: u64,
+    buf: Vec<u8>,
+}
+
+impl BinaryFrameWriter {
+    /// Starts a file that will be named `path` on [`finish`](Self::finish); until then the
+    /// frames go to `.<name>.<pid>.tmp` beside it (folders are created as needed).
+    pub fn create(path: &Path) -> Result<Self, IoError> {
+        let io = |e| IoError::io(path, None, e);
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+        let mut out = BufWriter::with_capacity(1 << 20, File::create(&tmp).map_err(|e| IoError::io(&tmp, None, e))?);
+        let mut head = Vec::with_capacity(16);
+        head.extend_from_slice(&MAGIC);
+        head.extend_from_slice(&VERSION.to_le_bytes());
+        head.extend_from_slice(&0u32.to_le_bytes()); // flags
+        head.extend_from_slice(&0u32.to_le_bytes()); // reserved
+        out.write_all(&head).map_err(|e| IoError::io(&tmp, None, e))?;
+        Ok(BinaryFrameWriter {
+            path: path.to_path_buf(),
+            tmp,
+            out,
+            offsets: Vec::new(),
+            pos: FILE_HEADER_LEN,
+            buf: Vec::new(),
+        })
+    }
+
+    /// The temporary file the frames are written to until [`finish`](Self::finish).
+    pub fn temp_path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Appends one frame. Arrays of inconsistent lengths are an error naming the field.
+    pub fn write_frame(&mut self, frame: &Frame) -> Result<(), IoError> {
+        let k = self.offsets.len();
+        encode(frame, &mut self.buf).map_err(|m| {
+            let (field, msg) = m.split_once(": ").unwrap_or(("frame", m.as_str()));
+            err(&self.path, Some(k), self.pos, field, msg)
+        })?;
+        self.out
+            .write_all(&self.buf)
+            .map_err(|e| IoError::io(&self.tmp, None, e))?;
+        self.offsets.push(self.pos);
+        self.pos += self.buf.len() as u64;
+        Ok(())
+    }
+
+    /// Frames written so far.
+    pub fn frames(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// Writes the index and the footer, syncs and renames the file to its final name.
+    pub fn finish(mut self) -> Result<PathBuf, IoError> {
+        let tmp = self.tmp.clone();
+        let io = |e| IoError::io(&tmp, None, e);
+        let mut tail = Vec::with_capacity(8 * self.offsets.len() + FOOTER_LEN as usize);
+        for o in &self.offsets {
+            tail.extend_from_slice(&o.to_le_bytes());
+        }
+        tail.extend_from_slice(&self.pos.to_le_bytes());
+        tail.extend_from_slice(&(self.offsets.len() as u64).to_le_bytes());
+        tail.extend_from_slice(&FOOTER_MAGIC);
+        self.out.write_all(&tail).map_err(io)?;
+        self.out.flush().map_err(io)?;
+        self.out.get_ref().sync_all().map_err(io)?;
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| IoError::io(&self.path, None, e))?;
+        Ok(self.path)
+    }
+}
+
+/// Writes `frames` to `path` in one go (atomically).
+pub fn write_frames<'a>(path: &Path, frames: impl IntoIterator<Item = &'a Frame>) -> Result<usize, IoError> {
+    let mut w = BinaryFrameWriter::create(path)?;
+    for f in frames {
+        w.write_frame(f)?;
+    }
+    let n = w.frames();
+    w.finish()?;
+    Ok(n)
+}
+
+/// An open `.gfb` file: frame count, random access and iteration.
+#[derive(Debug)]
+pub struct BinaryFrames {
+    path: PathBuf,
+    file: File,
+    offsets: Vec<u64>,
+    /// Set when the footer was missing and the frames were found by scanning.
+    scanned: bool,
+    /// A trailing frame that is cut short or corrupt (found while scanning).
+    tail_error: Option<(usize, u64, String, String)>,
+    /// End of the frame region (start of the index, or the file length when scanned).
+    frame_end: u64,
+    buf: Vec<u8>,
+}
+
+fn u64_at(b: &[u8], at: usize) -> u64 {
+    u64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"))
+}
+
+fn u32_at(b: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes(b[at..at + 4].try_into().expect("4 bytes"))
+}
+
+fn f64_at(b: &[u8], at: usize) -> f64 {
+    f64::from_bits(u64_at(b, at))
+}
+
+/// Checks a frame header `h` (at least [`FRAME_HEADER_LEN`] bytes) of a frame at `offset`
+/// with `remaining` bytes from `offset` to the end of the frame region. Returns the frame
+/// length, or (field, message).
+fn check_header(h: &[u8], remaining: u64) -> Result<u64, (&'static str, String)> {
+    let len = u64_at(h, 0);
+    let (np, nc, nw) = (u64_at(h, 24), u64_at(h, 32), u64_at(h, 40));
+    let opt = u32_at(h, 48);
+    let box_flags = u32_at(h, 52);
+    if opt & !bits::ALL != 0 {
+        return Err((
+            "optional",
+            format!("unknown optional-array bits {:#x}", opt & !bits::ALL),
+        ));
+    }
+    if box_flags & !0xf != 0 {
+        return Err(("box_flags", format!("unknown box flag bits {:#x}", box_flags & !0xf)));
+    }
+    if box_flags & 1 == 0 && box_flags != 0 {
+        return Err(("box_flags", "periodic flags set without a box".into()));
+    }
+    let need = body_len(np, nc, nw, opt)
+        .and_then(|b| b.checked_add(FRAME_HEADER_LEN))
+        .ok_or((
+            "counts",
+            format!("counts {np} particles, {nc} pairs, {nw} walls overflow"),
+        ))?;
+    if need != len {
+        return Err((
+            "length",
+            format!(
+                "frame length {len} disagrees with the counts ({np} particles, {nc} pairs, {nw} walls: {need} bytes)"
+            ),
+        ));
+    }
+    if len > remaining {
+        return Err((
+            "length",
+            format!("frame of {len} bytes ({np} particles, {nc} pairs, {nw} walls), but only {remaining} bytes remain"),
+        ));
+    }
+    Ok(len)
+}
+
+struct Cursor<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+impl Cursor<'_> {
+    fn take(&mut self, n: usize) -> &[u8] {
+        let s = &self.b[self.at..self.at + n];
+        self.at += n;
+        s
+    }
+    fn u64s(&mut self, n: usize) -> Vec<u64> {
+        self.take(8 * n)
+            .chunks_exact(8)
+            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect()
+    }
+    fn u32s(&mut self, n: usize) -> Vec<u32> {
+        self.take(4 * n)
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes(c.try_into().expect("4 bytes")))
+            .collect()
+    }
+    fn f64s(&mut self, n: usize) -> Vec<f64> {
+        self.take(8 * n)
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect()
+    }
+    fn v3s(&mut self, n: usize) -> Vec<Vec3> {
+        self.take(24 * n)
+            .chunks_exact(24)
+            .map(|c| {
+                let g = |k: usize| f64::from_le_bytes(c[8 * k..8 * k + 8].try_into().expect("8 bytes"));
+                Vec3::new(g(0), g(1), g(2))
+            })
+            .collect()
+    }
+    fn opt_f64s(&mut self, on: bool, n: usize) -> Option<Vec<f64>> {
+        on.then(|| self.f64s(n))
+    }
+    fn opt_v3s(&mut self, on: bool, n: usize) -> Option<Vec<Vec3>> {
+        on.then(|| self.v3s(n))
+    }
+}
+
+/// Decodes a frame whose header has passed [`check_header`] and whose bytes are all in `b`.
+/// Index errors give (field, byte offset within the frame, message).
+fn decode(b: &[u8]) -> Result<Frame, (&'static str, usize, String)> {
+    let (np, nc, nw) = (u64_at(b, 24) as usize, u64_at(b, 32) as usize, u64_at(b, 40) as usize);
+    let opt = u32_at(b, 48);
+    let box_flags = u32_at(b, 52);
+    let on = |x: u32| opt & x != 0;
+    let sim_box = (box_flags & 1 != 0).then(|| SimBox {
+        lo: Vec3::new(f64_at(b, 56), f64_at(b, 64), f64_at(b, 72)),
+        hi: Vec3::new(f64_at(b, 80), f64_at(b, 88), f64_at(b, 96)),
+        periodic: [box_flags & 2 != 0, box_flags & 4 != 0, box_flags & 8 != 0],
+    });
+    let mut c = Cursor {
+        b,
+        at: FRAME_HEADER_LEN as usize,
+    };
+    let particles = Particles {
+        id: c.u64s(np),
+        position: c.v3s(np),
+        velocity: c.v3s(np),
+        spin: c.v3s(np),
+        radius: c.f64s(np),
+        mass: c.f64s(np),
+        inertia: c.f64s(np),
+        intrinsic_energy: c.opt_f64s(on(bits::INTRINSIC_ENERGY), np),
+        heat_source: c.opt_f64s(on(bits::HEAT_SOURCE), np),
+    };
+    let check_idx = |field: &'static str, at: usize, v: &[u32]| match v.iter().position(|&i| i as usize >= np) {
+        Some(k) => Err((
+            field,
+            at + 4 * k,
+            format!("row {k}: particle index {} out of range ({np} particles)", v[k]),
+        )),
+        None => Ok(()),
+    };
+    let at = c.at;
+    let i = c.u32s(nc);
+    check_idx("pairs.i", at, &i)?;
+    let at = c.at;
+    let j = c.u32s(nc);
+    check_idx("pairs.j", at, &j)?;
+    let pairs = PairContacts {
+        i,
+        j,
+        force: c.v3s(nc),
+        point: c.opt_v3s(on(bits::PAIR_POINT), nc),
+        torque_i: c.opt_v3s(on(bits::PAIR_TORQUE_I), nc),
+        torque_j: c.opt_v3s(on(bits::PAIR_TORQUE_J), nc),
+        power_i: c.opt_f64s(on(bits::PAIR_POWER_I), nc),
+        power_j: c.opt_f64s(on(bits::PAIR_POWER_J), nc),
+        heat_i: c.opt_f64s(on(bits::PAIR_HEAT_I), nc),
+        heat_j: c.opt_f64s(on(bits::PAIR_HEAT_J), nc),
+    };
+    let at = c.at;
+    let particle = c.u32s(nw);
+    check_idx("walls.particle", at, &particle)?;
+    let walls = WallContacts {
+        particle,
+        wall: c.u32s(nw),
+        force: c.v3s(nw),
+        point: c.v3s(nw),
+        normal: c.v3s(nw),
+        torque: c.opt_v3s(on(bits::WALL_TORQUE), nw),
+        power: c.opt_f64s(on(bits::WALL_POWER), nw),
+        heat: c.opt_f64s(on(bits::WALL_HEAT), nw),
+    };
+    Ok(Frame {
+        step: u64_at(b, 8) as i64,
+        time: f64_at(b, 16),
+        particles,
+        pairs,
+        walls,
+        sim_box,
+    })
+}
+
+impl BinaryFrames {
+    /// Opens `path`: checks the file header, then reads the index through the footer, or,
+    /// when there is no valid footer, scans the frame headers from the start.
+    pub fn open(path: &Path) -> Result<Self, IoError> {
+        let io = |e| IoError::io(path, None, e);
+        let mut file = File::open(path).map_err(io)?;
+        let file_len = file.metadata().map_err(io)?.len();
+        let mut head = [0u8; FILE_HEADER_LEN as usize];
+        if file_len < FILE_HEADER_LEN {
+            return Err(err(
+                path,
+                None,
+                0,
+                "header",
+                format!("file of {file_len} bytes is shorter than the {FILE_HEADER_LEN}-byte header"),
+            ));
+        }
+        file.read_exact(&mut head).map_err(io)?;
+        if head[0..4] != MAGIC {
+            return Err(err(
+                path,
+                None,
+                0,
+                "magic",
+                format!("expected \"GFBF\", found {:?}", String::from_utf8_lossy(&head[0..4])),
+            ));
+        }
+        let version = u32_at(&head, 4);
+        if version != VERSION {
+            return Err(err(
+                path,
+                None,
+                4,
+                "version",
+                format!("version {version} is not supported (this reader reads version {VERSION})"),
+            ));
+        }
+        let mut me = BinaryFrames {
+            path: path.to_path_buf(),
+            file,
+            offsets: Vec::new(),
+            scanned: false,
+            tail_error: None,
+            frame_end: file_len,
+            buf: Vec::new(),
+        };
+        if !me.read_index(file_len)? {
+            me.scan(file_len)?;
+        }
+        Ok(me)
+    }
+
+    /// Reads the index through the footer; false when there is no valid footer.
+    fn read_index(&mut self, file_len: u64) -> Result<bool, IoError> {
+        let io = |e| IoError::io(&self.path, None, e);
+        if file_len < FILE_HEADER_LEN + FOOTER_LEN {
+            return Ok(false);
+        }
+        let mut foot = [0u8; FOOTER_LEN as usize];
+        self.file.seek(SeekFrom::Start(file_len - FOOTER_LEN)).map_err(io)?;
+        self.file.read_exact(&mut foot).map_err(io)?;
+        if foot[16..24] != FOOTER_MAGIC {
+            return Ok(false);
+        }
+        let index_at = u64_at(&foot, 0);
+        let n = u64_at(&foot, 8);
+        let index_len = n.checked_mul(8);
+        let ok = index_at >= FILE_HEADER_LEN
+            && index_len.and_then(|l| l.checked_add(index_at)) == Some(file_len - FOOTER_LEN);
+        if !ok {
+            return Err(err(
+                &self.path,
+                None,
+                file_len - FOOTER_LEN,
+                "footer",
+                format!("index at byte {index_at} with {n} frames does not fit a file of {file_len} bytes"),
+            ));
+        }
+        let mut raw = vec![0u8; (8 * n) as usize];
+        self.file.seek(SeekFrom::Start(index_at)).map_err(io)?;
+        self.file.read_exact(&mut raw).map_err(io)?;
+        let offsets: Vec<u64> = raw
+            .chunks_exact(8)
+            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect();
+        let mut prev = FILE_HEADER_LEN;
+        for (k, &o) in offsets.iter().enumerate() {
+            if o < prev || o.saturating_add(FRAME_HEADER_LEN) > index_at {
+                return Err(err(
+                    &self.path,
+                    Some(k),
+                    index_at + 8 * k as u64,
+                    "index",
+                    format!("frame offset {o} is outside the frame region {prev}..{index_at}"),
+                ));
+            }
+            prev = o + FRAME_HEADER_LEN;
+        }
+        self.offsets = offsets;
+        self.frame_end = index_at;
+        Ok(true)
+    }
+
+    /// Finds the frames by reading their headers one after the other.
+    fn scan(&mut self, file_len: u64) -> Result<(), IoError> {
+        self.scanned = true;
+        self.frame_end = file_len;
+        let mut at = FILE_HEADER_LEN;
+        let mut h = [0u8; FRAME_HEADER_LEN as usize];
+        while at < file_len {
+            let k = self.offsets.len();
+            let remaining = file_len - at;
+            if remaining < FRAME_HEADER_LEN {
+                self.tail_error = Some((
+                    k,
+                    at,
+                    "header".into(),
+                    format!("file ends {remaining} bytes into the {FRAME_HEADER_LEN}-byte frame header"),
+                ));
+                break;
+            }
+            self.file
+                .seek(SeekFrom::Start(at))
+                .map_err(|e| IoError::io(&self.path, None, e))?;
+            self.file
+                .read_exact(&mut h)
+                .map_err(|e| IoError::io(&self.path, None, e))?;
+            match check_header(&h, remaining) {
+                Ok(len) => {
+                    self.offsets.push(at);
+                    at += len;
+                }
+                Err((field, message)) => {
+                    self.tail_error = Some((k, at, field.into(), message));
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Number of complete frames.
+    pub fn len(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// True when the file has no complete frame.
+    pub fn is_empty(&self) -> bool {
+        self.offsets.is_empty()
+    }
+
+    /// True when the file had no footer (an interrupted run) and the frames were found by
+    /// scanning their headers.
+    pub fn was_scanned(&self) -> bool {
+        self.scanned
+    }
+
+    /// The error of a cut-short or corrupt frame after the complete ones, when scanning found one.
+    pub fn tail_error(&self) -> Option<IoError> {
+        self.tail_error
+            .as_ref()
+            .map(|(k, at, field, m)| err(&self.path, Some(*k), *at, field, m.clone()))
+    }
+
+    /// Byte offset of frame `k`.
+    pub fn offset(&self, k: usize) -> Option<u64> {
+        self.offsets.get(k).copied()
+    }
+
+    /// Reads frame `k` (one seek).
+    pub fn frame(&mut self, k: usize) -> Result<Frame, IoError> {
+        let Some(&at) = self.offsets.get(k) else {
+            return Err(err(
+                &self.path,
+                Some(k),
+                self.frame_end,
+                "frame",
+                format!("no frame {k}: the file has {} frames", self.offsets.len()),
+            ));
+        };
+        let io = |e| IoError::io(&self.path, None, e);
+        let end = self.offsets.get(k + 1).copied().unwrap_or(self.frame_end);
+        let mut h = [0u8; FRAME_HEADER_LEN as usize];
+        self.file.seek(SeekFrom::Start(at)).map_err(io)?;
+        self.file.read_exact(&mut h).map_err(io)?;
+        let len = check_header(&h, end - at).map_err(|(f, m)| err(&self.path, Some(k), at, f, m))?;
+        self.buf.resize(len as usize, 0);
+        self.buf[..FRAME_HEADER_LEN as usize].copy_from_slice(&h);
+        self.file
+            .read_exact(&mut self.buf[FRAME_HEADER_LEN as usize..])
+            .map_err(|e| IoError::io(&self.path, None, e))?;
+        decode(&self.buf).map_err(|(f, o, m)| err(&self.path, Some(k), at + o as u64, f, m))
+    }
+
+    /// The frames in order, then the tail error if scanning found one.
+    pub fn iter(&mut self) -> Iter<'_> {
+        Iter { frames: self, next: 0 }
+    }
+}
+
+/// Iterator over the frames of a [`BinaryFrames`] borrowed mutably.
+#[derive(Debug)]
+pub struct Iter<'a> {
+    frames: &'a mut BinaryFrames,
+    next: usize,
+}
+
+impl Iterator for Iter<'_> {
+    type Item = Result<Frame, IoError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        next_frame(self.frames, &mut self.next)
+    }
+}
+
+/// Owning iterator over the frames of a [`BinaryFrames`].
+#[derive(Debug)]
+pub struct IntoIter {
+    frames: BinaryFrames,
+    next: usize,
+}
+
+impl Iterator for IntoIter {
+    type Item = Result<Frame, IoError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        next_frame(&mut self.frames, &mut self.next)
+    }
+}
+
+fn next_frame(f: &mut BinaryFrames, next: &mut usize) -> Option<Result<Frame, IoError>> {
+    let k = *next;
+    if k == usize::MAX {
+        return None;
+    }
+    if k < f.len() {
+        let r = f.frame(k);
+        *next = if r.is_ok() { k + 1 } else { usize::MAX };
+        return Some(r);
+    }
+    *next = usize::MAX;
+    f.tail_error().map(Err)
+}
+
+impl IntoIterator for BinaryFrames {
+    type Item = Result<Frame, IoError>;
+    type IntoIter = IntoIter;
+
+    fn into_iter(self) -> IntoIter {
+        IntoIter { frames: self, next: 0 }
+    }
+}
