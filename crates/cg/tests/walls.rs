@@ -46,6 +46,19 @@ fn run(
         .unwrap()
 }
 
+/// ρ of one frame at `probes`, single frame, no gravity.
+fn density(frame: Frame, probes: ProbeSet, boundary: BoundaryOptions) -> FieldTable {
+    run(
+        vec![frame],
+        probes,
+        &[Field::Rho],
+        0.0,
+        TimeKernel::None,
+        boundary,
+        Vec3::ZERO,
+    )
+}
+
 fn mirror(walls: Vec<WallShape>, mode: MirrorMode) -> BoundaryOptions {
     BoundaryOptions {
         mirror: mode,
@@ -113,24 +126,8 @@ fn flat_wall_weights_with_and_without_images() {
         Vec3::new(0.25, 0.25, 0.04),
     );
     let probes = ProbeSet::points(&zetas.map(|z| [0.0, 0.0, z])).unwrap();
-    let none = run(
-        vec![f.clone()],
-        probes.clone(),
-        &[Field::Rho],
-        0.0,
-        TimeKernel::None,
-        BoundaryOptions::default(),
-        Vec3::ZERO,
-    );
-    let img = run(
-        vec![f],
-        probes,
-        &[Field::Rho],
-        0.0,
-        TimeKernel::None,
-        mirror(vec![floor()], MirrorMode::VolumePreserving),
-        Vec3::ZERO,
-    );
+    let none = density(f.clone(), probes.clone(), BoundaryOptions::default());
+    let img = density(f, probes, mirror(vec![floor()], MirrorMode::VolumePreserving));
     for (row, w) in plain.iter().enumerate() {
         assert!(
             (none.get(row, "rho") - w).abs() < 3e-5,
@@ -157,33 +154,9 @@ fn cylinder_wall_weights_naive_and_volume_preserving() {
     let cyl = WallShape::Cylinder(Cylinder::new(Vec3::ZERO, Vec3::Z, r, None).unwrap());
     let f = uniform_cylinder_medium(r, 9.4, 0.3, (-4.25, 4.25), (0.04, 0.02, 0.25));
     let probes = ProbeSet::points(&[[15.0, 0.0, 0.0], [14.0, 0.0, 0.0]]).unwrap();
-    let plain = run(
-        vec![f.clone()],
-        probes.clone(),
-        &[Field::Rho],
-        0.0,
-        TimeKernel::None,
-        BoundaryOptions::default(),
-        Vec3::ZERO,
-    );
-    let naive = run(
-        vec![f.clone()],
-        probes.clone(),
-        &[Field::Rho],
-        0.0,
-        TimeKernel::None,
-        mirror(vec![cyl.clone()], MirrorMode::Naive),
-        Vec3::ZERO,
-    );
-    let vp = run(
-        vec![f],
-        probes,
-        &[Field::Rho],
-        0.0,
-        TimeKernel::None,
-        mirror(vec![cyl], MirrorMode::VolumePreserving),
-        Vec3::ZERO,
-    );
+    let plain = density(f.clone(), probes.clone(), BoundaryOptions::default());
+    let naive = density(f.clone(), probes.clone(), mirror(vec![cyl.clone()], MirrorMode::Naive));
+    let vp = density(f, probes, mirror(vec![cyl], MirrorMode::VolumePreserving));
     assert!((plain.get(0, "rho") - 0.4806).abs() < 1e-4, "{}", plain.get(0, "rho"));
     assert!((naive.get(0, "rho") - 0.9264).abs() < 1e-4, "{}", naive.get(0, "rho"));
     assert!((naive.get(1, "rho") - 0.9728).abs() < 1e-4, "{}", naive.get(1, "rho"));
@@ -202,24 +175,12 @@ fn corner_weight_with_double_image() {
     let cyl = WallShape::Cylinder(Cylinder::new(Vec3::ZERO, Vec3::Z, r, None).unwrap());
     let f = uniform_cylinder_medium(r, 9.4, 0.3, (0.0, 5.5), (0.05, 0.02, 0.05));
     let probes = ProbeSet::points(&[[15.0, 0.0, 0.0], [14.0, 0.0, 1.0]]).unwrap();
-    let vp = run(
-        vec![f.clone()],
+    let vp = density(
+        f.clone(),
         probes.clone(),
-        &[Field::Rho],
-        0.0,
-        TimeKernel::None,
         mirror(vec![cyl.clone(), floor()], MirrorMode::VolumePreserving),
-        Vec3::ZERO,
     );
-    let plain = run(
-        vec![f],
-        probes,
-        &[Field::Rho],
-        0.0,
-        TimeKernel::None,
-        BoundaryOptions::default(),
-        Vec3::ZERO,
-    );
+    let plain = density(f, probes, BoundaryOptions::default());
     for row in 0..2 {
         assert!((vp.get(row, "rho") - 1.0).abs() < 1e-4, "{}", vp.get(row, "rho"));
     }
