@@ -302,3 +302,20 @@ impl fmt::Display for StepNote {
         }
     }
 }
+
+/// The `next` of a frame iterator that ends after its first error: the flag `done(state)` is
+/// set when `step` reports the end or fails, and `step` is not called again after that.
+pub(crate) fn fused_next<S, T>(
+    state: &mut S,
+    done: fn(&mut S) -> &mut bool,
+    step: fn(&mut S) -> Result<Option<T>, IoError>,
+) -> Option<Result<T, IoError>> {
+    if *done(state) {
+        return None;
+    }
+    let result = step(state);
+    if !matches!(result, Ok(Some(_))) {
+        *done(state) = true;
+    }
+    result.transpose()
+}

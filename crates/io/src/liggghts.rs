@@ -501,19 +501,6 @@ impl Iterator for LiggghtsFrames {
     type Item = Result<Frame, IoError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        if self.done {
-            return None;
-        }
-        match self.next_frame() {
-            Ok(Some(f)) => Some(Ok(f)),
-            Ok(None) => {
-                self.done = true;
-                None
-            }
-            Err(e) => {
-                self.done = true;
-                Some(Err(e))
-            }
-        }
+        crate::error::fused_next(self, |s| &mut s.done, Self::next_frame)
     }
 }
