@@ -5,47 +5,16 @@
 //! (pairs + both walls + gravity): every sign convention of the mapping and of the wall terms
 //! enters this identity. Without the wall term it fails near the walls.
 
+mod reference;
+use reference::{ref_dir, reference_frames};
+
 use grainfield_cg::boundary::{BoundaryOptions, Treatment};
 use grainfield_cg::field::Field;
 use grainfield_cg::kernel::{SpaceKernel, TimeKernel};
 use grainfield_cg::{Averager, AveragerOptions, ProbeSet};
-use grainfield_core::{Frame, Vec3};
-use grainfield_io::lammps::{ColumnMap, ContactLayout, DumpReader, FrameStream, RowSelection, ValueKind, WallLayout};
+use grainfield_core::Vec3;
+use grainfield_io::lammps::{DumpReader, RowSelection, ValueKind};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
-
-fn ref_dir() -> PathBuf {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/lammps");
-    assert!(
-        dir.join("particles.dump").is_file(),
-        "reference LAMMPS output not found at {}",
-        dir.display()
-    );
-    dir
-}
-
-fn first_frame() -> Frame {
-    let d = ref_dir();
-    FrameStream::builder(vec![d.join("particles.dump")])
-        .contacts(
-            vec![d.join("contacts.dump")],
-            ColumnMap::contacts(ContactLayout::LammpsPairLocal),
-        )
-        .wall(
-            vec![d.join("wall_side.dump")],
-            ColumnMap::walls(WallLayout::LammpsWallGran),
-        )
-        .wall(
-            vec![d.join("wall_bottom.dump")],
-            ColumnMap::walls(WallLayout::LammpsWallGran).with_fix("bot"),
-        )
-        .timestep(0.001)
-        .open()
-        .unwrap()
-        .next()
-        .unwrap()
-        .unwrap()
-}
 
 /// id → dumped total force at step 5000.
 fn dumped_forces() -> HashMap<u64, Vec3> {
@@ -71,7 +40,7 @@ fn dumped_forces() -> HashMap<u64, Vec3> {
 
 #[test]
 fn momentum_residual_matches_lammps_total_forces() {
-    let frame = first_frame();
+    let frame = reference_frames("particles.dump").remove(0);
     let forces = dumped_forces();
     let kernel = SpaceKernel::johnson_sb(1.5, 1.0).unwrap();
     let probes: Vec<[f64; 3]> = (0..14)

@@ -7,48 +7,13 @@
 //! `fx fy fz`, and Σ pair torques (m_ij on i, m_ji on j) = dumped `tqx tqy tqz` for particles
 //! without a wall contact.
 
+mod reference;
+use reference::{ref_dir, reference_frames};
+
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
 
 use grainfield_core::{Frame, Vec3};
-use grainfield_io::lammps::{
-    open_frames, ColumnMap, ContactLayout, DumpReader, FrameStream, InputConfig, RowSelection, ValueKind, WallLayout,
-};
-
-fn ref_dir() -> PathBuf {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/lammps");
-    assert!(
-        dir.join("particles.dump").is_file(),
-        "reference LAMMPS output not found at {} (expected the shared folder /work/shared/reference/lammps \
-         three levels above crates/io)",
-        dir.display()
-    );
-    dir
-}
-
-/// All frames of the reference run: particles from `particle_file`, pair contacts in the
-/// `lammps-pair-local` layout, the side and bottom walls in the `lammps-wall-gran` layout.
-fn reference_frames(particle_file: &str) -> Vec<Frame> {
-    let d = ref_dir();
-    FrameStream::builder(vec![d.join(particle_file)])
-        .contacts(
-            vec![d.join("contacts.dump")],
-            ColumnMap::contacts(ContactLayout::LammpsPairLocal),
-        )
-        .wall(
-            vec![d.join("wall_side.dump")],
-            ColumnMap::walls(WallLayout::LammpsWallGran),
-        )
-        .wall(
-            vec![d.join("wall_bottom.dump")],
-            ColumnMap::walls(WallLayout::LammpsWallGran).with_fix("bot"),
-        )
-        .timestep(0.001)
-        .open()
-        .expect("open reference dumps")
-        .collect::<Result<Vec<_>, _>>()
-        .expect("read reference dumps")
-}
+use grainfield_io::lammps::{open_frames, DumpReader, InputConfig, RowSelection, ValueKind};
 
 /// Per frame (step, id → the named columns as a vector), read with the generic parser.
 fn dumped_vectors(file: &str, cols: [&str; 3]) -> Vec<(i64, HashMap<u64, Vec3>)> {
