@@ -25,7 +25,7 @@ pub mod probe;
 pub mod quadrature;
 pub mod time;
 
-pub use averager::{Averager, AveragerOptions, Fluctuation};
+pub use averager::{Averager, AveragerOptions, Fluctuation, Traversal};
 pub use error::CgError;
 pub use field::{Field, FieldTable};
 pub use kernel::{SpaceKernel, TimeKernel};

@@ -81,7 +81,26 @@ impl CellList {
     /// points inside it).
     #[inline]
     pub fn for_each_in_box(&self, lo: Vec3, hi: Vec3, mut f: impl FnMut(usize)) {
-        if self.indices.is_empty() {
+        self.for_each_row_in_box(lo, hi, 0..self.dims[2], |slots| {
+            for &i in &self.indices[slots] {
+                f(i as usize);
+            }
+        });
+    }
+
+    /// Calls `f(slots)` for every row of cells (fixed y and z cells, a run of x cells) that
+    /// overlaps the box [lo, hi] and lies in the z-cell planes `planes`. `slots` is a range
+    /// of positions in [`CellList::slots`]: the points are stored by cell, x fastest, z slowest,
+    /// so the points of consecutive z planes occupy consecutive slots.
+    #[inline]
+    pub fn for_each_row_in_box(
+        &self,
+        lo: Vec3,
+        hi: Vec3,
+        planes: std::ops::Range<usize>,
+        mut f: impl FnMut(std::ops::Range<usize>),
+    ) {
+        if self.indices.is_empty() || planes.start >= planes.end {
             return;
         }
         let range = |a: usize| -> Option<(usize, usize)> {
@@ -96,16 +115,38 @@ impl CellList {
         let (Some((x0, x1)), Some((y0, y1)), Some((z0, z1))) = (range(0), range(1), range(2)) else {
             return;
         };
+        let (z0, z1) = (z0.max(planes.start), z1.min(planes.end - 1));
         for iz in z0..=z1 {
             for iy in y0..=y1 {
                 let row = (iz * self.dims[1] + iy) * self.dims[0];
                 let start = self.cell_start[row + x0] as usize;
                 let end = self.cell_start[row + x1 + 1] as usize;
-                for &i in &self.indices[start..end] {
-                    f(i as usize);
+                if start < end {
+                    f(start..end);
                 }
             }
         }
+    }
+
+    /// Number of cells along x, y, z.
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    /// The point index stored in each slot (points ordered by cell).
+    pub fn slots(&self) -> &[u32] {
+        &self.indices
+    }
+
+    /// The slots of the points in the z-cell planes `planes`.
+    pub fn plane_slots(&self, planes: std::ops::Range<usize>) -> std::ops::Range<usize> {
+        if self.indices.is_empty() {
+            return 0..0;
+        }
+        let plane = self.dims[0] * self.dims[1];
+        let end = planes.end.min(self.dims[2]);
+        let start = planes.start.min(end);
+        self.cell_start[start * plane] as usize..self.cell_start[end * plane] as usize
     }
 }
 

@@ -39,6 +39,7 @@ fn run(
         parallel: true,
         boundary,
         gravity: g,
+        traversal: Default::default(),
     };
     Averager::new(sb(), time, probes, options)
         .unwrap()
@@ -657,4 +658,122 @@ fn wall_contacts_are_completed_from_configured_walls() {
         unconfigured.contains("particle 1") && unconfigured.contains("[[walls]]"),
         "{unconfigured}"
     );
+}
+
+/// The item-major traversal (the default for point probes) gives the probe-major fields to
+/// round-off, for every field family and boundary option: mirror images (densities, K′),
+/// Zhu–Yu rays and Weinhart's branches with t and its torque density, contact torques and
+/// powers (q_E, Γ, M′), fluctuations at the probe and at the particle, time averaging over
+/// three frames, Cartesian grid and azimuthal cylindrical probes (samples with rotations and
+/// weights). Tolerance: 1e-12 of each column's largest magnitude, since only the order of the
+/// sums differs (about 10² terms of O(1) per sum, each rounding at 1.1e-16). And the
+/// item-major path run serially equals its parallel run bit for bit.
+#[test]
+fn traversals_agree() {
+    use grainfield_cg::probe::CylindricalMode;
+    use grainfield_cg::Traversal;
+    let frames: Vec<Frame> = (0..3)
+        .map(|k| {
+            let mut f = static_bed_with_floor(60 + k);
+            let mut rng = Rng::new(90 + k);
+            for i in 0..f.particles.len() {
+                f.particles.velocity[i] = rng.vec(0.5);
+                f.particles.spin[i] = rng.vec(0.5);
+            }
+            f.step = k as i64;
+            f.time = 0.5 * k as f64;
+            f
+        })
+        .collect();
+    let fields = [
+        Field::Rho,
+        Field::U,
+        Field::Omega,
+        Field::E,
+        Field::Kf,
+        Field::T,
+        Field::TB,
+        Field::M,
+        Field::Mp,
+        Field::QE,
+        Field::Gamma,
+        Field::ForceDensity,
+        Field::TorqueDensity,
+    ];
+    let wall = WallShape::Cylinder(Cylinder::new(Vec3::new(2.5, 2.5, 0.0), Vec3::Z, 6.0, None).unwrap());
+    let grid = ProbeSet::grid([-0.5, -0.5, -0.5], [5.5, 5.5, 4.5], [7, 6, 5]).unwrap();
+    let rings = ProbeSet::cylindrical(
+        [2.5, 2.5, 0.0],
+        [0.0, 0.0, 1.0],
+        &[0.0, 0.7, 1.9],
+        &[0.4, 1.5, 3.0],
+        CylindricalMode::Azimuthal,
+        12,
+    )
+    .unwrap();
+    let cases = [
+        (
+            Treatment::ZhuYu,
+            MirrorMode::VolumePreserving,
+            Fluctuation::AtProbe,
+            grid.clone(),
+        ),
+        (Treatment::Weinhart, MirrorMode::Naive, Fluctuation::AtParticle, grid),
+        (Treatment::ZhuYu, MirrorMode::Off, Fluctuation::AtProbe, rings.clone()),
+        (
+            Treatment::Weinhart,
+            MirrorMode::VolumePreserving,
+            Fluctuation::AtProbe,
+            rings,
+        ),
+    ];
+    for (case, (treatment, mirror, fluctuation, probes)) in cases.into_iter().enumerate() {
+        let run_with = |traversal: Traversal, parallel: bool| {
+            let options = AveragerOptions {
+                fields: fields.to_vec(),
+                fluctuation,
+                particle_density: Some(6.0 / std::f64::consts::PI),
+                parallel,
+                boundary: BoundaryOptions {
+                    treatment,
+                    mirror,
+                    walls: vec![floor(), wall.clone()],
+                    derive_wall_torque: true,
+                    ..Default::default()
+                },
+                traversal,
+                ..Default::default()
+            };
+            Averager::new(sb(), TimeKernel::uniform(0.6).unwrap(), probes.clone(), options)
+                .unwrap()
+                .run(frames.clone().into_iter().map(Ok::<_, String>), &[0.5], &|_| {})
+                .unwrap()
+        };
+        let reference = run_with(Traversal::ProbeMajor, true);
+        let items = run_with(Traversal::ItemMajor, true);
+        assert_eq!(
+            items,
+            run_with(Traversal::ItemMajor, false),
+            "case {case}: serial vs parallel"
+        );
+        assert_eq!(items.columns, reference.columns);
+        let (mut compared, mut nonzero) = (0, 0);
+        for (c, name) in reference.columns.iter().enumerate() {
+            let scale = reference.rows.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
+            for (a, b) in reference.rows.iter().zip(&items.rows) {
+                assert!(
+                    (a[c] - b[c]).abs() <= 1e-12 * scale || (a[c].is_nan() && b[c].is_nan()),
+                    "case {case}, column {name}: probe-major {} vs item-major {} (scale {scale})",
+                    a[c],
+                    b[c]
+                );
+                compared += 1;
+            }
+            nonzero += usize::from(scale > 0.0);
+        }
+        assert!(
+            compared >= 400 && nonzero >= 40,
+            "case {case}: {compared} values, {nonzero} non-zero columns"
+        );
+    }
 }

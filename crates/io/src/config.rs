@@ -604,6 +604,7 @@ impl LoadedConfig {
                 }
                 None => Vec3::new(0.0, 0.0, -1.0),
             },
+            traversal: Default::default(),
         })
     }
 

@@ -149,6 +149,20 @@ pub(crate) fn segment<K: LineKernel>(k: &K, a: Vec3, d: Vec3) -> f64 {
     }
 }
 
+/// ∫₀¹ φ(|a + ρ d|) dρ for d = len · n with n = d/|d| and len = |d| computed by the caller
+/// (once per contact): the same arithmetic as [`segment`], so the same bits.
+#[inline]
+pub(crate) fn segment_unit<K: LineKernel>(k: &K, a: Vec3, n: Vec3, len: f64) -> f64 {
+    if len == 0.0 {
+        return k.point(a.length_squared());
+    }
+    let line = Line::new(a, n);
+    match chord_of(k, &line, Some(len)) {
+        Some(c) => k.chord_integral(line.b2, &c) / len,
+        None => 0.0,
+    }
+}
+
 /// ∫₀^∞ φ(|a + λ n|) dλ (= (1/|n|) × the unit-direction integral; 0 for n = 0).
 #[inline]
 pub(crate) fn ray<K: LineKernel>(k: &K, a: Vec3, n: Vec3) -> f64 {

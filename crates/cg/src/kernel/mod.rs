@@ -190,6 +190,19 @@ impl SpaceKernel {
         }
     }
 
+    /// [`SpaceKernel::segment_weight`] of d = len · n, with the unit vector n = d/|d| and
+    /// len = |d| precomputed (`d / d.length()` and `d.length()`): bit-identical to
+    /// `segment_weight(a, d)`, without the square root and division per evaluation.
+    #[inline]
+    pub fn segment_weight_unit(&self, a: Vec3, n: Vec3, len: f64) -> f64 {
+        match self {
+            SpaceKernel::JohnsonSb(k) => line::segment_unit(k, a, n, len),
+            SpaceKernel::Gaussian(k) => line::segment_unit(k, a, n, len),
+            SpaceKernel::Lucy(k) => line::segment_unit(k, a, n, len),
+            SpaceKernel::Heaviside(k) => line::segment_unit(k, a, n, len),
+        }
+    }
+
     /// ∫₀^∞ φ(|a + λ n|) dλ for a unit vector n.
     #[inline]
     pub fn ray_weight(&self, a: Vec3, n: Vec3) -> f64 {

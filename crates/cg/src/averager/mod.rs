@@ -16,7 +16,7 @@ use crate::boundary::{
     imaged_entries, periodic_shifts, plain_entries, BoundaryOptions, MirrorMode, ParticleEntries, Treatment,
 };
 use crate::error::CgError;
-use crate::field::sums::{add_outer, field_values, BalanceSums, DensitySums, FluxSums};
+use crate::field::sums::{field_values, BalanceSums, DensitySums, FluxSums};
 use crate::field::{Field, FieldTable};
 use crate::kernel::{SpaceKernel, TimeKernel};
 use crate::neighbor::CellList;
@@ -27,6 +27,9 @@ use grainfield_core::math::{rotate_tensor, rotate_vector, rotate_vector_back, Te
 use grainfield_core::{Frame, Vec3};
 use rayon::prelude::*;
 
+mod scatter;
+mod terms;
+
 /// Against which mean velocity fluctuations are taken.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Fluctuation {
@@ -35,6 +38,21 @@ pub enum Fluctuation {
     AtProbe,
     /// v′ = v_i − u(r_i, t), the field at the particle (Artoni & Richard 2015).
     AtParticle,
+}
+
+/// In which order the averager visits probes and items (particles, contacts, wall contacts).
+/// Both give the same fields up to the order of the sums (round-off).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Traversal {
+    /// Item-major for point probes, probe-major for probes that average over a direction.
+    #[default]
+    Auto,
+    /// Each probe sample searches the items within its reach (the reference path; any probes).
+    ProbeMajor,
+    /// Each item visits the samples within its reach (point probes only; faster, since the
+    /// per-item geometry is set up once and the samples are visited row by row). Requested for
+    /// probes that average over a direction, it falls back to probe-major.
+    ItemMajor,
 }
 
 /// Options of an [`Averager`] beyond its kernels and probes.
@@ -53,6 +71,8 @@ pub struct AveragerOptions {
     pub boundary: BoundaryOptions,
     /// Gravity g for the momentum residual (input units; default (0, 0, −1)).
     pub gravity: Vec3,
+    /// Probe-major or item-major evaluation.
+    pub traversal: Traversal,
 }
 
 impl Default for AveragerOptions {
@@ -64,6 +84,7 @@ impl Default for AveragerOptions {
             parallel: true,
             boundary: BoundaryOptions::default(),
             gravity: Vec3::new(0.0, 0.0, -1.0),
+            traversal: Traversal::Auto,
         }
     }
 }
@@ -185,6 +206,9 @@ pub struct PreparedFrame {
     contact_source: Vec<u32>,
     contact_cells: CellList,
     branches: Vec<Vec3>,
+    /// d_ij/|d_ij| and |d_ij| per contact (d/|d| = 0 for d = 0), computed once per frame.
+    branch_unit: Vec<Vec3>,
+    branch_len: Vec<f64>,
     half_length_max: f64,
     /// (W_ij, W_ji) per contact: from the input, or W_ij = f_ij·v_i + m_ij·ω_i and
     /// W_ji = −f_ij·v_j + m_ji·ω_j when the input has none.
@@ -208,6 +232,8 @@ pub struct Averager {
     needs: Needs,
     /// Bounding box of every probe's reach (rays are clipped to it).
     domain: (Vec3, Vec3),
+    /// The binned samples of the item-major traversal (point probes, unless probe-major is asked).
+    samples: Option<scatter::SampleIndex>,
 }
 
 /// An error of [`Averager::run`]: from the frame source or from the averaging.
@@ -291,6 +317,11 @@ impl Averager {
                 hi = hi.max(s.point + reach);
             }
         }
+        let samples = match options.traversal {
+            Traversal::ProbeMajor => None,
+            _ if !probes.footprint().is_point() || probes.is_empty() => None,
+            _ => Some(scatter::SampleIndex::new(&probes, space.support_radius())),
+        };
         Ok(Averager {
             space,
             time,
@@ -298,6 +329,7 @@ impl Averager {
             options,
             needs,
             domain: (lo, hi),
+            samples,
         })
     }
 
@@ -370,7 +402,13 @@ impl Averager {
         } else {
             Vec::new()
         };
-        let half_length_max = branches.iter().map(|d| 0.5 * d.length()).fold(0.0, f64::max);
+        let branch_len: Vec<f64> = branches.iter().map(|d| d.length_squared().sqrt()).collect();
+        let branch_unit: Vec<Vec3> = branches
+            .iter()
+            .zip(&branch_len)
+            .map(|(d, &l)| if l > 0.0 { *d / l } else { Vec3::ZERO })
+            .collect();
+        let half_length_max = branch_len.iter().map(|l| 0.5 * l).fold(0.0, f64::max);
         let (mut contact_start, mut contact_source, mut mids) = (Vec::new(), Vec::new(), Vec::new());
         for (k, d) in branches.iter().enumerate() {
             let start = ps.position[pc.i[k] as usize];
@@ -486,6 +524,8 @@ impl Averager {
             contact_source,
             contact_cells,
             branches,
+            branch_unit,
+            branch_len,
             half_length_max,
             powers,
             torques,
@@ -628,6 +668,26 @@ impl Averager {
             _ => None,
         };
         let n = self.probes.len();
+        if let Some(index) = &self.samples {
+            let (dens, flux) = self.scatter_sums(index, &window, at_particle.as_deref(), progress);
+            let row = |p: usize| {
+                let b = if self.needs.balance {
+                    self.probe_balance(p, &window)
+                } else {
+                    BalanceSums::default()
+                };
+                let mut row = Vec::new();
+                for field in &self.options.fields {
+                    field_values(*field, &dens[p], &flux[p], &b, rho_p, &mut row);
+                }
+                row
+            };
+            return Ok(if self.options.parallel {
+                (0..n).into_par_iter().map(row).collect()
+            } else {
+                (0..n).map(row).collect()
+            });
+        }
         let done = std::sync::atomic::AtomicUsize::new(0);
         let one = |p: usize| {
             let (d, f, b) = self.probe_sums(p, &window, at_particle.as_deref());
@@ -771,16 +831,24 @@ impl Averager {
                 add_flux(&mut flux, &f, s.weight);
             }
         }
-        let mut bal = BalanceSums::default();
-        if self.needs.balance {
-            for s in samples {
-                let b = self.balance_sums(s.point, window);
-                bal.mass += s.weight * b.mass;
-                bal.momentum += s.weight * rotate_vector(&s.rotation, b.momentum);
-                bal.angular += s.weight * rotate_vector(&s.rotation, b.angular);
-            }
-        }
+        let bal = if self.needs.balance {
+            self.probe_balance(p, window)
+        } else {
+            BalanceSums::default()
+        };
         (dens, flux, bal)
+    }
+
+    /// The balance residual sums of probe `p`, summed over its samples.
+    fn probe_balance(&self, p: usize, window: &[Weighted]) -> BalanceSums {
+        let mut bal = BalanceSums::default();
+        for s in self.probes.samples(p) {
+            let b = self.balance_sums(s.point, window);
+            bal.mass += s.weight * b.mass;
+            bal.momentum += s.weight * rotate_vector(&s.rotation, b.momentum);
+            bal.angular += s.weight * rotate_vector(&s.rotation, b.angular);
+        }
+        bal
     }
 
     /// Calls `f(k, h)` for every entry k of `entries` with non-zero weight h = W(x_k − point).
@@ -828,20 +896,7 @@ impl Averager {
             };
             let mut d = DensitySums::default();
             self.for_each_entry(entries, cells, point, fp, |k, h| {
-                let i = entries.source[k] as usize;
-                let (v, w) = (entries.velocity[k], entries.spin[k]);
-                let m = ps.mass[i];
-                let inertia = ps.inertia[i];
-                let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
-                d.mass += h * m;
-                d.momentum += (h * m) * v;
-                d.inertia += h * inertia;
-                d.spin += (h * inertia) * w;
-                d.energy += h * (eps + 0.5 * (m * v.length_squared() + inertia * w.length_squared()));
-                d.intrinsic += h * eps;
-                if let Some(hs) = &ps.heat_source {
-                    d.heat += h * hs[i];
-                }
+                terms::add_density(&mut d, ps, entries, k, h)
             });
             acc.add_scaled(&d, *wk);
         }
@@ -876,29 +931,15 @@ impl Averager {
             if let Some((entries, cells)) = &pf.imaged {
                 self.for_each_entry(entries, cells, point, fp, |e, h| {
                     let i = entries.source[e] as usize;
-                    let (ui, wi) = at_particle.map_or((u, w), |fields| fields[k][i]);
-                    let vf = entries.velocity[e] - ui;
-                    let wf = entries.spin[e] - wi;
-                    f.fluctuation_energy +=
-                        h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
+                    let mean = at_particle.map_or((u, w), |fields| fields[k][i]);
+                    terms::add_image_fluctuation(&mut f, ps, entries, e, h, mean);
                 });
             }
             let imaged = pf.imaged.is_some();
             self.for_each_entry(&pf.plain, &pf.plain_cells, point, fp, |e, h| {
                 let i = pf.plain.source[e] as usize;
-                let (ui, wi) = at_particle.map_or((u, w), |fields| fields[k][i]);
-                let m = ps.mass[i];
-                let inertia = ps.inertia[i];
-                let vf = ps.velocity[i] - ui;
-                let wf = ps.spin[i] - wi;
-                let l = inertia * ps.spin[i];
-                if !imaged {
-                    f.fluctuation_energy += h * (m * vf.length_squared() + inertia * wf.length_squared());
-                }
-                add_outer(&mut f.stress_kinetic, -h * m, vf, vf);
-                add_outer(&mut f.couple_kinetic, -h, vf, l);
-                let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
-                f.energy_flux_kinetic -= h * (0.5 * m * vf.length_squared() + 0.5 * l.dot(wf - wi) + eps) * vf;
+                let mean = at_particle.map_or((u, w), |fields| fields[k][i]);
+                terms::add_particle_flux(&mut f, ps, i, h, mean, !imaged);
             });
             if self.needs.contact_stress || self.needs.contact_sources {
                 self.contact_flux_sums(pf, point, fp, u, w, &mut f);
@@ -940,39 +981,34 @@ impl Averager {
 
     /// Pair-contact part of pass 2 (Cartesian).
     fn contact_flux_sums(&self, pf: &PreparedFrame, point: Vec3, fp: &Footprint, u: Vec3, w: Vec3, f: &mut FluxSums) {
-        let pc = &pf.frame.pairs;
-        let needs = self.needs;
+        let needs = self.contact_needs();
         self.for_each_contact(pf, point, fp, |e, a, d| {
             let k = pf.contact_source[e] as usize;
-            let force = pc.force[k];
-            let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
-            if needs.contact_stress {
-                let psi = fp.segment_weight(&self.space, a, d);
-                if psi != 0.0 {
-                    add_outer(&mut f.stress_contact, psi, d, force);
-                    if needs.torques {
-                        add_outer(&mut f.couple_contact, 0.5 * psi, d, mi - mj);
-                    }
-                    if let Some((wi, wj)) = &pf.powers {
-                        let (qi, qj) = heat_pair(pc, k);
-                        let s = 0.5 * (wi[k] - wj[k] + qi - qj) - force.dot(u) - 0.5 * (mi - mj).dot(w);
-                        f.energy_flux_contact += (psi * s) * d;
-                    }
+            let psi = if needs.stress {
+                if fp.is_point() {
+                    self.space.segment_weight_unit(a, pf.branch_unit[k], pf.branch_len[k])
+                } else {
+                    fp.segment_weight(&self.space, a, d)
                 }
-            }
-            if needs.contact_sources {
-                let hi = fp.point_weight(&self.space, a);
-                let hj = fp.point_weight(&self.space, a + d);
-                let hsum = hi + hj;
-                if hsum != 0.0 {
-                    f.spin_supply += (0.5 * hsum) * (mi + mj);
-                    if let Some((wi, wj)) = &pf.powers {
-                        let (qi, qj) = heat_pair(pc, k);
-                        f.energy_source += 0.5 * hsum * (wi[k] + wj[k] + qi + qj);
-                    }
-                }
-            }
+            } else {
+                0.0
+            };
+            let hsum = if needs.sources {
+                fp.point_weight(&self.space, a) + fp.point_weight(&self.space, a + d)
+            } else {
+                0.0
+            };
+            terms::add_contact(f, pf, k, needs, psi, hsum, (u, w));
         });
+    }
+
+    /// The pair-contact sums the fields need.
+    fn contact_needs(&self) -> terms::ContactNeeds {
+        terms::ContactNeeds {
+            stress: self.needs.contact_stress,
+            torques: self.needs.torques,
+            sources: self.needs.contact_sources,
+        }
     }
 
     /// Calls `f(contact, a)` for wall-contact entries that may be seen from `point`
@@ -1003,29 +1039,25 @@ impl Averager {
 
     /// Wall-contact part of pass 2 (Cartesian): T_b, M_b and the wall part of q_E.
     fn wall_flux_sums(&self, pf: &PreparedFrame, point: Vec3, fp: &Footprint, u: Vec3, w: Vec3, f: &mut FluxSums) {
-        let wc = &pf.frame.walls;
-        let treatment = self.options.boundary.treatment;
         self.for_each_wall_contact(pf, point, fp, |k, a| {
-            let force = wc.force[k];
-            let torque = pf.wall_torque[k];
-            let heat = wc.heat.as_ref().map_or(0.0, |h| h[k]);
-            let (psi, d) = match treatment {
-                Treatment::Weinhart => {
-                    let d = wc.point[k] - pf.frame.particles.position[wc.particle[k] as usize];
-                    let hc = fp.point_weight(&self.space, a + d);
-                    f.force_density += hc * force;
-                    f.torque_density += hc * torque;
-                    (fp.segment_weight(&self.space, a, d), d)
-                }
-                _ => (fp.ray_weight(&self.space, a, wc.normal[k]), wc.normal[k]),
-            };
-            if psi != 0.0 {
-                add_outer(&mut f.stress_boundary, psi, d, force);
-                add_outer(&mut f.couple_boundary, psi, d, torque);
-                let s = pf.wall_power[k] + heat - force.dot(u) - torque.dot(w);
-                f.energy_flux_boundary += (psi * s) * d;
-            }
+            let (psi, d, hc) = self.wall_weights(pf, k, a, fp);
+            terms::add_wall(f, pf, k, psi, d, hc, (u, w));
         });
+    }
+
+    /// (ψ, d, h_c) of wall contact `k` seen from a = r_i − point: Weinhart's branch to the
+    /// contact point with its contact-point weight, or the Zhu–Yu ray along the normal.
+    #[inline]
+    fn wall_weights(&self, pf: &PreparedFrame, k: usize, a: Vec3, fp: &Footprint) -> (f64, Vec3, f64) {
+        let wc = &pf.frame.walls;
+        match self.options.boundary.treatment {
+            Treatment::Weinhart => {
+                let d = wc.point[k] - pf.frame.particles.position[wc.particle[k] as usize];
+                let hc = fp.point_weight(&self.space, a + d);
+                (fp.segment_weight(&self.space, a, d), d, hc)
+            }
+            _ => (fp.ray_weight(&self.space, a, wc.normal[k]), wc.normal[k], 0.0),
+        }
     }
 
     /// Balance residuals at one point (Cartesian), from exact kernel derivatives with the
@@ -1088,14 +1120,6 @@ impl Averager {
         }
         b
     }
-}
-
-#[inline]
-fn heat_pair(pc: &grainfield_core::PairContacts, k: usize) -> (f64, f64) {
-    (
-        pc.heat_i.as_ref().map_or(0.0, |h| h[k]),
-        pc.heat_j.as_ref().map_or(0.0, |h| h[k]),
-    )
 }
 
 fn add_flux(acc: &mut FluxSums, f: &FluxSums, w: f64) {

@@ -1,0 +1,390 @@
+//! Item-major traversal for point probes: each particle, contact and wall contact visits the
+//! samples within its reach, instead of each sample searching for its items.
+//!
+//! The samples of every probe are binned once, when the averager is built, into a cell list
+//! ([`SampleIndex`]) whose slowest axis is the probe set's longest one. Its cell planes are cut
+//! into a fixed number of *slabs* (independent of the thread count); a slab owns the samples of
+//! its planes, which are contiguous in the cell list's slot order. Each slab collects the items
+//! that can reach it from the frame's own cell lists, and for each item walks the rows of
+//! sample cells inside the item's bounding box (the support ball of a particle, the capsule of
+//! a contact segment or a clipped wall ray), applies the exact distance test and adds the
+//! item's terms (`terms.rs`) with the frame's time weight folded in. Slabs write disjoint
+//! slots, so they run in parallel; the arithmetic of a slab does not depend on which thread
+//! runs it, so the serial and parallel paths agree bit for bit. Against the probe-major
+//! traversal only the order of the sums differs (round-off; tested in `tests/identities.rs`).
+//!
+//! Pass 1 (densities) runs over all slabs, the probes' u and ω follow, then pass 2. The
+//! balance residuals stay probe-major (`Averager::balance_sums`).
+
+use super::{terms, Averager, PreparedFrame, Weighted};
+use crate::boundary::ParticleEntries;
+use crate::field::sums::{DensitySums, FluxSums};
+use crate::neighbor::CellList;
+use crate::probe::footprint::Footprint;
+use crate::probe::ProbeSet;
+use grainfield_core::math::{rotate_vector, rotate_vector_back};
+use grainfield_core::Vec3;
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// Slabs the sample planes are cut into (fixed, so results do not depend on the thread count).
+const SLABS: usize = 32;
+
+/// One slab: a run of z-cell planes of the sample index and the slots of its samples.
+#[derive(Clone, Debug)]
+struct Slab {
+    planes: Range<usize>,
+    slots: Range<usize>,
+    /// Extent of its samples along the slab axis (original coordinates).
+    lo: f64,
+    hi: f64,
+}
+
+/// The samples of a probe set, binned for the item-major traversal.
+#[derive(Clone, Debug)]
+pub(super) struct SampleIndex {
+    /// Axis order of the cell list: original axis `perm[k]` is the list's axis k; the slab
+    /// axis `perm[2]` is the longest extent.
+    perm: [usize; 3],
+    cells: CellList,
+    /// Sample positions by slot (original coordinates).
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    /// Slot of each sample (samples numbered probe by probe).
+    slot_of: Vec<u32>,
+    slabs: Vec<Slab>,
+}
+
+impl SampleIndex {
+    /// Bins the samples of `probes` with cells of about a third of the support radius `c`.
+    pub(super) fn new(probes: &ProbeSet, c: f64) -> Self {
+        let points: Vec<Vec3> = (0..probes.len())
+            .flat_map(|p| probes.samples(p).iter().map(|s| s.point))
+            .collect();
+        let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+        for p in &points {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        let ext = hi - lo;
+        let slab_axis = (0..3).fold(2, |best, a| if ext[a] > ext[best] { a } else { best });
+        let mut perm = [0, 1, 2];
+        perm.swap(slab_axis, 2);
+        let permuted: Vec<Vec3> = points.iter().map(|p| permute(*p, perm)).collect();
+        let cells = CellList::new(&permuted, c / 3.0);
+        let slots = cells.slots();
+        let mut slot_of = vec![0u32; points.len()];
+        for (slot, &s) in slots.iter().enumerate() {
+            slot_of[s as usize] = slot as u32;
+        }
+        let pick = |a: usize| slots.iter().map(|&s| points[s as usize][a]).collect::<Vec<f64>>();
+        let (x, y, z) = (pick(0), pick(1), pick(2));
+        let planes = cells.dims()[2];
+        let per_slab = planes.div_ceil(SLABS).max(1);
+        let slabs = (0..planes)
+            .step_by(per_slab)
+            .map(|start| {
+                let planes = start..(start + per_slab).min(planes);
+                let slots = cells.plane_slots(planes.clone());
+                let along = [&x, &y, &z][slab_axis];
+                let (lo, hi) = along[slots.clone()]
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+                Slab { planes, slots, lo, hi }
+            })
+            .filter(|s| !s.slots.is_empty())
+            .collect();
+        SampleIndex {
+            perm,
+            cells,
+            x,
+            y,
+            z,
+            slot_of,
+            slabs,
+        }
+    }
+
+    /// Position of the sample in `slot`.
+    #[inline]
+    fn point(&self, slot: usize) -> Vec3 {
+        Vec3::new(self.x[slot], self.y[slot], self.z[slot])
+    }
+
+    /// The query box of a frame's item cell list for items within `reach` of the slab.
+    fn item_box(&self, slab: &Slab, reach: f64) -> (Vec3, Vec3) {
+        let axis = self.perm[2];
+        let mut lo = Vec3::splat(f64::NEG_INFINITY);
+        let mut hi = Vec3::splat(f64::INFINITY);
+        lo[axis] = slab.lo - reach;
+        hi[axis] = slab.hi + reach;
+        (lo, hi)
+    }
+
+    /// Calls `f(slot)` for the slab's samples whose cells overlap the box [lo, hi].
+    #[inline]
+    fn for_each_slot(&self, slab: &Slab, lo: Vec3, hi: Vec3, mut f: impl FnMut(usize)) {
+        let (plo, phi) = (permute(lo, self.perm), permute(hi, self.perm));
+        self.cells
+            .for_each_row_in_box(plo, phi, slab.planes.clone(), |slots| slots.for_each(&mut f));
+    }
+}
+
+#[inline]
+fn permute(v: Vec3, perm: [usize; 3]) -> Vec3 {
+    Vec3::new(v[perm[0]], v[perm[1]], v[perm[2]])
+}
+
+/// Squared distance from the origin to the segment a + t n̂, t ∈ [0, len].
+#[inline]
+fn segment_distance2(a: Vec3, n: Vec3, len: f64) -> f64 {
+    let t = (-a.dot(n)).clamp(0.0, len);
+    (a + t * n).length_squared()
+}
+
+impl Averager {
+    /// Both passes for every probe, item-major: per probe the pass-1 and pass-2 sums in the
+    /// probe's basis, summed over its samples with their weights.
+    pub(super) fn scatter_sums(
+        &self,
+        index: &SampleIndex,
+        window: &[Weighted],
+        at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> (Vec<DensitySums>, Vec<FluxSums>) {
+        let n = self.probes.len();
+        let total = 2 * index.slabs.len();
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let tick = || {
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(n * k / total.max(1));
+        };
+        // Pass 1, by slot (Cartesian).
+        let dens_slots: Vec<DensitySums> = self.per_slab(index, |slab| {
+            let d = self.density_slab(index, slab, window);
+            tick();
+            d
+        });
+        // Probe densities in the probe basis; then each sample's means back in Cartesian.
+        let mut dens = Vec::with_capacity(n);
+        let mut means = vec![(Vec3::ZERO, Vec3::ZERO); dens_slots.len()];
+        let mut sample = 0;
+        for p in 0..n {
+            let mut d = DensitySums::default();
+            let samples = self.probes.samples(p);
+            for (j, s) in samples.iter().enumerate() {
+                let mut ds = dens_slots[index.slot_of[sample + j] as usize];
+                ds.momentum = rotate_vector(&s.rotation, ds.momentum);
+                ds.spin = rotate_vector(&s.rotation, ds.spin);
+                d.add_scaled(&ds, s.weight);
+            }
+            let (u, w) = (d.velocity(), d.spin_velocity());
+            for (j, s) in samples.iter().enumerate() {
+                means[index.slot_of[sample + j] as usize] =
+                    (rotate_vector_back(&s.rotation, u), rotate_vector_back(&s.rotation, w));
+            }
+            sample += samples.len();
+            dens.push(d);
+        }
+        if !self.needs.fluxes {
+            return (dens, vec![FluxSums::default(); n]);
+        }
+
+        // Pass 2, by slot (Cartesian), then rotated and summed per probe.
+        let flux_slots: Vec<FluxSums> = self.per_slab(index, |slab| {
+            let f = self.flux_slab(index, slab, window, &means, at_particle);
+            tick();
+            f
+        });
+        let mut flux = Vec::with_capacity(n);
+        let mut sample = 0;
+        for p in 0..n {
+            let mut f = FluxSums::default();
+            let samples = self.probes.samples(p);
+            for (j, s) in samples.iter().enumerate() {
+                let mut fs = flux_slots[index.slot_of[sample + j] as usize];
+                super::rotate_flux(&s.rotation, &mut fs);
+                super::add_flux(&mut f, &fs, s.weight);
+            }
+            sample += samples.len();
+            flux.push(f);
+        }
+        (dens, flux)
+    }
+
+    /// `f` on every slab (in parallel when the options say so), results in slot order.
+    fn per_slab<T: Send>(&self, index: &SampleIndex, f: impl Fn(&Slab) -> Vec<T> + Sync + Send) -> Vec<T> {
+        let parts: Vec<Vec<T>> = if self.options.parallel {
+            index.slabs.par_iter().map(&f).collect()
+        } else {
+            index.slabs.iter().map(&f).collect()
+        };
+        parts.into_iter().flatten().collect()
+    }
+
+    /// Calls `f(slot, entry, h)` for every sample of `slab` and entry within the support.
+    #[inline]
+    fn scatter_entries(
+        &self,
+        index: &SampleIndex,
+        slab: &Slab,
+        entries: &ParticleEntries,
+        cells: &CellList,
+        mut f: impl FnMut(usize, usize, f64),
+    ) {
+        let c = self.space.support_radius();
+        let c2 = c * c;
+        let (qlo, qhi) = index.item_box(slab, c);
+        let reach = Vec3::splat(c);
+        cells.for_each_in_box(qlo, qhi, |e| {
+            let x = entries.position[e];
+            index.for_each_slot(slab, x - reach, x + reach, |s| {
+                let r2 = (x - index.point(s)).length_squared();
+                if r2 < c2 {
+                    let h = self.space.value_r2(r2);
+                    if h != 0.0 {
+                        f(s, e, h);
+                    }
+                }
+            });
+        });
+    }
+
+    /// Pass 1 for the samples of one slab.
+    fn density_slab(&self, index: &SampleIndex, slab: &Slab, window: &[Weighted]) -> Vec<DensitySums> {
+        let base = slab.slots.start;
+        let mut acc = vec![DensitySums::default(); slab.slots.len()];
+        for (pf, wk, _) in window {
+            if *wk == 0.0 {
+                continue;
+            }
+            let ps = &pf.frame.particles;
+            let (entries, cells) = match &pf.imaged {
+                Some((e, c)) => (e, c),
+                None => (&pf.plain, &pf.plain_cells),
+            };
+            self.scatter_entries(index, slab, entries, cells, |s, e, h| {
+                terms::add_density(&mut acc[s - base], ps, entries, e, wk * h)
+            });
+        }
+        acc
+    }
+
+    /// Pass 2 for the samples of one slab; `means` holds each slot's (u, ω), Cartesian.
+    fn flux_slab(
+        &self,
+        index: &SampleIndex,
+        slab: &Slab,
+        window: &[Weighted],
+        means: &[(Vec3, Vec3)],
+        at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
+    ) -> Vec<FluxSums> {
+        let base = slab.slots.start;
+        let mut acc = vec![FluxSums::default(); slab.slots.len()];
+        for (k, (pf, wk, _)) in window.iter().enumerate() {
+            let wk = *wk;
+            if wk == 0.0 {
+                continue;
+            }
+            let ps = &pf.frame.particles;
+            if let Some((entries, cells)) = &pf.imaged {
+                self.scatter_entries(index, slab, entries, cells, |s, e, h| {
+                    let i = entries.source[e] as usize;
+                    let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
+                    terms::add_image_fluctuation(&mut acc[s - base], ps, entries, e, wk * h, mean);
+                });
+            }
+            let imaged = pf.imaged.is_some();
+            self.scatter_entries(index, slab, &pf.plain, &pf.plain_cells, |s, e, h| {
+                let i = pf.plain.source[e] as usize;
+                let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
+                terms::add_particle_flux(&mut acc[s - base], ps, i, wk * h, mean, !imaged);
+            });
+            if self.needs.contact_stress || self.needs.contact_sources {
+                self.scatter_contacts(index, slab, pf, wk, means, &mut acc);
+            }
+            if self.needs.walls {
+                self.scatter_walls(index, slab, pf, wk, means, &mut acc);
+            }
+        }
+        acc
+    }
+
+    /// Pair-contact part of pass 2 for one slab and frame (time weight `wk`).
+    fn scatter_contacts(
+        &self,
+        index: &SampleIndex,
+        slab: &Slab,
+        pf: &PreparedFrame,
+        wk: f64,
+        means: &[(Vec3, Vec3)],
+        acc: &mut [FluxSums],
+    ) {
+        let base = slab.slots.start;
+        let needs = self.contact_needs();
+        let c = self.space.support_radius();
+        let c2 = c * c;
+        let reach = Vec3::splat(c);
+        let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
+        pf.contact_cells.for_each_in_box(qlo, qhi, |e| {
+            let k = pf.contact_source[e] as usize;
+            let start = pf.contact_start[e];
+            let d = pf.branches[k];
+            let (n, len) = (pf.branch_unit[k], pf.branch_len[k]);
+            let end = start + d;
+            index.for_each_slot(slab, start.min(end) - reach, start.max(end) + reach, |s| {
+                let a = start - index.point(s);
+                if segment_distance2(a, n, len) >= c2 {
+                    return;
+                }
+                let psi = if needs.stress {
+                    self.space.segment_weight_unit(a, n, len)
+                } else {
+                    0.0
+                };
+                let hsum = if needs.sources {
+                    self.space.value(a) + self.space.value(a + d)
+                } else {
+                    0.0
+                };
+                terms::add_contact(&mut acc[s - base], pf, k, needs, wk * psi, wk * hsum, means[s]);
+            });
+        });
+    }
+
+    /// Wall-contact part of pass 2 for one slab and frame (time weight `wk`).
+    fn scatter_walls(
+        &self,
+        index: &SampleIndex,
+        slab: &Slab,
+        pf: &PreparedFrame,
+        wk: f64,
+        means: &[(Vec3, Vec3)],
+        acc: &mut [FluxSums],
+    ) {
+        let base = slab.slots.start;
+        let c = self.space.support_radius();
+        let c2 = c * c;
+        let reach = Vec3::splat(c);
+        let point = Footprint::point();
+        let walls = &pf.walls;
+        let (qlo, qhi) = index.item_box(slab, c + walls.half_length_max);
+        walls.cells.for_each_in_box(qlo, qhi, |e| {
+            let k = walls.source[e] as usize;
+            let centre = walls.centre[e];
+            let seg = walls.segment[e];
+            let len = seg.length();
+            let n = if len > 0.0 { seg / len } else { Vec3::ZERO };
+            let end = centre + seg;
+            index.for_each_slot(slab, centre.min(end) - reach, centre.max(end) + reach, |s| {
+                let a = centre - index.point(s);
+                if segment_distance2(a, n, len) >= c2 {
+                    return;
+                }
+                let (psi, d, hc) = self.wall_weights(pf, k, a, &point);
+                terms::add_wall(&mut acc[s - base], pf, k, wk * psi, d, wk * hc, means[s]);
+            });
+        });
+    }
+}

@@ -1,0 +1,158 @@
+//! What one particle, contact or wall contact adds to one sample's sums, given its kernel
+//! weights. Both traversals (probe-major in `mod.rs`, item-major in `scatter.rs`) call these,
+//! so the physics of METHOD.md §3 is written once.
+//!
+//! Every contribution is linear in its weights (h, ψ, h_i + h_j, h_c): the item-major
+//! traversal folds the frame's time weight w_k into them, the probe-major one scales each
+//! frame's sums by w_k afterwards. Vectors are Cartesian; `u`, `w` are the sample's mean
+//! velocity and spin (or, for fluctuations at the particle, the fields at the particle).
+
+use super::PreparedFrame;
+use crate::boundary::ParticleEntries;
+use crate::field::sums::{add_outer, DensitySums, FluxSums};
+use grainfield_core::{Particles, Vec3};
+
+/// Pass 1: entry `e` (a particle or a mirror image) with weight `h`.
+#[inline]
+pub(super) fn add_density(d: &mut DensitySums, ps: &Particles, entries: &ParticleEntries, e: usize, h: f64) {
+    let i = entries.source[e] as usize;
+    let (v, w) = (entries.velocity[e], entries.spin[e]);
+    let m = ps.mass[i];
+    let inertia = ps.inertia[i];
+    let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
+    d.mass += h * m;
+    d.momentum += (h * m) * v;
+    d.inertia += h * inertia;
+    d.spin += (h * inertia) * w;
+    d.energy += h * (eps + 0.5 * (m * v.length_squared() + inertia * w.length_squared()));
+    d.intrinsic += h * eps;
+    if let Some(hs) = &ps.heat_source {
+        d.heat += h * hs[i];
+    }
+}
+
+/// Pass 2, K′ of a mirror image entry `e` (K′ is an energy density and sees the images, so
+/// that E = K + K′ + U holds).
+#[inline]
+pub(super) fn add_image_fluctuation(
+    f: &mut FluxSums,
+    ps: &Particles,
+    entries: &ParticleEntries,
+    e: usize,
+    h: f64,
+    (u, w): (Vec3, Vec3),
+) {
+    let i = entries.source[e] as usize;
+    let vf = entries.velocity[e] - u;
+    let wf = entries.spin[e] - w;
+    f.fluctuation_energy += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
+}
+
+/// Pass 2, particle `i` with weight `h`: T_kin, M_kin, the kinetic part of q_E, and K′ when
+/// the images do not carry it (`with_fluctuation_energy`).
+#[inline]
+pub(super) fn add_particle_flux(
+    f: &mut FluxSums,
+    ps: &Particles,
+    i: usize,
+    h: f64,
+    (u, w): (Vec3, Vec3),
+    with_fluctuation_energy: bool,
+) {
+    let m = ps.mass[i];
+    let inertia = ps.inertia[i];
+    let vf = ps.velocity[i] - u;
+    let wf = ps.spin[i] - w;
+    let l = inertia * ps.spin[i];
+    if with_fluctuation_energy {
+        f.fluctuation_energy += h * (m * vf.length_squared() + inertia * wf.length_squared());
+    }
+    add_outer(&mut f.stress_kinetic, -h * m, vf, vf);
+    add_outer(&mut f.couple_kinetic, -h, vf, l);
+    let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
+    f.energy_flux_kinetic -= h * (0.5 * m * vf.length_squared() + 0.5 * l.dot(wf - w) + eps) * vf;
+}
+
+/// Which pair-contact sums the fields need.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ContactNeeds {
+    /// T_c (and q_E, M_c): the segment weight ψ.
+    pub stress: bool,
+    /// M_c.
+    pub torques: bool,
+    /// M′, Γ: the end-point weights h_i + h_j.
+    pub sources: bool,
+}
+
+/// Pass 2, pair contact `k` with segment weight `psi` (T_c, M_c, q_E) and end-point weight sum
+/// `hsum` = h_i + h_j (M′, Γ). `u`, `w` are the sample's mean fields.
+#[inline]
+pub(super) fn add_contact(
+    f: &mut FluxSums,
+    pf: &PreparedFrame,
+    k: usize,
+    needs: ContactNeeds,
+    psi: f64,
+    hsum: f64,
+    (u, w): (Vec3, Vec3),
+) {
+    let pc = &pf.frame.pairs;
+    let d = pf.branches[k];
+    let force = pc.force[k];
+    let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
+    if psi != 0.0 {
+        add_outer(&mut f.stress_contact, psi, d, force);
+        if needs.torques {
+            add_outer(&mut f.couple_contact, 0.5 * psi, d, mi - mj);
+        }
+        if let Some((wi, wj)) = &pf.powers {
+            let (qi, qj) = heat_pair(pc, k);
+            let s = 0.5 * (wi[k] - wj[k] + qi - qj) - force.dot(u) - 0.5 * (mi - mj).dot(w);
+            f.energy_flux_contact += (psi * s) * d;
+        }
+    }
+    if hsum != 0.0 {
+        f.spin_supply += (0.5 * hsum) * (mi + mj);
+        if let Some((wi, wj)) = &pf.powers {
+            let (qi, qj) = heat_pair(pc, k);
+            f.energy_source += 0.5 * hsum * (wi[k] + wj[k] + qi + qj);
+        }
+    }
+}
+
+/// Pass 2, wall contact `k` seen along `d` (the unit normal for Zhu–Yu rays, the branch to
+/// the contact point for Weinhart) with line weight `psi`, and Weinhart's contact-point
+/// weight `hc` (0 for Zhu–Yu): T_b, M_b, the wall part of q_E, t and its torque density.
+#[inline]
+pub(super) fn add_wall(
+    f: &mut FluxSums,
+    pf: &PreparedFrame,
+    k: usize,
+    psi: f64,
+    d: Vec3,
+    hc: f64,
+    (u, w): (Vec3, Vec3),
+) {
+    let wc = &pf.frame.walls;
+    let force = wc.force[k];
+    let torque = pf.wall_torque[k];
+    if hc != 0.0 {
+        f.force_density += hc * force;
+        f.torque_density += hc * torque;
+    }
+    if psi != 0.0 {
+        let heat = wc.heat.as_ref().map_or(0.0, |h| h[k]);
+        add_outer(&mut f.stress_boundary, psi, d, force);
+        add_outer(&mut f.couple_boundary, psi, d, torque);
+        let s = pf.wall_power[k] + heat - force.dot(u) - torque.dot(w);
+        f.energy_flux_boundary += (psi * s) * d;
+    }
+}
+
+#[inline]
+fn heat_pair(pc: &grainfield_core::PairContacts, k: usize) -> (f64, f64) {
+    (
+        pc.heat_i.as_ref().map_or(0.0, |h| h[k]),
+        pc.heat_j.as_ref().map_or(0.0, |h| h[k]),
+    )
+}
