@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use grainfield_core::{Real, Vec3};
 
-use crate::contact::sphere_sphere::{pair_forces, SpinNorms};
+use crate::contact::sphere_sphere::{pair_forces, RollingState};
 use crate::contact::sphere_wall::wall_forces;
 use crate::contact::{ContactModel, PairRecord, StepConstants, WallRecord};
 use crate::counters::StepCounters;
@@ -77,7 +77,7 @@ pub struct Simulation {
     pub(crate) wall_record: WallRecord,
     pub(crate) recorded_step: Option<u64>,
     pub(crate) record_next: bool,
-    spin_norms: SpinNorms,
+    rolling: RollingState,
 }
 
 /// Kinetic, potential and elastic energies.
@@ -230,7 +230,7 @@ impl Simulation {
             wall_record: WallRecord::default(),
             recorded_step: None,
             record_next: true,
-            spin_norms: SpinNorms::default(),
+            rolling: RollingState::default(),
         }
     }
 
@@ -346,7 +346,8 @@ impl Simulation {
         let record = std::mem::take(&mut self.record_next);
         let parallel = self.params.parallel;
         let t = Instant::now();
-        self.spin_norms.update(&self.particles.spin, parallel);
+        self.rolling
+            .update(&self.particles, s.rolling_k, s.rolling_lin, parallel);
         let rec = if record {
             self.pair_record.clear();
             Some(&mut self.pair_record)
@@ -356,7 +357,7 @@ impl Simulation {
         self.counters.pair_contacts = pair_forces(
             &mut self.neighbors,
             &mut self.particles,
-            &self.spin_norms,
+            &mut self.rolling,
             &self.model,
             &s,
             parallel,
@@ -373,7 +374,7 @@ impl Simulation {
         self.counters.wall_contacts = wall_forces(
             &mut self.neighbors,
             &mut self.particles,
-            &self.spin_norms,
+            &self.rolling,
             &self.walls,
             &self.model,
             &s,

@@ -153,15 +153,30 @@ pub fn rolling_torque_own(
     omega_min: Real,
 ) -> Vec3 {
     let m = mu_r * normal.abs();
+    omega * (-rolling_factor_own(m, norm, inv_norm, k, lin, omega_min, 1.0 / omega_min))
+}
+
+/// The factor f ≥ 0 of the own-spin rolling torque −f ω for m = μ_r |F_n|:
+/// f = m / max(|ω|, k m, ω_min), evaluated without a division as m/|ω| (`inv_norm`), `lin`
+/// (= 1/k, the linear regime) or m/ω_min (`inv_omega_min` = 1/ω_min). Branch-free (it runs in
+/// the vectorised pair loop).
+#[inline(always)]
+pub fn rolling_factor_own(
+    m: Real,
+    norm: Real,
+    inv_norm: Real,
+    k: Real,
+    lin: Real,
+    omega_min: Real,
+    inv_omega_min: Real,
+) -> Real {
     let km = k * m;
-    let factor = if norm >= km && norm >= omega_min {
+    let slow = if km >= omega_min { lin } else { m * inv_omega_min };
+    if norm >= km && norm >= omega_min {
         m * inv_norm
-    } else if km >= omega_min {
-        lin
     } else {
-        m / omega_min
-    };
-    omega * (-factor)
+        slow
+    }
 }
 
 /// Elastic energy stored in a contact: the Hertz part (2/5) F_cn δ_n plus the Mindlin spring

@@ -10,7 +10,7 @@ use grainfield_core::{Real, Vec3};
 use rayon::prelude::*;
 
 use super::hertz_mindlin::{contact_forces, rolling_torque_own, ContactKinematics};
-use super::sphere_sphere::SpinNorms;
+use super::sphere_sphere::RollingState;
 use super::{ContactModel, StepConstants, WallRecord};
 use crate::neighbor::NeighborList;
 use crate::particles::ParticleSet;
@@ -68,12 +68,14 @@ fn wall_contact(
     Some((f.force, t, g.point, n))
 }
 
-/// Adds the wall forces and torques to `p.force`, `p.torque`; records contacts when asked.
+/// Adds the own-spin rolling torques of the pair contacts, −(Σ f) ω_i from
+/// `rolling.factor`, and then the wall forces and torques to `p.force`, `p.torque`; records
+/// contacts when asked. Must follow [`super::sphere_sphere::pair_forces`].
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn wall_forces(
     nl: &mut NeighborList,
     p: &mut ParticleSet,
-    spin_norms: &SpinNorms,
+    rolling: &RollingState,
     walls: &[Wall],
     model: &ContactModel,
     s: &StepConstants,
@@ -99,7 +101,7 @@ pub(crate) fn wall_forces(
         material,
         ..
     } = p;
-    let (norm, inv_norm) = (&spin_norms.norm, &spin_norms.inv_norm);
+    let (norm, inv_norm, factor) = (&rolling.norm, &rolling.inv_norm, &rolling.factor);
     let n = position.len();
     if parallel && record.is_none() {
         // Particles with candidates are few: chunk the particles, split the histories along.
@@ -127,6 +129,7 @@ pub(crate) fn wall_forces(
                 let base = wall_start[rows.start] as usize;
                 let mut count = 0usize;
                 for i in rows.clone() {
+                    t[i - rows.start] -= factor[i] * spin[i];
                     for k in wall_start[i] as usize..wall_start[i + 1] as usize {
                         let wall = &walls[wall_index[k] as usize];
                         if let Some((fw, tw, _, _)) = wall_contact(
@@ -156,6 +159,7 @@ pub(crate) fn wall_forces(
     }
     let mut contacts = 0;
     for i in 0..n {
+        torque[i] -= factor[i] * spin[i];
         for k in wall_start[i] as usize..wall_start[i + 1] as usize {
             let wi = wall_index[k];
             let wall = &walls[wi as usize];

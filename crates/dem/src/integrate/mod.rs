@@ -17,8 +17,10 @@ use rayon::prelude::*;
 
 use crate::particles::ParticleSet;
 
-/// Particles per parallel chunk.
-const CHUNK: usize = 1024;
+/// Particles per chunk: the arrays are cut into chunks of this many particles, each updated
+/// by one plain loop over equal-length slices (no bounds checks, vectorisable); in parallel
+/// the chunks are spread over the pool. The chunking does not depend on the thread count.
+const CHUNK: usize = 2048;
 
 /// First half kick and drift; returns the largest squared displacement since the last rebuild
 /// among particles not removed.
@@ -36,55 +38,53 @@ pub fn kick_drift(p: &mut ParticleSet, gravity: Vec3, dt: Real, parallel: bool) 
         removed,
         ..
     } = p;
-    let one = |x: &mut Vec3,
-               v: &mut Vec3,
-               w: &mut Vec3,
-               f: &Vec3,
-               t: &Vec3,
-               im: &Real,
-               ii: &Real,
-               x0: &Vec3,
-               r: &bool|
-     -> Real {
-        if *r {
-            return 0.0;
+    let (force, torque, inv_mass, inv_inertia, x0, removed) = (
+        &force[..],
+        &torque[..],
+        &inv_mass[..],
+        &inv_inertia[..],
+        &position_at_rebuild[..],
+        &removed[..],
+    );
+    let chunk = |c: usize, x: &mut [Vec3], v: &mut [Vec3], w: &mut [Vec3]| -> Real {
+        let (a, m) = (c * CHUNK, x.len());
+        let (v, w) = (&mut v[..m], &mut w[..m]);
+        let (f, t, im, ii, x0, r) = (
+            &force[a..a + m],
+            &torque[a..a + m],
+            &inv_mass[a..a + m],
+            &inv_inertia[a..a + m],
+            &x0[a..a + m],
+            &removed[a..a + m],
+        );
+        let mut max: Real = 0.0;
+        for k in 0..m {
+            if r[k] {
+                continue;
+            }
+            v[k] += (f[k] * im[k] + gravity) * h;
+            w[k] += t[k] * (ii[k] * h);
+            x[k] += v[k] * dt;
+            max = max.max((x[k] - x0[k]).length_squared());
         }
-        *v += (*f * *im + gravity) * h;
-        *w += *t * (*ii * h);
-        *x += *v * dt;
-        (*x - *x0).length_squared()
+        max
     };
     if parallel {
         position
-            .par_iter_mut()
-            .zip(velocity.par_iter_mut())
-            .zip(spin.par_iter_mut())
-            .zip(force.par_iter())
-            .zip(torque.par_iter())
-            .zip(inv_mass.par_iter())
-            .zip(inv_inertia.par_iter())
-            .zip(position_at_rebuild.par_iter())
-            .zip(removed.par_iter())
-            .with_min_len(CHUNK)
-            .map(|((((((((x, v), w), f), t), im), ii), x0), r)| one(x, v, w, f, t, im, ii, x0, r))
+            .par_chunks_mut(CHUNK)
+            .zip(velocity.par_chunks_mut(CHUNK))
+            .zip(spin.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, ((x, v), w))| chunk(c, x, v, w))
             .reduce(|| 0.0, Real::max)
     } else {
-        let mut m: Real = 0.0;
-        for i in 0..position.len() {
-            let d = one(
-                &mut position[i],
-                &mut velocity[i],
-                &mut spin[i],
-                &force[i],
-                &torque[i],
-                &inv_mass[i],
-                &inv_inertia[i],
-                &position_at_rebuild[i],
-                &removed[i],
-            );
-            m = m.max(d);
-        }
-        m
+        position
+            .chunks_mut(CHUNK)
+            .zip(velocity.chunks_mut(CHUNK))
+            .zip(spin.chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, ((x, v), w))| chunk(c, x, v, w))
+            .fold(0.0, Real::max)
     }
 }
 
@@ -101,34 +101,36 @@ pub fn kick(p: &mut ParticleSet, gravity: Vec3, dt: Real, parallel: bool) {
         removed,
         ..
     } = p;
-    let one = |v: &mut Vec3, w: &mut Vec3, f: &Vec3, t: &Vec3, im: &Real, ii: &Real, r: &bool| {
-        if !*r {
-            *v += (*f * *im + gravity) * h;
-            *w += *t * (*ii * h);
+    let (force, torque, inv_mass, inv_inertia, removed) =
+        (&force[..], &torque[..], &inv_mass[..], &inv_inertia[..], &removed[..]);
+    let chunk = |c: usize, v: &mut [Vec3], w: &mut [Vec3]| {
+        let (a, m) = (c * CHUNK, v.len());
+        let w = &mut w[..m];
+        let (f, t, im, ii, r) = (
+            &force[a..a + m],
+            &torque[a..a + m],
+            &inv_mass[a..a + m],
+            &inv_inertia[a..a + m],
+            &removed[a..a + m],
+        );
+        for k in 0..m {
+            if !r[k] {
+                v[k] += (f[k] * im[k] + gravity) * h;
+                w[k] += t[k] * (ii[k] * h);
+            }
         }
     };
     if parallel {
         velocity
-            .par_iter_mut()
-            .zip(spin.par_iter_mut())
-            .zip(force.par_iter())
-            .zip(torque.par_iter())
-            .zip(inv_mass.par_iter())
-            .zip(inv_inertia.par_iter())
-            .zip(removed.par_iter())
-            .with_min_len(CHUNK)
-            .for_each(|((((((v, w), f), t), im), ii), r)| one(v, w, f, t, im, ii, r));
+            .par_chunks_mut(CHUNK)
+            .zip(spin.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, (v, w))| chunk(c, v, w));
     } else {
-        for i in 0..velocity.len() {
-            one(
-                &mut velocity[i],
-                &mut spin[i],
-                &force[i],
-                &torque[i],
-                &inv_mass[i],
-                &inv_inertia[i],
-                &removed[i],
-            );
-        }
+        velocity
+            .chunks_mut(CHUNK)
+            .zip(spin.chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, (v, w))| chunk(c, v, w));
     }
 }
