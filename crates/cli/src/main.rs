@@ -61,6 +61,11 @@ enum Command {
         /// Worker threads (default: `threads` of the config, else all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Continue from this checkpoint (a `checkpoint.bin` written by a run of the same
+        /// config; the end time, outputs and threads may differ). Outputs up to the
+        /// checkpoint time are kept, later ones appended (see the README).
+        #[arg(long, value_name = "CHECKPOINT")]
+        restart: Option<PathBuf>,
     },
     /// Convert DEM frames between LAMMPS, MercuryDPM, CSV and VTU (formats from the names or flags).
     Convert(convert::ConvertArgs),
@@ -98,7 +103,12 @@ fn main() -> ExitCode {
             threads,
         } => reproduce::run(quick, out.as_deref(), threads),
         Command::Average { config, out, threads } => average::run(&config, out.as_deref(), threads),
-        Command::Simulate { config, out, threads } => simulate::run(&config, out.as_deref(), threads),
+        Command::Simulate {
+            config,
+            out,
+            threads,
+            restart,
+        } => simulate::run_from(&config, out.as_deref(), threads, restart.as_deref()),
         Command::Convert(args) => convert::run(&args),
     };
     match result {

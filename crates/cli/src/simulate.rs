@@ -1,24 +1,57 @@
-//! `grainfield simulate CONFIG.toml [--out DIR] [--threads N]`: insert the particles, run the
-//! DEM to the end time and write, every output interval, the discharge curve and (inside the
-//! output windows) LAMMPS-style dumps that `grainfield average` reads with its default columns.
+//! `grainfield simulate CONFIG.toml [--out DIR] [--threads N] [--restart CHECKPOINT]`: insert
+//! the particles, run the DEM to the end time and write, every output interval, the discharge
+//! curve and (inside the output windows) LAMMPS-style dumps that `grainfield average` reads
+//! with its default columns.
 //!
 //! Output folder: `discharge.csv` (t, particles left, removed), `particles.<step>.dump`,
 //! `contacts.<step>.dump`, `wall<k>.<step>.dump`, `average-input.toml` (the `[input]` table
 //! that reads them), with `output.formats` containing `"binary"` also `frames.gfb` (every
-//! frame in one binary file, `grainfield_io::binary`) and, with `time.checkpoint_interval`, `checkpoint.bin`.
+//! frame in one binary file, `grainfield_io::binary`) and, with `time.checkpoint_interval`,
+//! `checkpoint.bin`.
+//!
+//! Output times are the multiples of the output interval (and the end time); a checkpoint is
+//! written at every multiple of the checkpoint interval, after the outputs of that step, so it
+//! always stands for "everything up to and including its time is in the output folder". The
+//! checkpoint carries the config's physics fingerprint
+//! ([`LoadedSimulateConfig::physics_fingerprint`]: particles, insertion, contact, walls,
+//! gravity, `time.dt`, skin, sink; not the end time, outputs, checkpoint interval or threads).
+//!
+//! `--restart PATH` continues the run from the checkpoint at PATH (refused, naming the file,
+//! when it was written for another physics fingerprint); the later frames are bit for bit
+//! those of the uninterrupted run. What happens to each output file, for a checkpoint at
+//! step s (time t_s):
+//!
+//! - `discharge.csv`: the rows up to t_s are kept (the file is rewritten atomically without
+//!   any later rows an interrupted run left), the following rows are appended; a missing file
+//!   is started afresh (its earlier rows are then lost, with a warning);
+//! - `particles.<step>.dump`, `contacts.<step>.dump`, `wall<k>.<step>.dump`: files of steps
+//!   up to s are left alone; those of later steps are written (overwriting, with the same
+//!   content, any an interrupted run left);
+//! - `frames.gfb`: the frames of steps up to s are copied from the existing `frames.gfb` (or,
+//!   when an interrupted run left none, from its newest `.frames.gfb.*.tmp`) into the new
+//!   file, later ones dropped, and the run's frames appended; the stale temporary file is
+//!   removed when the new file is finished;
+//! - `average-input.toml`: rewritten (same content); `checkpoint.bin`: overwritten at the
+//!   next checkpoint time, as in any run.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use grainfield_dem::prelude::*;
-use grainfield_io::binary::BinaryFrameWriter;
+use grainfield_io::binary::{BinaryFrameWriter, BinaryFrames};
 use grainfield_io::dem_config::{LoadedSimulateConfig, OutputFormat};
 use grainfield_io::lammps_writer::{input_globs, write_frame, DumpSelection};
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// A fresh run of `config`.
 pub fn run(config: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<()> {
+    run_from(config, out, threads, None)
+}
+
+/// A fresh run of `config` or, with `restart`, its continuation from that checkpoint.
+pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, restart: Option<&Path>) -> Result<()> {
     let started = Instant::now();
     let cfg = LoadedSimulateConfig::load(config)?;
     let threads = threads.or(cfg.config.threads);
@@ -31,15 +64,50 @@ pub fn run(config: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<
     let parallel = rayon::current_num_threads() > 1;
     let walls = cfg.walls()?;
     let n_walls = walls.len();
-    let insertion = cfg.insertion();
-    let specs = insertion
-        .generate(&[])
-        .with_context(|| format!("{}: inserting {} particles", config.display(), insertion.count))?;
-    let mut sim = Simulation::new(specs, walls, cfg.contact_model(), cfg.params(parallel), cfg.sink())
-        .with_context(|| format!("{}: setting up the simulation", config.display()))?;
+    let fingerprint = cfg.physics_fingerprint()?;
+    let mut sim = match restart {
+        None => {
+            let insertion = cfg.insertion();
+            let specs = insertion
+                .generate(&[])
+                .with_context(|| format!("{}: inserting {} particles", config.display(), insertion.count))?;
+            let mut sim = Simulation::new(specs, walls, cfg.contact_model(), cfg.params(parallel), cfg.sink())
+                .with_context(|| format!("{}: setting up the simulation", config.display()))?;
+            sim.set_checkpoint_tag(fingerprint);
+            sim
+        }
+        Some(path) => {
+            let sim = Simulation::load_checkpoint(path, walls, cfg.contact_model(), cfg.params(parallel), cfg.sink())
+                .with_context(|| format!("restarting from {} with {}", path.display(), config.display()))?;
+            if sim.checkpoint_tag() != fingerprint {
+                anyhow::bail!(
+                    "{}: this checkpoint does not belong to {}: it was written for physics fingerprint {:016x}, the config has {:016x} (particles, insertion, contact, walls, gravity, time.dt, neighbor and sink must be those of the run that wrote it)",
+                    path.display(),
+                    config.display(),
+                    sim.checkpoint_tag(),
+                    fingerprint
+                );
+            }
+            sim
+        }
+    };
     let time = &cfg.config.time;
     for w in sim.timestep_warnings(time.impact_speed.unwrap_or(1.0)) {
         tracing::warn!("{w}");
+    }
+    let dt = time.dt;
+    let steps_per_output = (time.output_interval / dt).round().max(1.0) as u64;
+    let total_steps = (time.end / dt).round() as u64;
+    let checkpoint_steps = time.checkpoint_interval.map(|c| (c / dt).round().max(1.0) as u64);
+    let first_step = sim.step_count();
+    if let Some(path) = restart {
+        tracing::info!(
+            "restarting from {} at t = {} (step {first_step}): {} particles, {} removed",
+            path.display(),
+            sim.time(),
+            sim.particle_count(),
+            sim.removed_count()
+        );
     }
     tracing::info!(
         "{} particles, {} walls, dt = {}, to t = {} on {} thread(s)",
@@ -53,8 +121,14 @@ pub fn run(config: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<
     let out_dir = cfg.output_dir(out);
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let lammps = cfg.config.output.formats.contains(&OutputFormat::Lammps);
+    let binary_path = out_dir.join("frames.gfb");
+    let mut stale_binary = None;
     let mut binary = if cfg.config.output.formats.contains(&OutputFormat::Binary) {
-        Some(BinaryFrameWriter::create(&out_dir.join("frames.gfb"))?)
+        let mut w = BinaryFrameWriter::create(&binary_path)?;
+        if restart.is_some() {
+            stale_binary = carry_binary_frames(&binary_path, &mut w, first_step)?;
+        }
+        Some(w)
     } else {
         None
     };
@@ -66,104 +140,132 @@ pub fn run(config: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<
         write_input_snippet(&out_dir, &sim, what)?;
     }
     let discharge_path = out_dir.join("discharge.csv");
-    let mut discharge = std::io::BufWriter::new(
-        std::fs::File::create(&discharge_path).with_context(|| format!("creating {}", discharge_path.display()))?,
-    );
-    writeln!(
-        discharge,
-        "# grainfield simulate {}: particles left in the domain (reduced units, t in sqrt(d/g))",
-        config.display()
-    )?;
-    writeln!(discharge, "t,particles,removed")?;
+    let mut discharge = if restart.is_some() && discharge_path.exists() {
+        keep_discharge_rows(&discharge_path, sim.time() + 0.5 * dt)?;
+        std::io::BufWriter::new(
+            std::fs::OpenOptions::new()
+                .append(true)
+                .open(&discharge_path)
+                .with_context(|| format!("opening {}", discharge_path.display()))?,
+        )
+    } else {
+        if restart.is_some() {
+            tracing::warn!(
+                "{} is missing: starting it afresh at t = {} (the earlier rows are lost)",
+                discharge_path.display(),
+                sim.time()
+            );
+        }
+        let mut f = std::io::BufWriter::new(
+            std::fs::File::create(&discharge_path).with_context(|| format!("creating {}", discharge_path.display()))?,
+        );
+        writeln!(
+            f,
+            "# grainfield simulate {}: particles left in the domain (reduced units, t in sqrt(d/g))",
+            config.display()
+        )?;
+        writeln!(f, "t,particles,removed")?;
+        f
+    };
 
-    let dt = time.dt;
-    let steps_per_output = (time.output_interval / dt).round().max(1.0) as u64;
-    let total_steps = (time.end / dt).round() as u64;
-    let checkpoint_steps = time.checkpoint_interval.map(|c| (c / dt).round().max(1.0) as u64);
     let bar = ProgressBar::new(total_steps);
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg} (eta {eta})")
             .expect("valid template"),
     );
     let log_every = (total_steps / steps_per_output / 50).max(1);
-    let mut outputs = 0u64;
     let mut frames_written = 0u64;
     let mut last = (Instant::now(), sim.counters().particle_steps);
+    let mut step = first_step;
+    // A fresh run writes the outputs of step 0; a restart has them up to its checkpoint.
+    let mut output_due = restart.is_none();
+    if first_step >= total_steps && restart.is_some() {
+        tracing::info!(
+            "the checkpoint is at t = {}, not before time.end = {}: nothing to do",
+            sim.time(),
+            time.end
+        );
+    }
     loop {
-        let step = sim.step_count();
-        let t = sim.time();
-        writeln!(discharge, "{t},{},{}", sim.particle_count(), sim.removed_count())?;
-        discharge.flush()?;
-        if (lammps || binary.is_some()) && cfg.frames_wanted(t) {
-            let mut frame = sim.frame();
-            if lammps {
-                write_frame(&out_dir, &frame, n_walls, None, what)?;
-            }
-            if let Some(b) = binary.as_mut() {
-                if !what.contacts {
-                    frame.pairs = Default::default();
+        if output_due {
+            let t = sim.time();
+            writeln!(discharge, "{t},{},{}", sim.particle_count(), sim.removed_count())?;
+            discharge.flush()?;
+            if (lammps || binary.is_some()) && cfg.frames_wanted(t) {
+                let mut frame = sim.frame();
+                if lammps {
+                    write_frame(&out_dir, &frame, n_walls, None, what)?;
                 }
-                if !what.walls {
-                    frame.walls = Default::default();
+                if let Some(b) = binary.as_mut() {
+                    if !what.contacts {
+                        frame.pairs = Default::default();
+                    }
+                    if !what.walls {
+                        frame.walls = Default::default();
+                    }
+                    b.write_frame(&frame)?;
                 }
-                b.write_frame(&frame)?;
+                frames_written += 1;
             }
-            frames_written += 1;
-        }
-        let e = sim.energies();
-        if !e.total().is_finite() {
-            anyhow::bail!(
-                "the simulation became unstable at t = {t} (non-finite energy): reduce time.dt ({dt}) or check the walls and the insertion region"
-            );
-        }
-        if outputs.is_multiple_of(log_every) {
-            tracing::info!(
-                "t = {t:.3}: {} particles, {} removed, {} contacts; energy: kinetic {:.6e}, rotational {:.6e}, elastic {:.6e}",
+            let e = sim.energies();
+            if !e.total().is_finite() {
+                anyhow::bail!(
+                    "the simulation became unstable at t = {t} (non-finite energy): reduce time.dt ({dt}) or check the walls and the insertion region"
+                );
+            }
+            if (step / steps_per_output).is_multiple_of(log_every) {
+                tracing::info!(
+                    "t = {t:.3}: {} particles, {} removed, {} contacts; energy: kinetic {:.6e}, rotational {:.6e}, elastic {:.6e}",
+                    sim.particle_count(),
+                    sim.removed_count(),
+                    sim.counters().pair_contacts + sim.counters().wall_contacts,
+                    e.translational,
+                    e.rotational,
+                    e.elastic
+                );
+            }
+            let now = Instant::now();
+            let done = sim.counters().particle_steps;
+            let rate = (done - last.1) as f64 / now.duration_since(last.0).as_secs_f64().max(1e-9);
+            last = (now, done);
+            bar.set_position(step);
+            bar.set_message(format!(
+                "t = {t:.2}/{}, {} particles, {} contacts, {:.2}M particle-steps/s",
+                time.end,
                 sim.particle_count(),
-                sim.removed_count(),
                 sim.counters().pair_contacts + sim.counters().wall_contacts,
-                e.translational,
-                e.rotational,
-                e.elastic
-            );
+                rate / 1e6
+            ));
         }
-        let now = Instant::now();
-        let done = sim.counters().particle_steps;
-        let rate = (done - last.1) as f64 / now.duration_since(last.0).as_secs_f64().max(1e-9);
-        last = (now, done);
-        bar.set_position(step);
-        bar.set_message(format!(
-            "t = {t:.2}/{}, {} particles, {} contacts, {:.2}M particle-steps/s",
-            time.end,
-            sim.particle_count(),
-            sim.counters().pair_contacts + sim.counters().wall_contacts,
-            rate / 1e6
-        ));
-        outputs += 1;
+        if step > first_step && checkpoint_steps.is_some_and(|c| step.is_multiple_of(c)) {
+            let path = out_dir.join("checkpoint.bin");
+            sim.save_checkpoint(&path)
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
         if step >= total_steps {
             break;
         }
-        let next = (step + steps_per_output).min(total_steps);
+        // Advance to the next output or checkpoint step, whichever comes first.
+        let next_output = ((step / steps_per_output + 1) * steps_per_output).min(total_steps);
+        let next = checkpoint_steps.map_or(next_output, |c| next_output.min((step / c + 1) * c));
         while sim.step_count() + 1 < next {
             sim.step();
-            if let Some(c) = checkpoint_steps {
-                if sim.step_count() % c == 0 {
-                    let path = out_dir.join("checkpoint.bin");
-                    sim.save_checkpoint(&path)
-                        .with_context(|| format!("writing {}", path.display()))?;
-                }
-            }
         }
+        output_due = next == next_output;
         let t_next = sim.params().start_time + next as f64 * dt;
-        if (lammps || binary.is_some()) && cfg.frames_wanted(t_next) {
+        if output_due && (lammps || binary.is_some()) && cfg.frames_wanted(t_next) {
             sim.step_recorded();
         } else {
             sim.step();
         }
+        step = next;
     }
     bar.finish_and_clear();
     if let Some(b) = binary {
         b.finish()?;
+        if let Some(stale) = stale_binary {
+            std::fs::remove_file(&stale).with_context(|| format!("removing {}", stale.display()))?;
+        }
     }
     tracing::info!("{}", sim.counters());
     tracing::info!(
@@ -174,6 +276,78 @@ pub fn run(config: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<
         sim.removed_count(),
         out_dir.display()
     );
+    Ok(())
+}
+
+/// Copies into `w` the frames of steps up to `last_step` from the existing `frames.gfb` at
+/// `path`, or, when there is none, from the newest temporary `.frames.gfb.*.tmp` an
+/// interrupted run left beside it (returned, to be removed once the new file is finished).
+fn carry_binary_frames(path: &Path, w: &mut BinaryFrameWriter, last_step: u64) -> Result<Option<PathBuf>> {
+    let (source, stale) = if path.exists() {
+        (path.to_path_buf(), None)
+    } else {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let prefix = format!(".{name}.");
+        let mut temps: Vec<(std::time::SystemTime, PathBuf)> = std::fs::read_dir(dir)
+            .with_context(|| format!("listing {}", dir.display()))?
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .filter(|p| {
+                p.file_name().is_some_and(|n| {
+                    let n = n.to_string_lossy();
+                    n.starts_with(&prefix) && n.ends_with(".tmp")
+                }) && p.as_path() != w.temp_path()
+            })
+            .filter_map(|p| Some((std::fs::metadata(&p).ok()?.modified().ok()?, p)))
+            .collect();
+        temps.sort();
+        match temps.pop() {
+            Some((_, p)) => (p.clone(), Some(p)),
+            None => {
+                tracing::warn!(
+                    "{} is missing: it will hold only the frames after the checkpoint",
+                    path.display()
+                );
+                return Ok(None);
+            }
+        }
+    };
+    let mut frames = BinaryFrames::open(&source)?;
+    let mut kept = 0usize;
+    for k in 0..frames.len() {
+        let frame = frames.frame(k)?;
+        if frame.step < 0 || frame.step as u64 > last_step {
+            break;
+        }
+        w.write_frame(&frame)?;
+        kept += 1;
+    }
+    tracing::info!(
+        "{}: kept {kept} frames up to step {last_step} from {}",
+        path.display(),
+        source.display()
+    );
+    Ok(stale)
+}
+
+/// Rewrites `discharge.csv` (atomically) without the rows after time `t_max` (comments and
+/// the header are kept).
+fn keep_discharge_rows(path: &Path, t_max: f64) -> Result<()> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut kept = String::with_capacity(text.len());
+    for line in text.lines() {
+        let t = line.split(',').next().and_then(|v| v.parse::<f64>().ok());
+        if t.is_some_and(|t| t > t_max) {
+            break;
+        }
+        kept += line;
+        kept.push('\n');
+    }
+    grainfield_io::csv::write_atomically(path, |f| f.write_all(kept.as_bytes()))?;
     Ok(())
 }
 

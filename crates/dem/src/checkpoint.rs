@@ -6,11 +6,15 @@
 //! removed flags), the neighbour and wall lists with their tangential histories, the wall
 //! switching state and the sink count. The static description (walls, contact model,
 //! parameters, sink) comes from the config again at restart; Δt, the skin and the number of
-//! walls are checked against the saved values.
+//! walls are checked against the saved values. The caller's tag
+//! ([`Simulation::set_checkpoint_tag`], e.g. a fingerprint of the config that describes the
+//! run) is saved too, so that a program can refuse a checkpoint of another run.
 //!
-//! Format (little-endian): the 8 bytes `GFDEMCK\0`, a `u32` version (1), then the fields in
+//! Format (little-endian): the 8 bytes `GFDEMCK\0`, a `u32` version (2), then the fields in
 //! a fixed order, each array as a `u64` length followed by its elements (f64 as IEEE bits,
-//! vectors as three f64). Files are written to a temporary name and renamed into place.
+//! vectors as three f64); version 2 has the tag (`u64`) after the step. Version 1 files
+//! (without the tag) are still read, with tag 0. Files are written to a temporary name and
+//! renamed into place.
 
 use std::io::Write;
 use std::path::Path;
@@ -25,7 +29,7 @@ use crate::pipeline::{Simulation, SimulationParams};
 use crate::wall::{Sink, Wall};
 
 const MAGIC: &[u8; 8] = b"GFDEMCK\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 struct Writer(Vec<u8>);
 
@@ -108,6 +112,7 @@ impl Simulation {
         w.0.extend_from_slice(MAGIC);
         w.0.extend_from_slice(&VERSION.to_le_bytes());
         w.u64(self.step);
+        w.u64(self.checkpoint_tag);
         w.f64(self.params.dt);
         w.f64(self.params.skin);
         w.f64(self.params.start_time);
@@ -181,11 +186,14 @@ impl Simulation {
             ));
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-        if version != VERSION {
-            return Err(DemError::Checkpoint(format!("version {version}, expected {VERSION}")));
+        if version != VERSION && version != 1 {
+            return Err(DemError::Checkpoint(format!(
+                "version {version}, expected 1 or {VERSION}"
+            )));
         }
         let mut r = Reader { data: bytes, at: 12 };
         let step = r.u64("step")?;
+        let tag = if version >= 2 { r.u64("tag")? } else { 0 };
         let dt = r.f64("dt")?;
         let skin = r.f64("skin")?;
         let start_time = r.f64("start_time")?;
@@ -284,6 +292,7 @@ impl Simulation {
         Simulation::validate(&particles, &walls, &model, &params)?;
         let mut sim = Simulation::assemble(particles, walls, model, params, sink, nl, wall_active);
         sim.step = step;
+        sim.checkpoint_tag = tag;
         sim.removed_total = removed_total;
         sim.pending_removal = pending_removal;
         sim.needs_rebuild = needs_rebuild;

@@ -77,6 +77,7 @@ pub struct Simulation {
     pub(crate) wall_record: WallRecord,
     pub(crate) recorded_step: Option<u64>,
     pub(crate) record_next: bool,
+    pub(crate) checkpoint_tag: u64,
     rolling: RollingState,
 }
 
@@ -230,6 +231,7 @@ impl Simulation {
             wall_record: WallRecord::default(),
             recorded_step: None,
             record_next: true,
+            checkpoint_tag: 0,
             rolling: RollingState::default(),
         }
     }
@@ -385,6 +387,17 @@ impl Simulation {
         if record {
             self.recorded_step = Some(self.step);
         }
+    }
+
+    /// Sets the tag saved in checkpoints (default 0): a number the caller chooses to recognise
+    /// its own checkpoints, e.g. a fingerprint of the config that describes the run.
+    pub fn set_checkpoint_tag(&mut self, tag: u64) {
+        self.checkpoint_tag = tag;
+    }
+
+    /// The checkpoint tag (restored from the checkpoint by [`Self::restore`]).
+    pub fn checkpoint_tag(&self) -> u64 {
+        self.checkpoint_tag
     }
 
     /// Simulated time t₀ + k Δt.

@@ -667,6 +667,30 @@ impl LoadedSimulateConfig {
         self.config.sink.as_ref().map(|s| Sink { z: s.z })
     }
 
+    /// A fingerprint (64-bit FNV-1a) of everything that determines the simulated trajectory:
+    /// the particles and their insertion, the contact model, the walls (shapes, materials,
+    /// switching times; not their names), gravity, `time.dt`, the neighbour skin and the sink.
+    /// Not included, so that a restart may change them: `threads`, `time.end`, the output
+    /// interval and windows, `time.impact_speed`, `time.checkpoint_interval` and `[output]`.
+    /// `grainfield simulate` saves it in its checkpoints and refuses to restart from a
+    /// checkpoint with another one.
+    pub fn physics_fingerprint(&self) -> Result<u64, IoError> {
+        let walls: Vec<_> = self
+            .walls()?
+            .into_iter()
+            .map(|w| (w.shape, w.material, w.active_from, w.active_until))
+            .collect();
+        let text = format!(
+            "grainfield simulate physics v1\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}",
+            self.insertion(),
+            self.contact_model(),
+            walls,
+            self.params(false),
+            self.sink()
+        );
+        Ok(fnv1a(text.as_bytes()))
+    }
+
     /// True when frames are wanted at time `t` (inside a window, or no windows given).
     pub fn frames_wanted(&self, t: f64) -> bool {
         let w = &self.config.time.output_windows;
@@ -681,6 +705,13 @@ impl LoadedSimulateConfig {
             None => self.base_dir.join(&self.config.output.dir),
         }
     }
+}
+
+/// 64-bit FNV-1a.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 #[cfg(test)]
@@ -757,5 +788,50 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("unknown field `colour`"), "{e}");
+    }
+
+    /// Proves: the physics fingerprint ignores what a restart may change (end time, outputs,
+    /// checkpoints, threads, wall names) and changes with the physics (friction, a wall's
+    /// switching time, the insertion seed, Δt).
+    #[test]
+    fn physics_fingerprint_follows_the_physics_only() {
+        let doc = include_str!("dem_config.rs");
+        let start = doc.find("//! ```toml").unwrap();
+        let end = start + doc[start..].find("//! ```\n").unwrap();
+        let text: String = doc[start..end]
+            .lines()
+            .skip(1)
+            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let fp = |t: &str| {
+            LoadedSimulateConfig::from_str(t, Path::new("sim.toml"))
+                .unwrap()
+                .physics_fingerprint()
+                .unwrap()
+        };
+        let base = fp(&text);
+        for (a, b) in [
+            ("end = 244.0", "end = 100.0"),
+            (
+                "output_interval = 0.1",
+                "output_interval = 0.5\ncheckpoint_interval = 10.0",
+            ),
+            ("threads = 2", "threads = 1"),
+            ("dir = \"out\"", "dir = \"elsewhere\""),
+            ("active_until = 80.0", "active_until = 80.0\nname = \"plug\""),
+        ] {
+            assert!(text.contains(a), "{a}");
+            assert_eq!(fp(&text.replace(a, b)), base, "{a} -> {b}");
+        }
+        for (a, b) in [
+            ("friction = 0.6", "friction = 0.5"),
+            ("active_until = 80.0", "active_until = 81.0"),
+            ("seed = 2002", "seed = 2003"),
+            ("dt = 0.001", "dt = 0.0005"),
+        ] {
+            assert!(text.contains(a), "{a}");
+            assert_ne!(fp(&text.replace(a, b)), base, "{a} -> {b}");
+        }
     }
 }
