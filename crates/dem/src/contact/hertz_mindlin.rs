@@ -55,9 +55,10 @@ pub struct ContactForces {
 /// The forces on i. `history` is δ_t of the previous step: it is rotated into the current
 /// tangent plane (magnitude kept), advanced by v_t Δt and cut back when sliding.
 ///
-/// Written without data-dependent branches (both the stick and the slide values are computed
-/// and one is selected), so that the batched pair loop vectorises; the scalar wall loop calls
-/// the same function, so both contacts follow one implementation.
+/// [`contact_forces_uncapped`] after [`super::tangential::rotate_into_plane`], then the
+/// Coulomb cap ([`ContactForces::capped`]); the batched pair loop runs the same three parts
+/// (the rotation with its division merged into another, the cap on the few lanes that need
+/// it), so both kinds of contact follow one implementation.
 #[inline(always)]
 pub fn contact_forces(
     c: &LawConstants,
@@ -67,6 +68,31 @@ pub fn contact_forces(
     history: &mut Vec3,
     dt: Real,
 ) -> ContactForces {
+    let rotated = super::tangential::rotate_into_plane(*history, k.normal);
+    let (f, over) = contact_forces_uncapped(c, clamp_normal, k, rotated, history, dt);
+    if coulomb_cap && over {
+        f.capped(c.friction * f.elastic_normal, k.normal)
+    } else {
+        f
+    }
+}
+
+/// The forces on i from the history already rotated into the tangent plane (`rotated`),
+/// without the Coulomb cap of the sticking force; returns them and whether the sticking force
+/// (spring + damping) exceeds μ_s |F_cn|, where the cap applies. `history` receives the new
+/// δ_t.
+///
+/// Written without data-dependent branches (both the stick and the slide values are computed
+/// and one is selected), so that the batched pair loop vectorises.
+#[inline(always)]
+pub fn contact_forces_uncapped(
+    c: &LawConstants,
+    clamp_normal: bool,
+    k: &ContactKinematics,
+    rotated: Vec3,
+    history: &mut Vec3,
+    dt: Real,
+) -> (ContactForces, bool) {
     let n = k.normal;
     let delta = k.overlap;
     let sqrt_rd = (k.radius * delta).sqrt();
@@ -78,40 +104,55 @@ pub fn contact_forces(
         fnormal = if fnormal > 0.0 { fnormal } else { 0.0 };
     }
     let vt = k.velocity - vn * n;
-    let h = super::tangential::rotate_into_plane(*history, n) + vt * dt;
+    let h = rotated + vt * dt;
     let dmax = c.slip * delta;
     let h2 = h.length_squared();
     let hmag = h2.sqrt();
-    // 1/δ_t,max and 1/|δ_t| from one division (guarded against zeros).
-    let sd = if dmax > 0.0 { dmax } else { 1.0 };
-    let sh = if hmag > 0.0 { hmag } else { 1.0 };
+    // 1/δ_t,max and 1/|δ_t| from one division, guarded against zeros by `max` (LLVM splits a
+    // division by a select of the constant 1 into two divisions). δ_t,max ≥ μ_s s 10⁻¹⁶ for
+    // any overlap a double resolves, so the floor only matters for δ_t,max = 0 (μ_s = 0: then
+    // always sliding with zero force) and |δ_t| < 10⁻¹⁵⁰ (a force of that order).
+    let sd = dmax.max(1e-150);
+    let sh = hmag.max(1e-150);
     let inv = 1.0 / (sd * sh);
     let inv_dmax = sh * inv;
     let inv_hmag = if hmag > 0.0 { sd * inv } else { 0.0 };
     let mu_f = c.friction * fcn;
-    // Stick: Mindlin spring and damping, capped at μ_s |F_cn|.
+    // Stick: Mindlin spring and damping.
     let one = 1.0 - hmag * inv_dmax;
     let one = if one > 0.0 { one } else { 0.0 };
     let root = one.sqrt();
     let spring = h * (-mu_f * (1.0 - one * root) * inv_hmag);
     let damping = vt * (-c.damp_t * (k.mass * fcn * root * inv_dmax).sqrt());
-    let mut stick = spring + damping;
-    if coulomb_cap {
-        let f2 = stick.length_squared();
-        let over = f2 > mu_f * mu_f;
-        let s = mu_f / (if over { f2 } else { 1.0 }).sqrt();
-        stick *= if over { s } else { 1.0 };
-    }
+    let stick = spring + damping;
     // Slide: Coulomb force along −δ̂_t, δ_t cut back to δ_t,max.
     let unit = h * inv_hmag;
     let sliding = h2 >= dmax * dmax;
+    let over = !sliding && stick.length_squared() > mu_f * mu_f;
     let ft = if sliding { unit * -mu_f } else { stick };
     *history = if sliding { unit * dmax } else { h };
-    ContactForces {
-        force: ft - fnormal * n,
-        normal: fnormal,
-        tangential: ft,
-        elastic_normal: fcn,
+    (
+        ContactForces {
+            force: ft - fnormal * n,
+            normal: fnormal,
+            tangential: ft,
+            elastic_normal: fcn,
+        },
+        over,
+    )
+}
+
+impl ContactForces {
+    /// The forces with the tangential force scaled down to magnitude `limit` (μ_s |F_cn|, the
+    /// Coulomb cap); `n` is the contact normal.
+    #[inline]
+    pub fn capped(self, limit: Real, n: Vec3) -> ContactForces {
+        let tangential = self.tangential * (limit / self.tangential.length_squared().sqrt());
+        ContactForces {
+            force: tangential - self.normal * n,
+            tangential,
+            ..self
+        }
     }
 }
 

@@ -33,7 +33,9 @@ use std::cell::RefCell;
 use grainfield_core::{Real, Vec3};
 use rayon::prelude::*;
 
-use super::hertz_mindlin::{contact_forces, rolling_factor_own, rolling_torque, ContactKinematics};
+use super::hertz_mindlin::{
+    contact_forces_uncapped, rolling_factor_own, rolling_torque, ContactForces, ContactKinematics,
+};
 use super::{ContactModel, LawConstants, PairRecord, RollingMode, StepConstants};
 use crate::neighbor::NeighborList;
 use crate::particles::ParticleSet;
@@ -161,7 +163,8 @@ struct Batch {
     damp_t: [Real; LANES],
     rolling: [Real; LANES],
     // Outputs: force on i, torques of the tangential force on i and j, own-spin rolling
-    // factors of i and j, normal force, normal, overlap (history in h*).
+    // factors of i and j, tangential force, μ_s |F_cn| and the cap flag (1: the cap applies),
+    // normal force, normal, overlap (history in h*).
     fx: [Real; LANES],
     fy: [Real; LANES],
     fz: [Real; LANES],
@@ -173,6 +176,11 @@ struct Batch {
     tjz: [Real; LANES],
     roll_i: [Real; LANES],
     roll_j: [Real; LANES],
+    ftx: [Real; LANES],
+    fty: [Real; LANES],
+    ftz: [Real; LANES],
+    mu_f: [Real; LANES],
+    over: [Real; LANES],
     fnorm: [Real; LANES],
     nx: [Real; LANES],
     ny: [Real; LANES],
@@ -229,6 +237,11 @@ impl Batch {
             tjz: Z,
             roll_i: Z,
             roll_j: Z,
+            ftx: Z,
+            fty: Z,
+            ftz: Z,
+            mu_f: Z,
+            over: Z,
             fnorm: Z,
             nx: Z,
             ny: Z,
@@ -264,12 +277,30 @@ fn lanes_body<const UNIFORM: bool>(b: &mut Batch, uniform: &LawConstants, o: Lan
     assert!(len <= LANES);
     for l in 0..len {
         let d = Vec3::new(b.dx[l], b.dy[l], b.dz[l]);
-        let dist = d.length_squared().sqrt();
-        let sdist = if dist > 0.0 { dist } else { 1.0 };
+        let d2 = d.length_squared();
+        let dist = d2.sqrt();
+        // Guards by `max`, not by selecting 1.0: LLVM splits a division by a select of a
+        // constant into two divisions, the costliest vector operation here.
+        let sdist = dist.max(1e-100);
         let (ri, rj, a) = (b.ri[l], b.rj[l], b.im[l]);
         let rs = ri + rj;
-        // 1/|d|, m* = 1/a and R* = R_i R_j/(R_i + R_j) from one division.
-        let inv = 1.0 / (sdist * a * rs);
+        // The history rotated into the plane normal to d, magnitude kept
+        // (`tangential::rotate_into_plane` with n = d/|d|): with P = h|d|² − (h·d)d it is
+        // P √(|h|²/|P|²). 1/|d|, m* = 1/a, R* = R_i R_j/(R_i + R_j) and 1/|P|² come from one
+        // division.
+        let h0 = Vec3::new(b.hx[l], b.hy[l], b.hz[l]);
+        let p = h0 * d2 - d * h0.dot(d);
+        let p2 = p.length_squared();
+        let ok = p2 > 1e-200;
+        let sp2 = p2.max(1e-200);
+        let ars = sdist * a * rs;
+        let inv_all = 1.0 / (ars * sp2);
+        let inv = inv_all * sp2;
+        let rotated = p * if ok {
+            (h0.length_squared() * (inv_all * ars)).sqrt()
+        } else {
+            0.0
+        };
         let n = d * (a * rs * inv);
         let inv_ars = sdist * inv;
         let v = Vec3::new(b.vx[l], b.vy[l], b.vz[l]) + Vec3::new(b.wx[l], b.wy[l], b.wz[l]).cross(n);
@@ -294,8 +325,14 @@ fn lanes_body<const UNIFORM: bool>(b: &mut Batch, uniform: &LawConstants, o: Lan
                 effective_modulus: 0.0,
             }
         };
-        let mut h = Vec3::new(b.hx[l], b.hy[l], b.hz[l]);
-        let f = contact_forces(&c, o.clamp, o.cap, &k, &mut h, o.dt);
+        let mut h = h0;
+        let (f, over) = contact_forces_uncapped(&c, o.clamp, &k, rotated, &mut h, o.dt);
+        // The Coulomb cap is applied afterwards to the few lanes that need it ([`cap_lanes`]).
+        b.over[l] = if o.cap && over { 1.0 } else { 0.0 };
+        b.mu_f[l] = c.friction * f.elastic_normal;
+        b.ftx[l] = f.tangential.x;
+        b.fty[l] = f.tangential.y;
+        b.ftz[l] = f.tangential.z;
         let (ai, aj) = if o.lever_to_point {
             (ri - 0.5 * overlap, rj - 0.5 * overlap)
         } else {
@@ -344,14 +381,44 @@ fn lanes_body<const UNIFORM: bool>(b: &mut Batch, uniform: &LawConstants, o: Lan
     }
 }
 
+/// The Coulomb cap on the lanes whose sticking force exceeds μ_s |F_cn|
+/// ([`ContactForces::capped`]), with their force and torques recomputed as in the lane loop.
+fn cap_lanes(b: &mut Batch, lever_to_point: bool) {
+    let len = b.len.min(LANES);
+    for l in 0..len {
+        if b.over[l] == 0.0 {
+            continue;
+        }
+        let n = Vec3::new(b.nx[l], b.ny[l], b.nz[l]);
+        let f = ContactForces {
+            force: Vec3::ZERO,
+            normal: b.fnorm[l],
+            tangential: Vec3::new(b.ftx[l], b.fty[l], b.ftz[l]),
+            elastic_normal: 0.0,
+        }
+        .capped(b.mu_f[l], n);
+        let overlap = b.overlap[l];
+        let (ai, aj) = if lever_to_point {
+            (b.ri[l] - 0.5 * overlap, b.rj[l] - 0.5 * overlap)
+        } else {
+            (b.ri[l], b.rj[l])
+        };
+        let nxt = n.cross(f.tangential);
+        (b.fx[l], b.fy[l], b.fz[l]) = (f.force.x, f.force.y, f.force.z);
+        (b.tix[l], b.tiy[l], b.tiz[l]) = (ai * nxt.x, ai * nxt.y, ai * nxt.z);
+        (b.tjx[l], b.tjy[l], b.tjz[l]) = (aj * nxt.x, aj * nxt.y, aj * nxt.z);
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn lanes_avx2<const UNIFORM: bool>(b: &mut Batch, uniform: &LawConstants, o: LaneOptions) {
     lanes_body::<UNIFORM>(b, uniform, o)
 }
 
-/// Runs the law on every lane. Uses 4-wide AVX2 when the CPU has it; the operations are the
-/// same IEEE operations lane by lane (no fused multiply-add), so results do not depend on it.
+/// Runs the law on every lane, then the Coulomb cap where needed. Uses 4-wide AVX2 when the
+/// CPU has it; the operations are the same IEEE operations lane by lane (no fused
+/// multiply-add), so results do not depend on it.
 fn compute_lanes(b: &mut Batch, uniform: Option<&LawConstants>, o: LaneOptions) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
@@ -362,12 +429,14 @@ fn compute_lanes(b: &mut Batch, uniform: Option<&LawConstants>, o: LaneOptions) 
                 None => lanes_avx2::<false>(b, &LawConstants::default(), o),
             }
         }
+        cap_lanes(b, o.lever_to_point);
         return;
     }
     match uniform {
         Some(c) => lanes_body::<true>(b, c, o),
         None => lanes_body::<false>(b, &LawConstants::default(), o),
     }
+    cap_lanes(b, o.lever_to_point);
 }
 
 /// Read-only particle data the pair kernel needs.
