@@ -39,7 +39,7 @@ use std::time::{Duration, Instant};
 
 use criterion::{black_box, Criterion, SamplingMode};
 use grainfield_cg::kernel::SB_PANEL_FRACTION;
-use grainfield_cg::{Averager, AveragerOptions, Field, FieldTable, ProbeSet, SpaceKernel, TimeKernel};
+use grainfield_cg::{Averager, AveragerOptions, Field, FieldTable, ProbeSet, SpaceKernel, TimeKernel, Traversal};
 use grainfield_core::{Frame, Vec3};
 use grainfield_io::lammps::{ColumnMap, ContactLayout, FrameStream};
 
@@ -333,9 +333,16 @@ fn probe_points() -> Vec<Vec3> {
 
 /// The timed region: read the dumps, average, return the table.
 fn average(scene: &Scene, space: &SpaceKernel, parallel: bool) -> FieldTable {
+    average_by(scene, space, parallel, Traversal::Auto)
+}
+
+/// [`average`] with a given traversal (the default, item-major for these point probes, or the
+/// probe-major reference path).
+fn average_by(scene: &Scene, space: &SpaceKernel, parallel: bool, traversal: Traversal) -> FieldTable {
     let options = AveragerOptions {
         fields: vec![Field::Rho, Field::U, Field::T],
         parallel,
+        traversal,
         ..Default::default()
     };
     let time = TimeKernel::uniform(HALF_WIDTH).expect("time kernel");
@@ -764,6 +771,9 @@ fn main() {
         group.bench_function("gauss_w0.5_parallel", |b| b.iter(|| average(&scene, &gauss, true)));
         group.measurement_time(Duration::from_secs(10));
         group.bench_function("gauss_w0.5_serial", |b| b.iter(|| average(&scene, &gauss, false)));
+        group.bench_function("gauss_w0.5_serial_probe_major", |b| {
+            b.iter(|| average_by(&scene, &gauss, false, Traversal::ProbeMajor))
+        });
         group.measurement_time(Duration::from_secs(3));
         group.bench_function("read_only", |b| {
             b.iter(|| {

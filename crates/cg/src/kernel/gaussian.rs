@@ -25,16 +25,18 @@ fn mass_3d(k: f64) -> f64 {
     libm::erf(k / SQRT_2) - (2.0 / PI).sqrt() * k * (-0.5 * k * k).exp()
 }
 
-/// erf(y₁) − erf(y₀) for y₁ ≥ y₀, through erfc when both have the same sign (no cancellation
-/// in the tails).
+/// erf(y₁) − erf(y₀) for y₁ ≥ y₀, through erfc (tabulated, [`super::erfc_table`]) on each
+/// side: erfc(y₀) − erfc(y₁) when both are ≥ 0 (no cancellation in the tails), its mirror when
+/// both are ≤ 0, and 2 − erfc(y₁) − erfc(−y₀) across 0.
 #[inline]
 fn erf_diff(y1: f64, y0: f64) -> f64 {
+    use super::erfc_table::erfc;
     if y0 >= 0.0 {
-        libm::erfc(y0) - libm::erfc(y1)
+        erfc(y0) - erfc(y1)
     } else if y1 <= 0.0 {
-        libm::erfc(-y1) - libm::erfc(-y0)
+        erfc(-y1) - erfc(-y0)
     } else {
-        libm::erf(y1) - libm::erf(y0)
+        (2.0 - erfc(y1)) - erfc(-y0)
     }
 }
 
@@ -301,7 +303,7 @@ mod tests {
                     len,
                     lo_clipped: false,
                     hi_clipped: false,
-                    h: 3.9,
+                    h2: 3.9 * 3.9,
                 };
                 for b2 in [0.0, 0.7, 4.0] {
                     let (e, s) = (k.erf_integral(b2, &chord), k.series_integral(b2, &chord));

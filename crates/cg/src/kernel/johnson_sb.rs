@@ -12,6 +12,7 @@
 //! (tail < e^{−72}).
 
 use super::line::{Chord, Line, LineKernel};
+use super::radial_table::RadialTable;
 use super::KernelError;
 use crate::quadrature::{integrate, GaussLegendre, MAX_GL_POINTS};
 use grainfield_core::Vec3;
@@ -20,6 +21,13 @@ use std::f64::consts::{FRAC_1_SQRT_2, PI};
 /// Default number of Gauss–Legendre points on the clipped chord (METHOD §5: error 5e-11 of φ(0)
 /// for L = 4 and segments of length 0.5–1.5).
 pub const DEFAULT_QUADRATURE_POINTS: usize = 16;
+
+/// Intervals of the table of φ(r²) used by the line integrals (48 KB).
+const LINE_TABLE_INTERVALS: usize = 1024;
+/// The table must match φ to this fraction of φ(0) (far under the 5e-11 φ(0) of the 16-point
+/// Gauss–Legendre rule); where it cannot (near r = L for σ close to 1/√2) φ is evaluated
+/// exactly. Checked densely in the tests.
+const LINE_TABLE_TOLERANCE: f64 = 1e-15;
 
 /// Chords longer than this fraction of L are split into equal Gauss–Legendre panels. 0.375 L
 /// is 1.5 at L = 4, the longest segment of METHOD §5's error figures, so every chord keeps that
@@ -75,6 +83,8 @@ pub struct JohnsonSbKernel {
     gl: Box<GaussLegendre>,
     /// 1/(longest chord piece per Gauss–Legendre panel).
     inv_panel: f64,
+    /// φ(s = r²) tabulated for the line integrals (`radial_table.rs`), shared by clones.
+    line_table: std::sync::Arc<RadialTable>,
 }
 
 impl JohnsonSbKernel {
@@ -85,7 +95,7 @@ impl JohnsonSbKernel {
         let i2 = tanh_moment(sigma, 2);
         let i4 = tanh_moment(sigma, 4);
         let c = 2.0 / i2;
-        Ok(JohnsonSbKernel {
+        let mut kernel = JohnsonSbKernel {
             l,
             sigma,
             c,
@@ -96,7 +106,15 @@ impl JohnsonSbKernel {
             std: l * (i4 / (3.0 * i2)).sqrt(),
             gl: Box::new(GaussLegendre::new(DEFAULT_QUADRATURE_POINTS)),
             inv_panel: 1.0 / (SB_PANEL_FRACTION * l),
-        })
+            line_table: std::sync::Arc::new(RadialTable::new(1.0, 1, 0.0, |_| 0.0)),
+        };
+        let exact = kernel.clone();
+        // φ is largest at r = 0 for σ ≥ 1/√2 (the kernel is monotone in r).
+        let tolerance = LINE_TABLE_TOLERANCE * exact.value_r2(0.0);
+        kernel.line_table = std::sync::Arc::new(RadialTable::new(l * l, LINE_TABLE_INTERVALS, tolerance, |s| {
+            exact.value_r2(s)
+        }));
+        Ok(kernel)
     }
 
     /// Replaces the Gauss–Legendre rule by an n-point one, 1 ≤ n ≤ 64.
@@ -238,7 +256,8 @@ impl LineKernel for JohnsonSbKernel {
             let pm = chord.lo + hw * (2 * j + 1) as f64;
             for (t, w) in self.gl.nodes().iter().zip(self.gl.half_weights()) {
                 let p = pm + hw * t;
-                acc += w * self.value_r2(b2 + p * p);
+                let s = b2 + p * p;
+                acc += w * self.line_table.value(s).unwrap_or_else(|| self.value_r2(s));
             }
         }
         acc * chord.len / panels as f64
@@ -361,6 +380,36 @@ impl JohnsonSbTimeKernel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table behind the line integrals against the exact φ, densely in r² (and across
+    /// interval ends): within 2e-15 of φ's maximum for the paper's σ = 1, for the narrowest
+    /// allowed σ = 1/√2 and for a sharp σ = 5, at two supports. For σ = 1 the table covers
+    /// 99.9 % of r² (measured), for σ = 1/√2 96 %; for σ = 5 the peak at r = 0 is too sharp
+    /// for 1 024 intervals and every value is exact.
+    #[test]
+    fn line_table_matches_exact_kernel() {
+        for (l, sigma) in [(4.0, 1.0), (4.0, FRAC_1_SQRT_2), (4.0, 5.0), (0.7, 1.0)] {
+            let k = JohnsonSbKernel::new(l, sigma).unwrap();
+            let n = 300_000;
+            let exact: Vec<f64> = (0..n).map(|i| k.value_r2(l * l * i as f64 / n as f64)).collect();
+            let peak = exact.iter().cloned().fold(0.0, f64::max);
+            let worst = (0..n)
+                .map(|i| {
+                    let s = l * l * i as f64 / n as f64;
+                    (k.line_table.value(s).unwrap_or_else(|| k.value_r2(s)) - exact[i]).abs()
+                })
+                .fold(0.0, f64::max);
+            let coverage = k.line_table.valid_below() / (l * l);
+            if sigma == 1.0 {
+                assert!(coverage > 0.99, "L={l}: the table covers only r²/L² < {coverage}");
+            }
+            assert!(
+                worst < 2e-15 * peak,
+                "L={l} sigma={sigma}: worst {:e} of the peak",
+                worst / peak
+            );
+        }
+    }
 
     /// METHOD §4: c(1) = 9.1966608411 (printed to 10 decimals: tolerance 5e-11 absolute) and
     /// the c(σ) column of the table (6 decimals: 5e-7).

@@ -56,17 +56,26 @@ pub(crate) struct Chord {
     pub lo_clipped: bool,
     /// The upper end is the exit point from the ball (p = +h), not the segment end.
     pub hi_clipped: bool,
-    /// Half-length of the line's chord through the ball, √(R² − b²).
-    pub h: f64,
+    /// Squared half-length of the line's chord through the ball, h² = R² − b².
+    pub h2: f64,
 }
 
 impl Chord {
-    /// The segment p ∈ [p0, p0 + len] clipped to |p| < h; `None` when it misses the ball.
+    /// The segment p ∈ [p0, p0 + len] clipped to |p| < h (given h² > 0); `None` when it misses
+    /// the ball. The square root is taken only for an end that is clipped.
     #[inline]
-    pub fn segment(p0: f64, len: f64, h: f64) -> Option<Chord> {
+    pub fn segment(p0: f64, len: f64, h2: f64) -> Option<Chord> {
         let pe = p0 + len;
-        let (lo, lo_clipped) = if p0 < -h { (-h, true) } else { (p0, false) };
-        let (hi, hi_clipped) = if pe > h { (h, true) } else { (pe, false) };
+        let (lo, lo_clipped) = if p0 < 0.0 && p0 * p0 >= h2 {
+            (-h2.sqrt(), true)
+        } else {
+            (p0, false)
+        };
+        let (hi, hi_clipped) = if pe > 0.0 && pe * pe >= h2 {
+            (h2.sqrt(), true)
+        } else {
+            (pe, false)
+        };
         if hi <= lo || hi.is_nan() || lo.is_nan() {
             return None;
         }
@@ -77,13 +86,14 @@ impl Chord {
             len,
             lo_clipped,
             hi_clipped,
-            h,
+            h2,
         })
     }
 
-    /// The ray p ∈ [p0, ∞) clipped to |p| < h; `None` when it misses the ball.
+    /// The ray p ∈ [p0, ∞) clipped to |p| < h (given h² > 0); `None` when it misses the ball.
     #[inline]
-    pub fn ray(p0: f64, h: f64) -> Option<Chord> {
+    pub fn ray(p0: f64, h2: f64) -> Option<Chord> {
+        let h = h2.sqrt();
         let (lo, lo_clipped) = if p0 < -h { (-h, true) } else { (p0, false) };
         if h <= lo || h.is_nan() || lo.is_nan() {
             return None;
@@ -94,8 +104,14 @@ impl Chord {
             len: h - lo,
             lo_clipped,
             hi_clipped: true,
-            h,
+            h2,
         })
+    }
+
+    /// Half-length h of the line's chord through the ball.
+    #[inline]
+    pub fn h(&self) -> f64 {
+        self.h2.sqrt()
     }
 
     /// Mid-point coordinate.
@@ -127,10 +143,9 @@ fn chord_of<K: LineKernel>(k: &K, line: &Line, seg_len: Option<f64>) -> Option<C
     if h2 <= 0.0 || h2.is_nan() {
         return None;
     }
-    let h = h2.sqrt();
     match seg_len {
-        Some(len) => Chord::segment(line.p0, len, h),
-        None => Chord::ray(line.p0, h),
+        Some(len) => Chord::segment(line.p0, len, h2),
+        None => Chord::ray(line.p0, h2),
     }
 }
 
@@ -213,14 +228,15 @@ pub(crate) fn ray_gradient<K: LineKernel>(k: &K, a: Vec3, n: Vec3) -> Vec3 {
 /// entry x* = b − h n̂). They follow from ∂ρ*/∂a = −x*/(x*·d) at a crossing ρ*.
 #[inline]
 pub(crate) fn jump_terms(phi_r: f64, line: &Line, chord: &Chord) -> Vec3 {
+    let h = chord.h();
     let mut s = Vec3::ZERO;
     if chord.hi_clipped {
-        s += line.at(chord.h);
+        s += line.at(h);
     }
     if chord.lo_clipped {
-        s += line.at(-chord.h);
+        s += line.at(-h);
     }
-    s * (-phi_r / chord.h)
+    s * (-phi_r / h)
 }
 
 #[cfg(test)]
@@ -232,18 +248,18 @@ mod tests {
     /// no chord; a ray always ends at +h. Exact comparisons (no arithmetic beyond one add).
     #[test]
     fn chords_are_clipped_to_the_ball() {
-        let c = Chord::segment(-0.3, 0.7, 2.0).unwrap();
+        let c = Chord::segment(-0.3, 0.7, 4.0).unwrap();
         assert_eq!((c.lo, c.len, c.lo_clipped, c.hi_clipped), (-0.3, 0.7, false, false));
-        let c = Chord::segment(-3.0, 4.0, 2.0).unwrap();
+        let c = Chord::segment(-3.0, 4.0, 4.0).unwrap();
         assert_eq!(
             (c.lo, c.hi, c.len, c.lo_clipped, c.hi_clipped),
             (-2.0, 1.0, 3.0, true, false)
         );
-        let c = Chord::segment(1.0, 4.0, 2.0).unwrap();
+        let c = Chord::segment(1.0, 4.0, 4.0).unwrap();
         assert_eq!((c.hi, c.len, c.hi_clipped), (2.0, 1.0, true));
-        assert!(Chord::segment(2.5, 1.0, 2.0).is_none());
-        assert!(Chord::segment(-4.0, 1.0, 2.0).is_none());
-        let r = Chord::ray(-5.0, 2.0).unwrap();
+        assert!(Chord::segment(2.5, 1.0, 4.0).is_none());
+        assert!(Chord::segment(-4.0, 1.0, 4.0).is_none());
+        let r = Chord::ray(-5.0, 4.0).unwrap();
         assert_eq!(
             (r.lo, r.hi, r.len, r.lo_clipped, r.hi_clipped),
             (-2.0, 2.0, 4.0, true, true)
