@@ -82,6 +82,7 @@ impl RadialTable {
     }
 
     /// Where the table stops holding (s_max when it holds everywhere).
+    #[cfg(test)]
     pub fn valid_below(&self) -> f64 {
         self.s_valid
     }
@@ -111,10 +112,11 @@ fn monomial_coefficients(nodes: &[f64; 6], values: &[f64; 6]) -> [f64; 6] {
             .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
             .unwrap_or(col);
         a.swap(col, pivot);
-        for row in col + 1..6 {
-            let factor = a[row][col] / a[col][col];
-            for k in col..7 {
-                a[row][k] -= factor * a[col][k];
+        let pivot_row = a[col];
+        for row in a.iter_mut().skip(col + 1) {
+            let factor = row[col] / pivot_row[col];
+            for (x, p) in row.iter_mut().zip(pivot_row).skip(col) {
+                *x -= factor * p;
             }
         }
     }
