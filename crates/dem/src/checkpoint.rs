@@ -285,7 +285,7 @@ impl Simulation {
         if !ok {
             return Err(DemError::Checkpoint("inconsistent neighbour lists".into()));
         }
-        nl.update_max_forward();
+        nl.update_derived();
         if r.at != bytes.len() {
             return Err(DemError::Checkpoint(format!("{} trailing bytes", bytes.len() - r.at)));
         }

@@ -579,9 +579,11 @@ fn flush(b: &mut Batch, cx: &Context, out: &mut Sink, mut record: Option<&mut Pa
 /// Checks the invariants the unchecked accesses of [`gather`] and [`flush`] rely on: the
 /// rows lie inside the particles and inside `out`'s write range, the history slice is the
 /// rows' entry range, and every selected j satisfies i < j < the end of the write range.
+#[allow(clippy::too_many_arguments)]
 fn run_chunk(
     cx: &Context,
     start: &[u32],
+    row: &[u32],
     nbr: &[u32],
     rows: std::ops::Range<usize>,
     mut out: Sink,
@@ -594,34 +596,32 @@ fn run_chunk(
     assert!(out.t.len() == out.f.len() && out.roll.len() == out.f.len());
     let k_end = start[rows.end] as usize;
     assert!(out.hist_base == start[rows.start] as usize && out.hist.len() == k_end - out.hist_base);
-    let mut i = rows.start;
-    let mut k = start[i] as usize;
+    let mut k = start[rows.start] as usize;
     let mut contacts = 0;
     BATCH.with(|cell| {
         let mut guard = cell.borrow_mut();
         let b: &mut Batch = &mut guard;
         while k < k_end {
-            // 1. Select: entries k0..k, until the batch is full or the chunk ends.
+            // 1. Select: entries k0..k, until the batch is full or the chunk ends; one flat
+            //    loop over the entries with their rows from `row` (a loop per row cost a
+            //    misprediction per particle at its variable-length exit).
             let k0 = k;
             b.len = 0;
             while k < k_end && b.len < LANES {
-                while start[i + 1] as usize <= k {
-                    i += 1;
-                }
-                assert!(i < rows.end);
-                // SAFETY: i < rows.end <= n.
-                let (xi, ri) = unsafe { (at(v.pos, i), at(v.radius, i)) };
                 // Each entry adds at most one lane.
-                let stop = (start[i + 1] as usize).min(k + (LANES - b.len));
-                for (kk, &j) in nbr[k..stop].iter().enumerate() {
-                    let j = j as usize;
-                    assert!(j > i && j < hi, "neighbour list entry outside the chunk's write range");
-                    // SAFETY: j < hi <= n.
-                    let (d, rs) = unsafe { (at(v.pos, j) - xi, ri + at(v.radius, j)) };
+                let stop = k_end.min(k + (LANES - b.len));
+                for ((kk, &i), &j) in (k..stop).zip(&row[k..stop]).zip(&nbr[k..stop]) {
+                    let (i, j) = (i as usize, j as usize);
+                    assert!(
+                        i >= rows.start && i < j && j < hi,
+                        "neighbour list entry outside the chunk's write range"
+                    );
+                    // SAFETY: i < j < hi <= n.
+                    let (d, rs) = unsafe { (at(v.pos, j) - at(v.pos, i), at(v.radius, i) + at(v.radius, j)) };
                     let l = b.len.min(LANES - 1);
                     b.i[l] = i as u32;
                     b.j[l] = j as u32;
-                    b.entry[l] = (k + kk) as u32;
+                    b.entry[l] = kk as u32;
                     b.len = l + (d.length_squared() < rs * rs) as usize;
                 }
                 k = stop;
@@ -735,6 +735,7 @@ pub(crate) fn pair_forces(
     };
     let NeighborList {
         start,
+        row,
         nbr,
         history,
         max_forward,
@@ -774,12 +775,12 @@ pub(crate) fn pair_forces(
         contacts += if parallel && record.is_none() && jobs.len() > 1 {
             jobs.into_par_iter()
                 .with_max_len(1)
-                .map(|(rows, sink)| run_chunk(&cx, start, nbr, rows, sink, None))
+                .map(|(rows, sink)| run_chunk(&cx, start, row, nbr, rows, sink, None))
                 .sum::<usize>()
         } else {
             let mut c = 0;
             for (rows, sink) in jobs {
-                c += run_chunk(&cx, start, nbr, rows, sink, record.as_deref_mut());
+                c += run_chunk(&cx, start, row, nbr, rows, sink, record.as_deref_mut());
             }
             c
         };

@@ -31,6 +31,8 @@ pub struct NeighborList {
     pub(crate) start: Vec<u32>,
     /// Neighbour j of each entry (j > row i).
     pub(crate) nbr: Vec<u32>,
+    /// Row i of each entry (derived from `start` by [`Self::update_derived`]).
+    pub(crate) row: Vec<u32>,
     /// δ_t of each entry, of i relative to j.
     pub(crate) history: Vec<Vec3>,
     /// The largest j − i of the pair list (the reach of a row's writes).
@@ -89,9 +91,15 @@ impl NeighborList {
         self.start[i] as usize..self.start[i + 1] as usize
     }
 
-    /// Recomputes the largest j − i of the list.
-    pub(crate) fn update_max_forward(&mut self) {
+    /// Recomputes what derives from the CSR rows: the row of each entry and the largest
+    /// j − i of the list.
+    pub(crate) fn update_derived(&mut self) {
         let n = self.start.len().saturating_sub(1);
+        self.row.clear();
+        self.row.resize(self.nbr.len(), 0);
+        for i in 0..n {
+            self.row[self.start[i] as usize..self.start[i + 1] as usize].fill(i as u32);
+        }
         self.max_forward = (0..n)
             .map(|i| {
                 let r = self.row(i);
@@ -177,8 +185,8 @@ impl NeighborList {
             self.wall_history.extend_from_slice(&c.wall_history);
         }
 
-        // 4. The reach of the rows (for the chunked force loop).
-        self.update_max_forward();
+        // 4. The row of each entry and the reach of the rows (for the chunked force loop).
+        self.update_derived();
 
         // 5. Reference positions for the half-skin criterion.
         particles.position_at_rebuild.copy_from_slice(&particles.position);
