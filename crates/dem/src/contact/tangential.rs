@@ -10,7 +10,7 @@
 //! particles, negated when their order in the entry swapped (δ_t is the displacement of i
 //! relative to j). Wall histories are keyed by (particle, wall index).
 
-use grainfield_core::Vec3;
+use grainfield_core::{Real, Vec3};
 
 /// δ_t rotated into the plane normal to `n` (unit), magnitude kept; zero stays zero.
 #[inline(always)]
@@ -20,7 +20,8 @@ pub fn rotate_into_plane(h: Vec3, n: Vec3) -> Vec3 {
     let p = h - h.dot(n) * n;
     let p2 = p.length_squared();
     let ok = p2 > 0.0;
-    let s = (h2 / if ok { p2 } else { 1.0 }).sqrt();
+    // Guarded by `max`, not by selecting 1.0 (LLVM splits that division into two).
+    let s = (h2 / p2.max(Real::MIN_POSITIVE)).sqrt();
     p * if ok { s } else { 0.0 }
 }
 
