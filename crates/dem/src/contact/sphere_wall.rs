@@ -318,7 +318,7 @@ fn wall_chunk(
                 }
             }
         }
-        flush_walls(b, cx, r0, h0, f, t, hist, record.as_deref_mut());
+        flush_walls(b, cx, r0, h0, f, t, hist, record);
     });
     contacts
 }
