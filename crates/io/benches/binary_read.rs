@@ -1,12 +1,23 @@
-//! Read time of one realistic frame (10 000 particles, 28 000 pair contacts with points,
-//! torques and powers, 600 wall contacts on 3 walls): LAMMPS text dumps vs binary `.gfb`.
-//! Run with `cargo bench -p grainfield-io --bench binary_read`; prints sizes, best-of-N times
-//! and the ratios.
+//! Size and read time of LAMMPS text dumps against binary `.gfb` (version 1: raw arrays;
+//! version 2: predicted, byte-planed, deflated; version 2 single precision), side by side in
+//! one run, on two data sets:
+//!
+//! 1. one synthetic frame (10 000 particles, 28 000 pair contacts with points, torques and
+//!    powers, 600 wall contacts on 3 walls), every value an independent full-precision random
+//!    number: no structure for a predictor to find, the worst case;
+//! 2. a real run when `GFB_BENCH_RUN` names a `grainfield simulate` output folder written with
+//!    `[output] formats = ["lammps", "binary"]` (e.g. `examples/hopper-quick.toml` with that
+//!    line, `--out /tmp/gfb-quick`): its text dumps, re-encoded here as v1, v2 and v2 single.
+//!
+//! Run with `GFB_BENCH_RUN=/tmp/gfb-quick cargo bench -p grainfield-io --bench binary_read`;
+//! prints sizes, best-of-N read times of every frame, and the ratios. Every binary read is
+//! checked against the text frames (bit for bit for text, v1 and v2).
 
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use grainfield_core::{Frame, PairContacts, Particles, SimBox, Vec3, WallContacts};
-use grainfield_io::binary::{self, BinaryFrames};
+use grainfield_io::binary::{self, BinaryFrames, BinaryOptions, Precision};
 use grainfield_io::convert::{open_frames, FrameFormat, ReadOptions};
 use grainfield_io::lammps_writer::{write_frame, DumpSelection};
 
@@ -76,38 +87,107 @@ fn best(n: usize, mut f: impl FnMut()) -> Duration {
         .unwrap_or_default()
 }
 
+fn dumps_size(dir: &Path) -> u64 {
+    std::fs::read_dir(dir)
+        .expect("ls")
+        .map(|e| e.expect("entry"))
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".dump"))
+        .map(|e| e.metadata().expect("meta").len())
+        .sum()
+}
+
+fn read_text(dir: &Path) -> Vec<Frame> {
+    open_frames(dir, FrameFormat::Lammps, &ReadOptions::default())
+        .expect("open text")
+        .collect::<Result<_, _>>()
+        .expect("text frames")
+}
+
+fn read_gfb(path: &Path) -> Vec<Frame> {
+    BinaryFrames::open(path)
+        .expect("open gfb")
+        .into_iter()
+        .collect::<Result<_, _>>()
+        .expect("gfb frames")
+}
+
+fn same_bits(a: &[Frame], b: &[Frame]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(a, b)| a == b && format!("{a:?}") == format!("{b:?}"))
+}
+
+/// Sizes and read times of the text folder `text` and of its frames as v1, v2 and v2 single.
+fn compare(name: &str, text: &Path, scratch: &Path, runs: usize) {
+    let frames = read_text(text);
+    let count = |f: fn(&Frame) -> usize| frames.iter().map(f).sum::<usize>();
+    println!(
+        "\n== {name}: {} frames, {} particles, {} pair contacts, {} wall contacts in all",
+        frames.len(),
+        count(|f| f.particles.len()),
+        count(|f| f.pairs.len()),
+        count(|f| f.walls.len())
+    );
+    let variants = [
+        (
+            "v1 (raw)",
+            BinaryOptions {
+                version: 1,
+                ..Default::default()
+            },
+        ),
+        ("v2 (lossless)", BinaryOptions::default()),
+        (
+            "v2 single (lossy)",
+            BinaryOptions {
+                precision: Precision::Single,
+                ..Default::default()
+            },
+        ),
+    ];
+    let ts = dumps_size(text);
+    let tt = best(runs.div_ceil(3).max(2), || {
+        std::hint::black_box(read_text(text));
+    });
+    println!(
+        "{:<20} {:>12} {:>8} {:>12} {:>8} {:>12}",
+        "format", "bytes", "text/x", "read", "text/x", "write"
+    );
+    println!(
+        "{:<20} {ts:>12} {:>8} {:>12.2?} {:>8} {:>12}",
+        "LAMMPS text", "1.00", tt, "1.0", ""
+    );
+    for (k, (label, opts)) in variants.iter().enumerate() {
+        let path = scratch.join(format!("{name}-{k}.gfb"));
+        let t = Instant::now();
+        binary::write_frames_with(&path, &frames, *opts).expect("write gfb");
+        let tw = t.elapsed();
+        let bs = std::fs::metadata(&path).expect("meta").len();
+        let back = read_gfb(&path);
+        if opts.precision == Precision::Double {
+            assert!(same_bits(&frames, &back), "{label}: frames differ from the text");
+        }
+        let tb = best(runs, || {
+            std::hint::black_box(read_gfb(&path));
+        });
+        println!(
+            "{label:<20} {bs:>12} {:>8.2} {tb:>12.2?} {:>8.1} {tw:>12.2?}",
+            ts as f64 / bs as f64,
+            tt.as_secs_f64() / tb.as_secs_f64()
+        );
+    }
+}
+
 fn main() {
-    let f = frame();
     let dir = tempfile::tempdir().expect("tempdir");
     let text = dir.path().join("text");
     std::fs::create_dir_all(&text).expect("mkdir");
-    write_frame(&text, &f, 3, None, DumpSelection::default()).expect("write text");
-    let gfb = dir.path().join("f.gfb");
-    binary::write_frames(&gfb, [&f]).expect("write gfb");
-    let size: u64 = std::fs::read_dir(&text)
-        .expect("ls")
-        .map(|e| e.expect("entry").metadata().expect("meta").len())
-        .sum();
-    let bsize = std::fs::metadata(&gfb).expect("meta").len();
-    let read_text = || {
-        let fr = open_frames(&text, FrameFormat::Lammps, &ReadOptions::default())
-            .expect("open")
-            .next()
-            .expect("a frame")
-            .expect("ok");
-        std::hint::black_box(fr);
-    };
-    let read_bin = || {
-        let fr = BinaryFrames::open(&gfb).expect("open").frame(0).expect("ok");
-        std::hint::black_box(fr);
-    };
-    let (tt, tb) = (best(10, read_text), best(30, read_bin));
-    println!(
-        "size: text {size} B, binary {bsize} B, ratio {:.2}",
-        size as f64 / bsize as f64
-    );
-    println!(
-        "read (best of N, warm cache): text {tt:?}, binary {tb:?}, ratio {:.1}",
-        tt.as_secs_f64() / tb.as_secs_f64()
-    );
+    write_frame(&text, &frame(), 3, None, DumpSelection::default()).expect("write text");
+    println!("best of N reads, warm cache; read = open + decode every frame");
+    compare("synthetic", &text, dir.path(), 30);
+    match std::env::var_os("GFB_BENCH_RUN") {
+        Some(run) => compare("run", Path::new(&run), dir.path(), 10),
+        None => println!("\n(set GFB_BENCH_RUN to a simulate output folder with text dumps for the real-run rows)"),
+    }
 }

@@ -1,12 +1,15 @@
 //! The binary frame format `.gfb` (`grainfield_io::binary`): bit-exact round trips with every
-//! optional array present and absent, O(1) seeks, interrupted files, corrupt and truncated data
-//! (errors that name the file, the frame and the byte offset; never a panic), the size against
-//! the LAMMPS text writer, and `convert` LAMMPS → .gfb → LAMMPS.
+//! optional array present and absent in version 2 (default, predicted and compressed; also with
+//! compression or prediction off) and version 1, single precision as the nearest f32, a version
+//! 1 file written before version 2 existed, O(1) seeks, interrupted files, corrupt and truncated
+//! data in both versions (errors that name the file, the frame and the byte offset; never a
+//! panic, never an allocation a count asks for but the bytes do not back), the size against the
+//! LAMMPS text writer, and `convert` LAMMPS → .gfb → LAMMPS.
 
 use std::path::Path;
 
 use grainfield_core::{Frame, PairContacts, Particles, SimBox, Vec3, WallContacts};
-use grainfield_io::binary::{self, BinaryFrameWriter, BinaryFrames};
+use grainfield_io::binary::{self, BinaryFrameWriter, BinaryFrames, BinaryOptions, Precision};
 use grainfield_io::convert::{convert, open_frames, FrameFormat, ReadOptions, WriteOptions};
 use grainfield_io::lammps_writer::{write_frame, DumpSelection};
 
@@ -84,14 +87,73 @@ fn random_frame(rng: &mut Rng, np: usize, nc: usize, nw: usize, opt: u32, with_b
     }
 }
 
-/// Bit-for-bit equality (also for NaN and −0.0), through the Debug text of the bits.
-fn same_bits(a: &Frame, b: &Frame) -> bool {
-    fn bits(f: &Frame) -> String {
-        // `{:?}` of f64 is shortest round-trip, so equal text means equal bits, except that it
-        // prints every NaN alike; the random frames have no NaN.
-        format!("{f:?}")
+/// Every number of a frame as bits, in a fixed order, with the presence of each optional array.
+fn frame_bits(f: &Frame) -> Vec<u64> {
+    let mut out = vec![f.step as u64, f.time.to_bits()];
+    let s = |out: &mut Vec<u64>, v: &[f64]| {
+        out.push(v.len() as u64);
+        out.extend(v.iter().map(|x| x.to_bits()));
+    };
+    let v = |out: &mut Vec<u64>, v: &[Vec3]| {
+        out.push(v.len() as u64);
+        out.extend(v.iter().flat_map(|a| [a.x.to_bits(), a.y.to_bits(), a.z.to_bits()]));
+    };
+    let u = |out: &mut Vec<u64>, v: &[u32]| {
+        out.push(v.len() as u64);
+        out.extend(v.iter().map(|&x| u64::from(x)));
+    };
+    let os = |out: &mut Vec<u64>, o: &Option<Vec<f64>>| match o {
+        Some(x) => s(out, x),
+        None => out.push(u64::MAX),
+    };
+    let ov = |out: &mut Vec<u64>, o: &Option<Vec<Vec3>>| match o {
+        Some(x) => v(out, x),
+        None => out.push(u64::MAX),
+    };
+    let (p, c, w) = (&f.particles, &f.pairs, &f.walls);
+    out.extend(p.id.iter().copied());
+    for a in [&p.position, &p.velocity, &p.spin] {
+        v(&mut out, a);
     }
-    a == b && bits(a) == bits(b)
+    for a in [&p.radius, &p.mass, &p.inertia] {
+        s(&mut out, a);
+    }
+    os(&mut out, &p.intrinsic_energy);
+    os(&mut out, &p.heat_source);
+    u(&mut out, &c.i);
+    u(&mut out, &c.j);
+    v(&mut out, &c.force);
+    for a in [&c.point, &c.torque_i, &c.torque_j] {
+        ov(&mut out, a);
+    }
+    for a in [&c.power_i, &c.power_j, &c.heat_i, &c.heat_j] {
+        os(&mut out, a);
+    }
+    u(&mut out, &w.particle);
+    u(&mut out, &w.wall);
+    for a in [&w.force, &w.point, &w.normal] {
+        v(&mut out, a);
+    }
+    ov(&mut out, &w.torque);
+    os(&mut out, &w.power);
+    os(&mut out, &w.heat);
+    match &f.sim_box {
+        Some(b) => {
+            out.extend(
+                [b.lo, b.hi]
+                    .iter()
+                    .flat_map(|a| [a.x.to_bits(), a.y.to_bits(), a.z.to_bits()]),
+            );
+            out.extend(b.periodic.iter().map(|&x| u64::from(x)));
+        }
+        None => out.push(u64::MAX),
+    }
+    out
+}
+
+/// Bit-for-bit equality (also for NaN payloads and −0.0).
+fn same_bits(a: &Frame, b: &Frame) -> bool {
+    frame_bits(a) == frame_bits(b)
 }
 
 // Proves: frames with every combination pattern of optional arrays (all on, all off, each
@@ -117,38 +179,219 @@ fn round_trip_every_optional_array_and_seek() {
             b % 2 == 1,
         ));
     }
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("run.gfb");
-    assert_eq!(binary::write_frames(&path, &frames).unwrap(), frames.len());
-    assert!(
-        std::fs::read_dir(dir.path()).unwrap().count() == 1,
-        "no temporary file is left"
-    );
-    let mut r = BinaryFrames::open(&path).unwrap();
-    assert!(!r.was_scanned());
-    assert_eq!(r.len(), frames.len());
-    let back: Vec<Frame> = r.iter().collect::<Result<_, _>>().unwrap();
-    for (k, (a, b)) in frames.iter().zip(&back).enumerate() {
-        assert!(same_bits(a, b), "frame {k} differs");
+    // Special values too: ±0, ±∞, NaN payloads, subnormals, huge and tiny magnitudes.
+    let specials = [
+        0.0,
+        -0.0,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::from_bits(0x7ff8_dead_beef_0001),
+        5e-324,
+        1e308,
+        -1e-300,
+    ];
+    let mut f = random_frame(&mut rng, 12, 30, 8, binary::bits::ALL, true);
+    for (k, x) in specials.iter().enumerate() {
+        f.particles.velocity[k].y = *x;
+        f.pairs.force[k].z = *x;
+        f.pairs.point.as_mut().unwrap()[k].x = *x;
+        f.pairs.power_i.as_mut().unwrap()[k] = *x;
+        f.walls.normal[k].x = *x;
     }
-    for k in [17, 3, 0, frames.len() - 1, 9] {
-        assert!(same_bits(&r.frame(k).unwrap(), &frames[k]), "seek to frame {k}");
+    frames.push(f);
+    let variants = [
+        ("v2 default", BinaryOptions::default()),
+        (
+            "v2 stored planes",
+            BinaryOptions {
+                level: 0,
+                ..Default::default()
+            },
+        ),
+        (
+            "v2 without predictors",
+            BinaryOptions {
+                predict: false,
+                ..Default::default()
+            },
+        ),
+        (
+            "v1",
+            BinaryOptions {
+                version: 1,
+                ..Default::default()
+            },
+        ),
+    ];
+    for (name, opts) in variants {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("run.gfb");
+        assert_eq!(binary::write_frames_with(&path, &frames, opts).unwrap(), frames.len());
+        assert!(
+            std::fs::read_dir(dir.path()).unwrap().count() == 1,
+            "no temporary file is left"
+        );
+        let mut r = BinaryFrames::open(&path).unwrap();
+        assert_eq!(r.version(), opts.version);
+        assert!(!r.was_scanned());
+        assert_eq!(r.len(), frames.len());
+        let back: Vec<Frame> = r.iter().collect::<Result<_, _>>().unwrap();
+        for (k, (a, b)) in frames.iter().zip(&back).enumerate() {
+            assert!(same_bits(a, b), "{name}: frame {k} differs");
+        }
+        for k in [17, 3, 0, frames.len() - 1, 9] {
+            assert!(same_bits(&r.frame(k).unwrap(), &frames[k]), "{name}: seek to frame {k}");
+        }
+        let e = r.frame(frames.len()).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("frame {}", frames.len())) && e.contains("run.gfb"),
+            "{e}"
+        );
     }
-    let e = r.frame(frames.len()).unwrap_err().to_string();
-    assert!(
-        e.contains(&format!("frame {}", frames.len())) && e.contains("run.gfb"),
-        "{e}"
-    );
 }
 
-fn write_some(path: &Path, n: usize) -> Vec<Frame> {
+fn round_f32(f: &Frame) -> Frame {
+    let r = |x: &mut f64| *x = *x as f32 as f64;
+    let v = |v: &mut [Vec3]| {
+        for a in v {
+            r(&mut a.x);
+            r(&mut a.y);
+            r(&mut a.z);
+        }
+    };
+    let s = |v: &mut [f64]| v.iter_mut().for_each(r);
+    let mut f = f.clone();
+    let (p, c, w) = (&mut f.particles, &mut f.pairs, &mut f.walls);
+    for a in [
+        &mut p.position,
+        &mut p.velocity,
+        &mut p.spin,
+        &mut c.force,
+        &mut w.force,
+        &mut w.point,
+        &mut w.normal,
+    ] {
+        v(a);
+    }
+    for a in [&mut c.point, &mut c.torque_i, &mut c.torque_j, &mut w.torque]
+        .into_iter()
+        .flatten()
+    {
+        v(a);
+    }
+    for a in [&mut p.radius, &mut p.mass, &mut p.inertia] {
+        s(a);
+    }
+    for a in [
+        &mut p.intrinsic_energy,
+        &mut p.heat_source,
+        &mut c.power_i,
+        &mut c.power_j,
+        &mut c.heat_i,
+        &mut c.heat_j,
+        &mut w.power,
+        &mut w.heat,
+    ]
+    .into_iter()
+    .flatten()
+    {
+        s(a);
+    }
+    f
+}
+
+// Proves: `Precision::Single` gives back every float as the nearest f32 (exactly what
+// `x as f32 as f64` is), with ids, indices, step, time and box exact; with every optional array
+// on and off; and a frame already in single precision comes back bit for bit.
+#[test]
+fn single_precision_gives_the_nearest_f32() {
+    let mut rng = Rng(0x51_6e_61_e1);
+    let frames: Vec<Frame> = (0..13u32)
+        .map(|b| {
+            let opt = if b == 12 {
+                binary::bits::ALL
+            } else {
+                binary::bits::ALL & !(1 << b)
+            };
+            random_frame(&mut rng, 25, 50, 9, opt, b % 2 == 0)
+        })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("single.gfb");
+    let opts = BinaryOptions {
+        precision: Precision::Single,
+        ..Default::default()
+    };
+    binary::write_frames_with(&path, &frames, opts).unwrap();
+    let back: Vec<Frame> = BinaryFrames::open(&path)
+        .unwrap()
+        .into_iter()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    for (k, (a, b)) in frames.iter().zip(&back).enumerate() {
+        let want = round_f32(a);
+        assert!(same_bits(&want, b), "frame {k}");
+        assert_eq!((a.step, a.time, &a.sim_box), (b.step, b.time, &b.sim_box));
+    }
+    binary::write_frames_with(&path, &back, opts).unwrap();
+    let again: Vec<Frame> = BinaryFrames::open(&path)
+        .unwrap()
+        .into_iter()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    assert!(back.iter().zip(&again).all(|(a, b)| same_bits(a, b)));
+    // Version 1 has no single precision.
+    let e = BinaryFrameWriter::create_with(&dir.path().join("x.gfb"), BinaryOptions { version: 1, ..opts })
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("double precision"), "{e}");
+}
+
+// Proves: a version 1 file written by the version 1 writer (commit 657ec24, before version 2
+// existed; `tests/data/binary/v1-three-frames.gfb`, frames from `random_frame` with seed
+// 0x5eed_0001) still reads, bit for bit.
+#[test]
+fn reads_version_1_files_written_before_version_2() {
+    let mut rng = Rng(0x5eed_0001);
+    let frames = [
+        random_frame(&mut rng, 6, 9, 3, binary::bits::ALL, true),
+        random_frame(&mut rng, 4, 0, 2, 0, false),
+        random_frame(
+            &mut rng,
+            5,
+            7,
+            0,
+            binary::bits::PAIR_POINT | binary::bits::PAIR_POWER_J,
+            true,
+        ),
+    ];
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/binary/v1-three-frames.gfb");
+    let mut r = BinaryFrames::open(&path).unwrap();
+    assert_eq!((r.version(), r.len(), r.was_scanned()), (1, 3, false));
+    for (k, f) in frames.iter().enumerate() {
+        assert!(same_bits(&r.frame(k).unwrap(), f), "frame {k}");
+    }
+}
+
+fn write_some_with(path: &Path, n: usize, opts: BinaryOptions) -> Vec<Frame> {
     let mut rng = Rng(42);
     let frames: Vec<Frame> = (0..n)
         .map(|k| random_frame(&mut rng, 20 + k, 40, 5, binary::bits::ALL, true))
         .collect();
-    binary::write_frames(path, &frames).unwrap();
+    binary::write_frames_with(path, &frames, opts).unwrap();
     frames
 }
+
+fn write_some(path: &Path, n: usize) -> Vec<Frame> {
+    write_some_with(path, n, BinaryOptions::default())
+}
+
+const V1: BinaryOptions = BinaryOptions {
+    version: 1,
+    precision: Precision::Double,
+    level: 6,
+    predict: true,
+};
 
 // Proves: a file without its footer (an interrupted run: the writer's temporary file before
 // `finish`) is read by scanning the frame headers, and gives the same frames.
@@ -188,14 +431,14 @@ fn expect_err(path: &Path, file: &Path, parts: &[&str]) -> String {
     s
 }
 
-// Proves: truncation anywhere, a bad magic, a wrong version, a corrupted count, a corrupted
-// contact index and a corrupted footer give errors naming the file, the frame and the byte
-// offset, and never panic.
+// Proves (version 1): truncation anywhere, a bad magic, a wrong version, a corrupted count, a
+// corrupted contact index and a corrupted footer give errors naming the file, the frame and the
+// byte offset, and never panic.
 #[test]
-fn corrupt_and_truncated_files_are_refused_with_location() {
+fn corrupt_and_truncated_v1_files_are_refused_with_location() {
     let dir = tempfile::tempdir().unwrap();
     let good = dir.path().join("good.gfb");
-    write_some(&good, 3);
+    write_some_with(&good, 3, V1);
     let bytes = std::fs::read(&good).unwrap();
     let r = BinaryFrames::open(&good).unwrap();
     let offs: Vec<u64> = (0..3).map(|k| r.offset(k).unwrap()).collect();
@@ -274,6 +517,280 @@ fn corrupt_and_truncated_files_are_refused_with_location() {
     // Not a file at all / shorter than the header.
     put(b"GF");
     expect_err(&bad, &bad, &["byte 0", "shorter than"]);
+}
+
+/// Byte offsets (within the frame bytes `f`) of the blocks of a version 2 frame, walking the
+/// block heads and plane descriptors as `docs/formats.md` describes them.
+fn v2_blocks(f: &[u8]) -> Vec<usize> {
+    let mut at = binary::FRAME_HEADER_LEN as usize;
+    let mut blocks = Vec::new();
+    while at < f.len() {
+        blocks.push(at);
+        let width = f[at] as usize;
+        at += 2;
+        for _ in 0..width {
+            let len = u32::from_le_bytes(f[at + 1..at + 5].try_into().unwrap()) as usize;
+            at += 5 + len;
+        }
+    }
+    assert_eq!(at, f.len(), "blocks fill the frame");
+    blocks
+}
+
+// Proves (version 2): truncation anywhere, corrupted counts (huge and off by one), a bad word
+// width, predictor flag and plane codec, a lying plane length, a contact index out of range, a
+// frame length that cuts the last block and a bad footer give errors naming the file, the
+// frame, the array and the byte offset; nothing panics.
+#[test]
+fn corrupt_and_truncated_v2_files_are_refused_with_location() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.gfb");
+    write_some(&good, 3);
+    let bytes = std::fs::read(&good).unwrap();
+    let r = BinaryFrames::open(&good).unwrap();
+    assert_eq!(r.version(), 2);
+    let offs: Vec<usize> = (0..3).map(|k| r.offset(k).unwrap() as usize).collect();
+    let bad = dir.path().join("bad.gfb");
+    let put = |b: &[u8]| std::fs::write(&bad, b).unwrap();
+
+    // Truncated in the middle of frame 2: frames 0 and 1 are read, then the error.
+    put(&bytes[..offs[2] + 300]);
+    let mut r = BinaryFrames::open(&bad).unwrap();
+    assert!(r.was_scanned());
+    assert_eq!(r.len(), 2);
+    assert!(r.frame(1).is_ok());
+    expect_err(
+        &bad,
+        &bad,
+        &[
+            "frame 2",
+            &format!("byte {}", offs[2]),
+            "length",
+            "only 300 bytes remain",
+        ],
+    );
+    // Every truncation length: an error or fewer frames, never a panic (a cut in the index
+    // or footer leaves the three frames, found by scanning).
+    let frame_end = bytes.len() - 24 - 3 * 8;
+    for cut in (0..bytes.len()).step_by(41) {
+        put(&bytes[..cut]);
+        if let Ok(r) = BinaryFrames::open(&bad) {
+            let n = r.into_iter().take_while(Result::is_ok).count();
+            assert!(n < 3 || cut >= frame_end, "cut at {cut}");
+        }
+    }
+    // A huge particle count: refused from the header, before any allocation.
+    for count in [u64::MAX, 1 << 40] {
+        let mut b = bytes.clone();
+        b[offs[1] + 24..offs[1] + 32].copy_from_slice(&count.to_le_bytes());
+        put(&b);
+        expect_err(
+            &bad,
+            &bad,
+            &["frame 1", &format!("byte {}", offs[1]), "counts", "cannot fit"],
+        );
+    }
+    // One particle too many (frame 1 has 21): the first plane of the ids (its deflate stream,
+    // after the 2-byte block head and the 5-byte plane descriptor) does not hold it.
+    let blocks1 = v2_blocks(&bytes[offs[1]..offs[2]]);
+    let mut b = bytes.clone();
+    b[offs[1] + 24..offs[1] + 32].copy_from_slice(&22u64.to_le_bytes());
+    put(&b);
+    expect_err(
+        &bad,
+        &bad,
+        &[
+            "frame 1",
+            &format!("byte {}", offs[1] + blocks1[0] + 2 + 5),
+            "particles.id",
+            "plane 0",
+            "22",
+        ],
+    );
+    // Word width, predictor flag, plane codec of the positions of frame 0.
+    let blocks0 = v2_blocks(&bytes[offs[0]..offs[1]]);
+    let pos = offs[0] + blocks0[1];
+    for (at, value, msg) in [
+        (pos, 5u8, "word width 5, expected 8 or 4"),
+        (pos + 1, 7, "predictor flag 7, expected 0 or 1"),
+        (pos + 1, 1, "predictor flag set on an array without a predictor"),
+        (pos + 2, 9, "plane 0: unknown plane codec 9"),
+    ] {
+        let mut b = bytes.clone();
+        b[at] = value;
+        put(&b);
+        expect_err(
+            &bad,
+            &bad,
+            &["frame 0", &format!("byte {at}"), "particles.position", msg],
+        );
+    }
+    // A plane length beyond the frame.
+    let mut b = bytes.clone();
+    b[pos + 3..pos + 7].copy_from_slice(&(1u32 << 30).to_le_bytes());
+    put(&b);
+    expect_err(
+        &bad,
+        &bad,
+        &[
+            "frame 0",
+            &format!("byte {}", pos + 2),
+            "plane 0",
+            "remain in the frame",
+        ],
+    );
+    // A frame length one byte short: the last block is cut, the frame is refused.
+    let mut b = bytes.clone();
+    let len = (offs[1] - offs[0]) as u64;
+    b[offs[0]..offs[0] + 8].copy_from_slice(&(len - 1).to_le_bytes());
+    put(&b);
+    expect_err(&bad, &bad, &["frame 0"]);
+    // A pair index out of range (all planes stored, no predictors: the bytes are the indices).
+    let raw = dir.path().join("raw.gfb");
+    write_some_with(
+        &raw,
+        2,
+        BinaryOptions {
+            level: 0,
+            predict: false,
+            ..Default::default()
+        },
+    );
+    let rb = std::fs::read(&raw).unwrap();
+    let r = BinaryFrames::open(&raw).unwrap();
+    let (o0, o1) = (r.offset(0).unwrap() as usize, r.offset(1).unwrap() as usize);
+    let i_block = o0 + v2_blocks(&rb[o0..o1])[9]; // after the 9 particle arrays
+    let mut b = rb.clone();
+    assert_eq!(b[i_block + 2], 0, "pairs.i plane 0 is stored");
+    b[i_block + 7] = 200; // plane 0 byte of row 0
+    put(&b);
+    expect_err(
+        &bad,
+        &bad,
+        &[
+            "frame 0",
+            &format!("byte {i_block}"),
+            "pairs.i",
+            "index 200 out of range",
+        ],
+    );
+    // A footer whose index does not fit.
+    let mut b = bytes.clone();
+    let at = b.len() - 16;
+    b[at..at + 8].copy_from_slice(&999u64.to_le_bytes());
+    put(&b);
+    expect_err(&bad, &bad, &["footer"]);
+}
+
+// Proves: flipping any single byte of a version 2 file (each of several values at every
+// offset) gives frames or an error, never a panic; the frames that do come back from a
+// corrupted payload have the right counts (a flipped mantissa byte is not detectable: there
+// is no checksum).
+#[test]
+fn any_byte_flip_in_a_v2_file_gives_frames_or_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.gfb");
+    let mut rng = Rng(99);
+    let frames: Vec<Frame> = (0..2)
+        .map(|k| random_frame(&mut rng, 6 + k, 9, 3, binary::bits::ALL, true))
+        .collect();
+    binary::write_frames(&good, &frames).unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+    let bad = dir.path().join("bad.gfb");
+    let mut refused = 0;
+    for at in 0..bytes.len() {
+        for x in [0x01u8, 0x80, 0xff] {
+            let mut b = bytes.clone();
+            b[at] ^= x;
+            std::fs::write(&bad, &b).unwrap();
+            match BinaryFrames::open(&bad) {
+                Err(_) => refused += 1,
+                Ok(r) => {
+                    for f in r.into_iter() {
+                        match f {
+                            Ok(f) => assert!(f.particles.len() < 64 && f.pairs.len() < 64),
+                            Err(_) => {
+                                refused += 1;
+                                break;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(refused > bytes.len(), "most flips are caught: {refused}");
+}
+
+/// A frame whose derived arrays follow the DEM's formulas: contact points in the middle of the
+/// overlap along the branch, torques R n × F (no rolling friction), powers F·v + m·ω, wall
+/// normals from centre to contact point.
+fn dem_like_frame(rng: &mut Rng, np: usize, nc: usize, nw: usize) -> Frame {
+    let b = binary::bits::PAIR_POINT
+        | binary::bits::PAIR_TORQUE_I
+        | binary::bits::PAIR_TORQUE_J
+        | binary::bits::PAIR_POWER_I
+        | binary::bits::PAIR_POWER_J
+        | binary::bits::WALL_TORQUE
+        | binary::bits::WALL_POWER;
+    let mut f = random_frame(rng, np, nc, nw, b, false);
+    let (p, c, w) = (&f.particles, &mut f.pairs, &mut f.walls);
+    for k in 0..c.len() {
+        if c.i[k] == c.j[k] {
+            c.j[k] = (c.i[k] + 1) % np as u32;
+        }
+        let (i, j) = (c.i[k] as usize, c.j[k] as usize);
+        let d = p.position[j] - p.position[i];
+        let n = d / d.length();
+        let overlap = p.radius[i] + p.radius[j] - d.length();
+        c.point.as_mut().unwrap()[k] = p.position[i] + (p.radius[i] - 0.5 * overlap) * n;
+        let nf = n.cross(c.force[k]);
+        let (ti, tj) = (p.radius[i] * nf, p.radius[j] * nf);
+        c.torque_i.as_mut().unwrap()[k] = ti;
+        c.torque_j.as_mut().unwrap()[k] = tj;
+        c.power_i.as_mut().unwrap()[k] = c.force[k].dot(p.velocity[i]) + ti.dot(p.spin[i]);
+        c.power_j.as_mut().unwrap()[k] = -c.force[k].dot(p.velocity[j]) + tj.dot(p.spin[j]);
+    }
+    for k in 0..w.len() {
+        let i = w.particle[k] as usize;
+        w.normal[k] = (w.point[k] - p.position[i]).normalize();
+        let t = p.radius[i] * w.normal[k].cross(w.force[k]);
+        w.torque.as_mut().unwrap()[k] = t;
+        w.power.as_mut().unwrap()[k] = w.force[k].dot(p.velocity[i]) + t.dot(p.spin[i]);
+    }
+    f
+}
+
+// Proves: the predictors work: on a frame whose points, torques, powers and wall normals follow
+// the DEM's formulas, those arrays cost at most a few bits per value (residuals of a rounding
+// step or two), against ~7 bytes each without the predictors; the file is still bit-exact.
+#[test]
+fn predicted_arrays_cost_almost_nothing_when_the_predictors_hit() {
+    let mut rng = Rng(5);
+    let (np, nc, nw) = (2000usize, 5000usize, 300usize);
+    let f = dem_like_frame(&mut rng, np, nc, nw);
+    let dir = tempfile::tempdir().unwrap();
+    let (with, without) = (dir.path().join("with.gfb"), dir.path().join("without.gfb"));
+    binary::write_frames(&with, [&f]).unwrap();
+    binary::write_frames_with(
+        &without,
+        [&f],
+        BinaryOptions {
+            predict: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let size = |p: &Path| std::fs::metadata(p).unwrap().len() as f64;
+    let (a, b) = (size(&with), size(&without));
+    // Predicted: pair point 3, torques 6, powers 2 values per contact; wall normal 3, torque 3,
+    // power 1 per wall contact.
+    let values = (11 * nc + 7 * nw) as f64;
+    let saved = (b - a) / values;
+    println!("with predictors {a} bytes, without {b}: {saved:.2} bytes saved per predicted value");
+    assert!(saved > 6.0, "{saved}");
+    let back = BinaryFrames::open(&with).unwrap().frame(0).unwrap();
+    assert!(same_bits(&back, &f));
 }
 
 // Proves: frames whose arrays disagree in length are refused by the writer, naming the field.
@@ -366,11 +883,12 @@ fn dir_size(d: &Path) -> u64 {
         .sum()
 }
 
-// Proves: on a realistic frame (10 000 particles, 28 000 contacts with points, torques and
-// powers, full-precision values) the binary file is at least 2× smaller than the LAMMPS text
-// dumps (the measured ratio is printed; text needs ~20 characters per full-precision f64, binary
-// 8 bytes, so ~2.5× is the honest bound without compression). Read times are printed, not
-// asserted (the timing harness is `benches/binary_read.rs`).
+// Proves: on a frame of 10 000 particles and 28 000 contacts with points, torques and powers,
+// every value an independent full-precision random number (no structure for the predictors),
+// the version 2 file is at least 2.5× smaller than the LAMMPS text dumps (text needs ~20
+// characters per full-precision f64; a random mantissa costs ~6.5 bytes in any lossless
+// coding) and reads back bit for bit. The 4× of version 2 is on real DEM output (benches/
+// binary_read.rs with GFB_BENCH_RUN, docs/formats.md); read times are printed, not asserted.
 #[test]
 fn binary_is_smaller_than_lammps_text() {
     let mut rng = Rng(11);
@@ -384,7 +902,7 @@ fn binary_is_smaller_than_lammps_text() {
     let (ts, bs) = (dir_size(&text), std::fs::metadata(&gfb).unwrap().len());
     let ratio = ts as f64 / bs as f64;
     println!("LAMMPS text {ts} bytes, binary {bs} bytes: {ratio:.2}x smaller");
-    assert!(ratio >= 2.0, "text {ts} / binary {bs} = {ratio}");
+    assert!(ratio >= 2.5, "text {ts} / binary {bs} = {ratio}");
     let t0 = std::time::Instant::now();
     let ft = open_frames(&text, FrameFormat::Lammps, &ReadOptions::default())
         .unwrap()

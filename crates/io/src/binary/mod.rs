@@ -9,15 +9,28 @@
 //!   without one (an interrupted run) it scans the frame headers from the start. A trailing
 //!   frame that is cut short is reported as an error after the complete frames.
 //!
-//! Every number is stored with its exact bits, so a round trip is bit for bit. Corrupt or
-//! truncated data gives [`IoError::Binary`] naming the file, the frame and the byte offset;
-//! counts are checked against the bytes that remain before anything is allocated.
+//! Two frame encodings, chosen per file by the version in the file header (the reader takes
+//! both): version 1 (`v1.rs`) stores every array raw; version 2 (`v2.rs`, written by default)
+//! stores each array as byte planes (`planes.rs`), deflated where that pays, after subtracting
+//! a prediction from the arrays already decoded (`predict.rs`: contact points from the two
+//! centres and radii, torques from the lever arm and the force, powers from force, velocity,
+//! torque and spin, wall normals from centre and contact point, deltas of ids and indices).
+//!
+//! Lossless by default: every number comes back with its exact bits. [`Precision::Single`]
+//! stores floats as f32 (lossy, opt-in). Corrupt or truncated data gives [`IoError::Binary`]
+//! naming the file, the frame and the byte offset; counts are checked against the bytes that
+//! remain before anything is allocated.
+
+mod planes;
+mod predict;
+mod v1;
+mod v2;
 
 use std::fs::File;
 use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
-use grainfield_core::{Frame, PairContacts, Particles, SimBox, Vec3, WallContacts};
+use grainfield_core::{Frame, SimBox, Vec3};
 
 use crate::error::IoError;
 
@@ -25,8 +38,10 @@ use crate::error::IoError;
 pub const MAGIC: [u8; 4] = *b"GFBF";
 /// Footer magic, the last 8 bytes of a finished file.
 pub const FOOTER_MAGIC: [u8; 8] = *b"GFBFEND\0";
-/// Format version written and read.
-pub const VERSION: u32 = 1;
+/// Format version written by default (version 1 is still read, and written on request).
+pub const VERSION: u32 = 2;
+/// The versions this reader reads.
+pub const VERSIONS_READ: [u32; 2] = [1, 2];
 /// Bytes of the file header (magic, version, flags, reserved).
 pub const FILE_HEADER_LEN: u64 = 16;
 /// Bytes of a frame header.
@@ -98,25 +113,11 @@ fn optional_bits(f: &Frame) -> u32 {
         | bit(&w.heat, bits::WALL_HEAT)
 }
 
-/// Bytes of the arrays of a frame with these counts and optional bits, `None` on overflow.
-fn body_len(np: u64, nc: u64, nw: u64, opt: u32) -> Option<u64> {
-    let on = |b: u32| u64::from(opt & b != 0);
-    // Particles: id (8) + position, velocity, spin (3 × 24) + radius, mass, inertia (3 × 8).
-    let per_p = 8 + 72 + 24 + 8 * (on(bits::INTRINSIC_ENERGY) + on(bits::HEAT_SOURCE));
-    // Pairs: i, j (2 × 4) + force (24) + optional vectors and scalars.
-    let per_c = 8
-        + 24
-        + 24 * (on(bits::PAIR_POINT) + on(bits::PAIR_TORQUE_I) + on(bits::PAIR_TORQUE_J))
-        + 8 * (on(bits::PAIR_POWER_I) + on(bits::PAIR_POWER_J) + on(bits::PAIR_HEAT_I) + on(bits::PAIR_HEAT_J));
-    // Walls: particle, wall (2 × 4) + force, point, normal (3 × 24) + optional.
-    let per_w = 8 + 72 + 24 * on(bits::WALL_TORQUE) + 8 * (on(bits::WALL_POWER) + on(bits::WALL_HEAT));
-    np.checked_mul(per_p)?
-        .checked_add(nc.checked_mul(per_c)?)?
-        .checked_add(nw.checked_mul(per_w)?)
-}
+/// (field, byte offset within the frame, message) of a frame that does not decode.
+type DecodeError = (&'static str, usize, String);
 
-/// Encodes one frame (frame header + arrays) into `out`, which is cleared first.
-fn encode(f: &Frame, out: &mut Vec<u8>) -> Result<(), String> {
+/// Checks that every array of `f` has its table's length; the error names the field.
+fn check_lengths(f: &Frame) -> Result<(), String> {
     let (p, c, w) = (&f.particles, &f.pairs, &f.walls);
     let (np, nc, nw) = (p.len(), c.len(), w.len());
     let check = |name: &str, len: usize, n: usize| {
@@ -152,16 +153,27 @@ fn encode(f: &Frame, out: &mut Vec<u8>) -> Result<(), String> {
     optv("walls.torque", &w.torque, nw)?;
     optc("walls.power", &w.power, nw)?;
     optc("walls.heat", &w.heat, nw)?;
+    // The predictors index the particles by the contact indices.
+    let idx = |name: &str, v: &[u32]| match v.iter().position(|&i| i as usize >= np) {
+        Some(k) => Err(format!(
+            "{name}: row {k}: particle index {} out of range ({np} particles)",
+            v[k]
+        )),
+        None => Ok(()),
+    };
+    idx("pairs.i", &c.i)?;
+    idx("pairs.j", &c.j)?;
+    idx("walls.particle", &w.particle)?;
+    Ok(())
+}
 
-    let opt = optional_bits(f);
-    let body = body_len(np as u64, nc as u64, nw as u64, opt).ok_or("frame too large")?;
-    let total = FRAME_HEADER_LEN + body;
-    out.clear();
-    out.reserve(total as usize);
-    out.extend_from_slice(&total.to_le_bytes());
+/// Appends the 104-byte frame header (both versions; the length field is 0, to be set by
+/// the caller).
+fn write_header(f: &Frame, opt: u32, out: &mut Vec<u8>) {
+    out.extend_from_slice(&0u64.to_le_bytes());
     out.extend_from_slice(&f.step.to_le_bytes());
     out.extend_from_slice(&f.time.to_le_bytes());
-    for n in [np, nc, nw] {
+    for n in [f.particles.len(), f.pairs.len(), f.walls.len()] {
         out.extend_from_slice(&(n as u64).to_le_bytes());
     }
     out.extend_from_slice(&opt.to_le_bytes());
@@ -179,59 +191,56 @@ fn encode(f: &Frame, out: &mut Vec<u8>) -> Result<(), String> {
     };
     out.extend_from_slice(&box_flags.to_le_bytes());
     for v in [lo, hi] {
-        put_v3(out, &[v]);
-    }
-    let put_f = |out: &mut Vec<u8>, v: &[f64]| {
-        for x in v {
+        for x in [v.x, v.y, v.z] {
             out.extend_from_slice(&x.to_le_bytes());
         }
-    };
-    let put_u32 = |out: &mut Vec<u8>, v: &[u32]| {
-        for x in v {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
-    };
-    for x in &p.id {
-        out.extend_from_slice(&x.to_le_bytes());
     }
-    put_v3(out, &p.position);
-    put_v3(out, &p.velocity);
-    put_v3(out, &p.spin);
-    put_f(out, &p.radius);
-    put_f(out, &p.mass);
-    put_f(out, &p.inertia);
-    for v in [&p.intrinsic_energy, &p.heat_source].into_iter().flatten() {
-        put_f(out, v);
-    }
-    put_u32(out, &c.i);
-    put_u32(out, &c.j);
-    put_v3(out, &c.force);
-    for v in [&c.point, &c.torque_i, &c.torque_j].into_iter().flatten() {
-        put_v3(out, v);
-    }
-    for v in [&c.power_i, &c.power_j, &c.heat_i, &c.heat_j].into_iter().flatten() {
-        put_f(out, v);
-    }
-    put_u32(out, &w.particle);
-    put_u32(out, &w.wall);
-    put_v3(out, &w.force);
-    put_v3(out, &w.point);
-    put_v3(out, &w.normal);
-    if let Some(v) = &w.torque {
-        put_v3(out, v);
-    }
-    for v in [&w.power, &w.heat].into_iter().flatten() {
-        put_f(out, v);
-    }
-    debug_assert_eq!(out.len() as u64, total);
-    Ok(())
 }
 
-fn put_v3(out: &mut Vec<u8>, v: &[Vec3]) {
-    for x in v {
-        out.extend_from_slice(&x.x.to_le_bytes());
-        out.extend_from_slice(&x.y.to_le_bytes());
-        out.extend_from_slice(&x.z.to_le_bytes());
+/// The box of a frame header that has passed [`check_header`].
+fn read_box(b: &[u8]) -> Option<SimBox> {
+    let box_flags = u32_at(b, 52);
+    (box_flags & 1 != 0).then(|| SimBox {
+        lo: Vec3::new(f64_at(b, 56), f64_at(b, 64), f64_at(b, 72)),
+        hi: Vec3::new(f64_at(b, 80), f64_at(b, 88), f64_at(b, 96)),
+        periodic: [box_flags & 2 != 0, box_flags & 4 != 0, box_flags & 8 != 0],
+    })
+}
+
+/// How floats are stored (version 2).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Precision {
+    /// f64 with their exact bits: lossless (the default).
+    #[default]
+    Double,
+    /// Rounded to the nearest f32: **lossy** (relative error up to 2⁻²⁴ ≈ 6e-8, values beyond
+    /// f32's range become ±infinity, below it zero); ids, indices, the step, the time and the
+    /// box stay exact. About half the size.
+    Single,
+}
+
+/// Options of [`BinaryFrameWriter::create_with`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BinaryOptions {
+    /// Format version to write: [`VERSION`] (2, default) or 1 (raw arrays, for readers that
+    /// only know version 1).
+    pub version: u32,
+    /// Float precision (version 2 only; version 1 is always double).
+    pub precision: Precision,
+    /// Deflate level of the byte planes, 0 (store every plane) to 10; default 6.
+    pub level: u8,
+    /// Store residuals against the predictors (default true; false stores the values).
+    pub predict: bool,
+}
+
+impl Default for BinaryOptions {
+    fn default() -> Self {
+        BinaryOptions {
+            version: VERSION,
+            precision: Precision::Double,
+            level: 6,
+            predict: true,
+        }
     }
 }
 
@@ -245,12 +254,31 @@ pub struct BinaryFrameWriter {
     offsets: Vec<u64>,
     pos: u64,
     buf: Vec<u8>,
+    version: u32,
+    encoder: v2::Encoder,
 }
 
 impl BinaryFrameWriter {
     /// Starts a file that will be named `path` on [`finish`](Self::finish); until then the
-    /// frames go to `.<name>.<pid>.tmp` beside it (folders are created as needed).
+    /// frames go to `.<name>.<pid>.tmp` beside it (folders are created as needed). Writes
+    /// version 2, lossless ([`BinaryOptions::default`]).
     pub fn create(path: &Path) -> Result<Self, IoError> {
+        Self::create_with(path, BinaryOptions::default())
+    }
+
+    /// [`create`](Self::create) with a choice of version, precision, deflate level and
+    /// predictors.
+    pub fn create_with(path: &Path, options: BinaryOptions) -> Result<Self, IoError> {
+        let bad = |m: String| Err(err(path, None, 0, "options", m));
+        if !VERSIONS_READ.contains(&options.version) {
+            return bad(format!("version {} cannot be written (1 or 2)", options.version));
+        }
+        if options.version == 1 && options.precision != Precision::Double {
+            return bad("version 1 stores every float in double precision".into());
+        }
+        if options.level > 10 {
+            return bad(format!("deflate level {} is above 10", options.level));
+        }
         let io = |e| IoError::io(path, None, e);
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(io)?;
@@ -263,7 +291,7 @@ impl BinaryFrameWriter {
         let mut out = BufWriter::with_capacity(1 << 20, File::create(&tmp).map_err(|e| IoError::io(&tmp, None, e))?);
         let mut head = Vec::with_capacity(16);
         head.extend_from_slice(&MAGIC);
-        head.extend_from_slice(&VERSION.to_le_bytes());
+        head.extend_from_slice(&options.version.to_le_bytes());
         head.extend_from_slice(&0u32.to_le_bytes()); // flags
         head.extend_from_slice(&0u32.to_le_bytes()); // reserved
         out.write_all(&head).map_err(|e| IoError::io(&tmp, None, e))?;
@@ -274,6 +302,13 @@ impl BinaryFrameWriter {
             offsets: Vec::new(),
             pos: FILE_HEADER_LEN,
             buf: Vec::new(),
+            version: options.version,
+            encoder: v2::Encoder {
+                level: options.level,
+                single: options.precision == Precision::Single,
+                predict: options.predict,
+                ..Default::default()
+            },
         })
     }
 
@@ -285,10 +320,16 @@ impl BinaryFrameWriter {
     /// Appends one frame. Arrays of inconsistent lengths are an error naming the field.
     pub fn write_frame(&mut self, frame: &Frame) -> Result<(), IoError> {
         let k = self.offsets.len();
-        encode(frame, &mut self.buf).map_err(|m| {
+        let fail = |m: String| {
             let (field, msg) = m.split_once(": ").unwrap_or(("frame", m.as_str()));
             err(&self.path, Some(k), self.pos, field, msg)
-        })?;
+        };
+        check_lengths(frame).map_err(fail)?;
+        if self.version == 1 {
+            v1::encode(frame, &mut self.buf).map_err(fail)?;
+        } else {
+            self.encoder.encode(frame, &mut self.buf);
+        }
         self.out
             .write_all(&self.buf)
             .map_err(|e| IoError::io(&self.tmp, None, e))?;
@@ -321,9 +362,18 @@ impl BinaryFrameWriter {
     }
 }
 
-/// Writes `frames` to `path` in one go (atomically).
+/// Writes `frames` to `path` in one go (atomically), version 2, lossless.
 pub fn write_frames<'a>(path: &Path, frames: impl IntoIterator<Item = &'a Frame>) -> Result<usize, IoError> {
-    let mut w = BinaryFrameWriter::create(path)?;
+    write_frames_with(path, frames, BinaryOptions::default())
+}
+
+/// [`write_frames`] with [`BinaryOptions`].
+pub fn write_frames_with<'a>(
+    path: &Path,
+    frames: impl IntoIterator<Item = &'a Frame>,
+    options: BinaryOptions,
+) -> Result<usize, IoError> {
+    let mut w = BinaryFrameWriter::create_with(path, options)?;
     for f in frames {
         w.write_frame(f)?;
     }
@@ -344,7 +394,10 @@ pub struct BinaryFrames {
     tail_error: Option<(usize, u64, String, String)>,
     /// End of the frame region (start of the index, or the file length when scanned).
     frame_end: u64,
+    /// Format version of the file (1 or 2).
+    version: u32,
     buf: Vec<u8>,
+    decoder: v2::Decoder,
 }
 
 fn u64_at(b: &[u8], at: usize) -> u64 {
@@ -359,10 +412,10 @@ fn f64_at(b: &[u8], at: usize) -> f64 {
     f64::from_bits(u64_at(b, at))
 }
 
-/// Checks a frame header `h` (at least [`FRAME_HEADER_LEN`] bytes) of a frame at `offset`
-/// with `remaining` bytes from `offset` to the end of the frame region. Returns the frame
-/// length, or (field, message).
-fn check_header(h: &[u8], remaining: u64) -> Result<u64, (&'static str, String)> {
+/// Checks a frame header `h` (at least [`FRAME_HEADER_LEN`] bytes) of a frame of format
+/// `version` with `remaining` bytes from its start to the end of the frame region. Returns the
+/// frame length, or (field, message).
+fn check_header(version: u32, h: &[u8], remaining: u64) -> Result<u64, (&'static str, String)> {
     let len = u64_at(h, 0);
     let (np, nc, nw) = (u64_at(h, 24), u64_at(h, 32), u64_at(h, 40));
     let opt = u32_at(h, 48);
@@ -379,19 +432,16 @@ fn check_header(h: &[u8], remaining: u64) -> Result<u64, (&'static str, String)>
     if box_flags & 1 == 0 && box_flags != 0 {
         return Err(("box_flags", "periodic flags set without a box".into()));
     }
-    let need = body_len(np, nc, nw, opt)
-        .and_then(|b| b.checked_add(FRAME_HEADER_LEN))
-        .ok_or((
-            "counts",
-            format!("counts {np} particles, {nc} pairs, {nw} walls overflow"),
-        ))?;
-    if need != len {
+    if len < FRAME_HEADER_LEN {
         return Err((
             "length",
-            format!(
-                "frame length {len} disagrees with the counts ({np} particles, {nc} pairs, {nw} walls: {need} bytes)"
-            ),
+            format!("frame length {len} is shorter than the {FRAME_HEADER_LEN}-byte frame header"),
         ));
+    }
+    if version == 1 {
+        v1::check_counts(h)?;
+    } else {
+        v2::check_counts(h)?;
     }
     if len > remaining {
         return Err((
@@ -400,128 +450,6 @@ fn check_header(h: &[u8], remaining: u64) -> Result<u64, (&'static str, String)>
         ));
     }
     Ok(len)
-}
-
-struct Cursor<'a> {
-    b: &'a [u8],
-    at: usize,
-}
-
-impl Cursor<'_> {
-    fn take(&mut self, n: usize) -> &[u8] {
-        let s = &self.b[self.at..self.at + n];
-        self.at += n;
-        s
-    }
-    fn u64s(&mut self, n: usize) -> Vec<u64> {
-        self.take(8 * n)
-            .chunks_exact(8)
-            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
-            .collect()
-    }
-    fn u32s(&mut self, n: usize) -> Vec<u32> {
-        self.take(4 * n)
-            .chunks_exact(4)
-            .map(|c| u32::from_le_bytes(c.try_into().expect("4 bytes")))
-            .collect()
-    }
-    fn f64s(&mut self, n: usize) -> Vec<f64> {
-        self.take(8 * n)
-            .chunks_exact(8)
-            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-            .collect()
-    }
-    fn v3s(&mut self, n: usize) -> Vec<Vec3> {
-        self.take(24 * n)
-            .chunks_exact(24)
-            .map(|c| {
-                let g = |k: usize| f64::from_le_bytes(c[8 * k..8 * k + 8].try_into().expect("8 bytes"));
-                Vec3::new(g(0), g(1), g(2))
-            })
-            .collect()
-    }
-    fn opt_f64s(&mut self, on: bool, n: usize) -> Option<Vec<f64>> {
-        on.then(|| self.f64s(n))
-    }
-    fn opt_v3s(&mut self, on: bool, n: usize) -> Option<Vec<Vec3>> {
-        on.then(|| self.v3s(n))
-    }
-}
-
-/// Decodes a frame whose header has passed [`check_header`] and whose bytes are all in `b`.
-/// Index errors give (field, byte offset within the frame, message).
-fn decode(b: &[u8]) -> Result<Frame, (&'static str, usize, String)> {
-    let (np, nc, nw) = (u64_at(b, 24) as usize, u64_at(b, 32) as usize, u64_at(b, 40) as usize);
-    let opt = u32_at(b, 48);
-    let box_flags = u32_at(b, 52);
-    let on = |x: u32| opt & x != 0;
-    let sim_box = (box_flags & 1 != 0).then(|| SimBox {
-        lo: Vec3::new(f64_at(b, 56), f64_at(b, 64), f64_at(b, 72)),
-        hi: Vec3::new(f64_at(b, 80), f64_at(b, 88), f64_at(b, 96)),
-        periodic: [box_flags & 2 != 0, box_flags & 4 != 0, box_flags & 8 != 0],
-    });
-    let mut c = Cursor {
-        b,
-        at: FRAME_HEADER_LEN as usize,
-    };
-    let particles = Particles {
-        id: c.u64s(np),
-        position: c.v3s(np),
-        velocity: c.v3s(np),
-        spin: c.v3s(np),
-        radius: c.f64s(np),
-        mass: c.f64s(np),
-        inertia: c.f64s(np),
-        intrinsic_energy: c.opt_f64s(on(bits::INTRINSIC_ENERGY), np),
-        heat_source: c.opt_f64s(on(bits::HEAT_SOURCE), np),
-    };
-    let check_idx = |field: &'static str, at: usize, v: &[u32]| match v.iter().position(|&i| i as usize >= np) {
-        Some(k) => Err((
-            field,
-            at + 4 * k,
-            format!("row {k}: particle index {} out of range ({np} particles)", v[k]),
-        )),
-        None => Ok(()),
-    };
-    let at = c.at;
-    let i = c.u32s(nc);
-    check_idx("pairs.i", at, &i)?;
-    let at = c.at;
-    let j = c.u32s(nc);
-    check_idx("pairs.j", at, &j)?;
-    let pairs = PairContacts {
-        i,
-        j,
-        force: c.v3s(nc),
-        point: c.opt_v3s(on(bits::PAIR_POINT), nc),
-        torque_i: c.opt_v3s(on(bits::PAIR_TORQUE_I), nc),
-        torque_j: c.opt_v3s(on(bits::PAIR_TORQUE_J), nc),
-        power_i: c.opt_f64s(on(bits::PAIR_POWER_I), nc),
-        power_j: c.opt_f64s(on(bits::PAIR_POWER_J), nc),
-        heat_i: c.opt_f64s(on(bits::PAIR_HEAT_I), nc),
-        heat_j: c.opt_f64s(on(bits::PAIR_HEAT_J), nc),
-    };
-    let at = c.at;
-    let particle = c.u32s(nw);
-    check_idx("walls.particle", at, &particle)?;
-    let walls = WallContacts {
-        particle,
-        wall: c.u32s(nw),
-        force: c.v3s(nw),
-        point: c.v3s(nw),
-        normal: c.v3s(nw),
-        torque: c.opt_v3s(on(bits::WALL_TORQUE), nw),
-        power: c.opt_f64s(on(bits::WALL_POWER), nw),
-        heat: c.opt_f64s(on(bits::WALL_HEAT), nw),
-    };
-    Ok(Frame {
-        step: u64_at(b, 8) as i64,
-        time: f64_at(b, 16),
-        particles,
-        pairs,
-        walls,
-        sim_box,
-    })
 }
 
 impl BinaryFrames {
@@ -552,13 +480,13 @@ impl BinaryFrames {
             ));
         }
         let version = u32_at(&head, 4);
-        if version != VERSION {
+        if !VERSIONS_READ.contains(&version) {
             return Err(err(
                 path,
                 None,
                 4,
                 "version",
-                format!("version {version} is not supported (this reader reads version {VERSION})"),
+                format!("version {version} is not supported (this reader reads versions 1 and 2)"),
             ));
         }
         let mut me = BinaryFrames {
@@ -568,7 +496,9 @@ impl BinaryFrames {
             scanned: false,
             tail_error: None,
             frame_end: file_len,
+            version,
             buf: Vec::new(),
+            decoder: v2::Decoder::default(),
         };
         if !me.read_index(file_len)? {
             me.scan(file_len)?;
@@ -651,7 +581,7 @@ impl BinaryFrames {
             self.file
                 .read_exact(&mut h)
                 .map_err(|e| IoError::io(&self.path, None, e))?;
-            match check_header(&h, remaining) {
+            match check_header(self.version, &h, remaining) {
                 Ok(len) => {
                     self.offsets.push(at);
                     at += len;
@@ -663,6 +593,11 @@ impl BinaryFrames {
             }
         }
         Ok(())
+    }
+
+    /// Format version of the file (1 or 2).
+    pub fn version(&self) -> u32 {
+        self.version
     }
 
     /// The file.
@@ -714,13 +649,18 @@ impl BinaryFrames {
         let mut h = [0u8; FRAME_HEADER_LEN as usize];
         self.file.seek(SeekFrom::Start(at)).map_err(io)?;
         self.file.read_exact(&mut h).map_err(io)?;
-        let len = check_header(&h, end - at).map_err(|(f, m)| err(&self.path, Some(k), at, f, m))?;
+        let len = check_header(self.version, &h, end - at).map_err(|(f, m)| err(&self.path, Some(k), at, f, m))?;
         self.buf.resize(len as usize, 0);
         self.buf[..FRAME_HEADER_LEN as usize].copy_from_slice(&h);
         self.file
             .read_exact(&mut self.buf[FRAME_HEADER_LEN as usize..])
             .map_err(|e| IoError::io(&self.path, None, e))?;
-        decode(&self.buf).map_err(|(f, o, m)| err(&self.path, Some(k), at + o as u64, f, m))
+        let frame = if self.version == 1 {
+            v1::decode(&self.buf)
+        } else {
+            v2::decode(&self.buf, &mut self.decoder)
+        };
+        frame.map_err(|(f, o, m)| err(&self.path, Some(k), at + o as u64, f, m))
     }
 
     /// The frames in order, then the tail error if scanning found one.
