@@ -2,15 +2,22 @@
 //! stream through it; a [`FieldTable`] comes out (METHOD.md §3, §5–§7, §9).
 //!
 //! For each output time t the frames in the window get their renormalised weights w_k
-//! ([`crate::time`]). Each probe then makes two passes over those frames:
+//! ([`crate::time`]). Every probe sample then gets two passes over those frames:
 //! 1. densities ρ, ρu, ρι, ρι·ω, ρE, ρU, ρη (with mirror images when asked), giving u and ω;
 //! 2. fluctuations v′ = v_i − u, ω′ = ω_i − ω (at the probe, or with
 //!    [`Fluctuation::AtParticle`] against u and ω evaluated at each particle's position), the
 //!    pair-contact sums T_c, M_c, M′, q_E, Γ and the wall sums T_b, M_b (or Weinhart's T_w, t);
 //!    and, when asked, the balance residuals from exact kernel derivatives.
 //!
-//! Probes are independent, so the parallel path (rayon over probes) runs exactly the same
-//! arithmetic in the same order per probe as the serial path: the two agree bit for bit.
+//! Two traversals compute the same sums ([`Traversal`]); what one particle, contact or wall
+//! contact adds to one sample is written once, in `terms.rs`:
+//! - probe-major (this file): each sample searches the frame's cell lists for the items in its
+//!   reach. It serves every footprint (grid directions integrated out) and computes the
+//!   balance residuals. Probes are independent, so the parallel path (rayon over probes) runs
+//!   exactly the arithmetic of the serial path: the two agree bit for bit.
+//! - item-major (`scatter.rs`, the default for point probes): each item visits the samples in
+//!   its reach, with its geometry set up once; parallel over fixed slabs of samples, again bit
+//!   for bit equal to the serial path. It agrees with probe-major to round-off (tested).
 
 use crate::boundary::{
     imaged_entries, periodic_shifts, plain_entries, BoundaryOptions, MirrorMode, ParticleEntries, Treatment,
@@ -94,6 +101,8 @@ impl Default for AveragerOptions {
 struct Needs {
     /// Pass 2 at all.
     fluxes: bool,
+    /// Which kinetic (particle) sums of pass 2.
+    kinetic: terms::KineticNeeds,
     /// Pair contact sums with ψ (T_c, M_c, q_E).
     contact_stress: bool,
     /// Pair torques (M_c, M′, q_E, Γ).
@@ -115,11 +124,25 @@ impl Needs {
         let mut n = Needs::default();
         for f in fields {
             match f {
-                Field::Kf | Field::TKin | Field::MKin => n.fluxes = true,
+                Field::Kf => {
+                    n.fluxes = true;
+                    n.kinetic.fluctuation_energy = true;
+                }
+                Field::TKin => {
+                    n.fluxes = true;
+                    n.kinetic.stress = true;
+                }
+                Field::MKin => {
+                    n.fluxes = true;
+                    n.kinetic.couple = true;
+                }
                 Field::T | Field::TC => {
                     n.fluxes = true;
                     n.contact_stress = true;
-                    n.walls |= *f == Field::T;
+                    if *f == Field::T {
+                        n.walls = true;
+                        n.kinetic.stress = true;
+                    }
                 }
                 Field::M | Field::MC => {
                     n.fluxes = true;
@@ -128,6 +151,7 @@ impl Needs {
                     if *f == Field::M {
                         n.walls = true;
                         n.wall_torques = true;
+                        n.kinetic.couple = true;
                     }
                 }
                 Field::TB | Field::ForceDensity => {
@@ -146,6 +170,7 @@ impl Needs {
                 }
                 Field::QE => {
                     n.fluxes = true;
+                    n.kinetic.energy_flux = true;
                     n.contact_stress = true;
                     n.torques = true;
                     n.powers = true;
@@ -928,19 +953,25 @@ impl Averager {
             // Cartesian sums for this frame, rotated once at the end.
             let mut f = FluxSums::default();
             // K′ is an energy density: it sees the images, so that E = K + K′ + U holds.
-            if let Some((entries, cells)) = &pf.imaged {
+            let kinetic = self.needs.kinetic;
+            let kinetic_plain = terms::KineticNeeds {
+                fluctuation_energy: kinetic.fluctuation_energy && pf.imaged.is_none(),
+                ..kinetic
+            };
+            if let (Some((entries, cells)), true) = (&pf.imaged, kinetic.fluctuation_energy) {
                 self.for_each_entry(entries, cells, point, fp, |e, h| {
                     let i = entries.source[e] as usize;
                     let mean = at_particle.map_or((u, w), |fields| fields[k][i]);
                     terms::add_image_fluctuation(&mut f, ps, entries, e, h, mean);
                 });
             }
-            let imaged = pf.imaged.is_some();
-            self.for_each_entry(&pf.plain, &pf.plain_cells, point, fp, |e, h| {
-                let i = pf.plain.source[e] as usize;
-                let mean = at_particle.map_or((u, w), |fields| fields[k][i]);
-                terms::add_particle_flux(&mut f, ps, i, h, mean, !imaged);
-            });
+            if kinetic_plain.any() {
+                self.for_each_entry(&pf.plain, &pf.plain_cells, point, fp, |e, h| {
+                    let i = pf.plain.source[e] as usize;
+                    let mean = at_particle.map_or((u, w), |fields| fields[k][i]);
+                    terms::add_particle_flux(&mut f, ps, i, h, mean, kinetic_plain);
+                });
+            }
             if self.needs.contact_stress || self.needs.contact_sources {
                 self.contact_flux_sums(pf, point, fp, u, w, &mut f);
             }

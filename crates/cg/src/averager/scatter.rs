@@ -288,19 +288,25 @@ impl Averager {
                 continue;
             }
             let ps = &pf.frame.particles;
-            if let Some((entries, cells)) = &pf.imaged {
+            let kinetic = self.needs.kinetic;
+            let kinetic_plain = terms::KineticNeeds {
+                fluctuation_energy: kinetic.fluctuation_energy && pf.imaged.is_none(),
+                ..kinetic
+            };
+            if let (Some((entries, cells)), true) = (&pf.imaged, kinetic.fluctuation_energy) {
                 self.scatter_entries(index, slab, entries, cells, |s, e, h| {
                     let i = entries.source[e] as usize;
                     let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
                     terms::add_image_fluctuation(&mut acc[s - base], ps, entries, e, wk * h, mean);
                 });
             }
-            let imaged = pf.imaged.is_some();
-            self.scatter_entries(index, slab, &pf.plain, &pf.plain_cells, |s, e, h| {
-                let i = pf.plain.source[e] as usize;
-                let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
-                terms::add_particle_flux(&mut acc[s - base], ps, i, wk * h, mean, !imaged);
-            });
+            if kinetic_plain.any() {
+                self.scatter_entries(index, slab, &pf.plain, &pf.plain_cells, |s, e, h| {
+                    let i = pf.plain.source[e] as usize;
+                    let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
+                    terms::add_particle_flux(&mut acc[s - base], ps, i, wk * h, mean, kinetic_plain);
+                });
+            }
             if self.needs.contact_stress || self.needs.contact_sources {
                 self.scatter_contacts(index, slab, pf, wk, means, &mut acc);
             }
@@ -324,7 +330,6 @@ impl Averager {
         let base = slab.slots.start;
         let needs = self.contact_needs();
         let c = self.space.support_radius();
-        let c2 = c * c;
         let reach = Vec3::splat(c);
         let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
         pf.contact_cells.for_each_in_box(qlo, qhi, |e| {
@@ -334,10 +339,8 @@ impl Averager {
             let (n, len) = (pf.branch_unit[k], pf.branch_len[k]);
             let end = start + d;
             index.for_each_slot(slab, start.min(end) - reach, start.max(end) + reach, |s| {
+                // No separate distance test: both weights are 0 beyond the support.
                 let a = start - index.point(s);
-                if segment_distance2(a, n, len) >= c2 {
-                    return;
-                }
                 let psi = if needs.stress {
                     self.space.segment_weight_unit(a, n, len)
                 } else {
@@ -348,7 +351,9 @@ impl Averager {
                 } else {
                     0.0
                 };
-                terms::add_contact(&mut acc[s - base], pf, k, needs, wk * psi, wk * hsum, means[s]);
+                if psi != 0.0 || hsum != 0.0 {
+                    terms::add_contact(&mut acc[s - base], pf, k, needs, wk * psi, wk * hsum, means[s]);
+                }
             });
         });
     }

@@ -48,8 +48,28 @@ pub(super) fn add_image_fluctuation(
     f.fluctuation_energy += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
 }
 
-/// Pass 2, particle `i` with weight `h`: T_kin, M_kin, the kinetic part of q_E, and K′ when
-/// the images do not carry it (`with_fluctuation_energy`).
+/// Which kinetic (particle) sums of pass 2 the fields need.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct KineticNeeds {
+    /// K′ (2ρK′ = Σ h (m v′·v′ + I ω′·ω′)).
+    pub fluctuation_energy: bool,
+    /// T_kin.
+    pub stress: bool,
+    /// M_kin.
+    pub couple: bool,
+    /// The kinetic part of q_E.
+    pub energy_flux: bool,
+}
+
+impl KineticNeeds {
+    /// Any of them.
+    pub fn any(&self) -> bool {
+        self.fluctuation_energy || self.stress || self.couple || self.energy_flux
+    }
+}
+
+/// Pass 2, particle `i` with weight `h`: those of K′ (when the images do not carry it), T_kin,
+/// M_kin and the kinetic part of q_E that `needs` asks for.
 #[inline]
 pub(super) fn add_particle_flux(
     f: &mut FluxSums,
@@ -57,20 +77,26 @@ pub(super) fn add_particle_flux(
     i: usize,
     h: f64,
     (u, w): (Vec3, Vec3),
-    with_fluctuation_energy: bool,
+    needs: KineticNeeds,
 ) {
     let m = ps.mass[i];
     let inertia = ps.inertia[i];
     let vf = ps.velocity[i] - u;
     let wf = ps.spin[i] - w;
     let l = inertia * ps.spin[i];
-    if with_fluctuation_energy {
+    if needs.fluctuation_energy {
         f.fluctuation_energy += h * (m * vf.length_squared() + inertia * wf.length_squared());
     }
-    add_outer(&mut f.stress_kinetic, -h * m, vf, vf);
-    add_outer(&mut f.couple_kinetic, -h, vf, l);
-    let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
-    f.energy_flux_kinetic -= h * (0.5 * m * vf.length_squared() + 0.5 * l.dot(wf - w) + eps) * vf;
+    if needs.stress {
+        add_outer(&mut f.stress_kinetic, -h * m, vf, vf);
+    }
+    if needs.couple {
+        add_outer(&mut f.couple_kinetic, -h, vf, l);
+    }
+    if needs.energy_flux {
+        let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
+        f.energy_flux_kinetic -= h * (0.5 * m * vf.length_squared() + 0.5 * l.dot(wf - w) + eps) * vf;
+    }
 }
 
 /// Which pair-contact sums the fields need.

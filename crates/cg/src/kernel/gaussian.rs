@@ -7,6 +7,7 @@
 //! - time: w² [1 − 6 e^{−9/2}/(√(2π) M₁)] (std = 0.986578 w).
 
 use super::line::{jump_terms, Chord, Line, LineKernel};
+use super::taylor_tables;
 use super::KernelError;
 use grainfield_core::Vec3;
 use std::f64::consts::{PI, SQRT_2};
@@ -25,12 +26,12 @@ fn mass_3d(k: f64) -> f64 {
     libm::erf(k / SQRT_2) - (2.0 / PI).sqrt() * k * (-0.5 * k * k).exp()
 }
 
-/// erf(y₁) − erf(y₀) for y₁ ≥ y₀, through erfc (tabulated, [`super::erfc_table`]) on each
+/// erf(y₁) − erf(y₀) for y₁ ≥ y₀, through erfc (tabulated, [`super::taylor_tables`]) on each
 /// side: erfc(y₀) − erfc(y₁) when both are ≥ 0 (no cancellation in the tails), its mirror when
 /// both are ≤ 0, and 2 − erfc(y₁) − erfc(−y₀) across 0.
 #[inline]
 fn erf_diff(y1: f64, y0: f64) -> f64 {
-    use super::erfc_table::erfc;
+    use super::taylor_tables::erfc;
     if y0 >= 0.0 {
         erfc(y0) - erfc(y1)
     } else if y1 <= 0.0 {
@@ -115,7 +116,7 @@ impl GaussianKernel {
     #[inline]
     pub fn value_r2(&self, r2: f64) -> f64 {
         if r2 < self.r2max {
-            self.n0 * (r2 * self.neg_inv_2w2).exp()
+            self.n0 * taylor_tables::exp(r2 * self.neg_inv_2w2)
         } else {
             0.0
         }
@@ -141,7 +142,7 @@ impl GaussianKernel {
     #[inline]
     fn erf_integral(&self, b2: f64, chord: &Chord) -> f64 {
         let d = erf_diff(chord.hi * self.inv_sqrt2_w, chord.lo * self.inv_sqrt2_w);
-        self.line_pref * (b2 * self.neg_inv_2w2).exp() * d
+        self.line_pref * taylor_tables::exp(b2 * self.neg_inv_2w2) * d
     }
 
     /// ∫φ dp over the chord by the mid-point Taylor series
@@ -160,7 +161,7 @@ impl GaussianKernel {
         let h8 = (((256.0 * y2 - 3584.0) * y2 + 13440.0) * y2 - 13440.0) * y2 + 1680.0;
         let d2 = delta * delta;
         let series = 1.0 + d2 * (h2 / 24.0 + d2 * (h4 / 1920.0 + d2 * (h6 / 322_560.0 + d2 * h8 / 92_897_280.0)));
-        self.n0 * ((b2 + pm * pm) * self.neg_inv_2w2).exp() * chord.len * series
+        self.n0 * taylor_tables::exp((b2 + pm * pm) * self.neg_inv_2w2) * chord.len * series
     }
 }
 

@@ -28,6 +28,9 @@ const LINE_TABLE_INTERVALS: usize = 1024;
 /// Gauss–Legendre rule); where it cannot (near r = L for σ close to 1/√2) φ is evaluated
 /// exactly. Checked densely in the tests.
 const LINE_TABLE_TOLERANCE: f64 = 1e-15;
+/// The same for g (∇φ = g x), relative to max |g|: looser, because the exact g itself carries
+/// ~1e-14 relative rounding near r = 0.01 L, where u/r switches from ln(…)/r to its series.
+const GRADIENT_TABLE_TOLERANCE: f64 = 1e-13;
 
 /// Chords longer than this fraction of L are split into equal Gauss–Legendre panels. 0.375 L
 /// is 1.5 at L = 4, the longest segment of METHOD §5's error figures, so every chord keeps that
@@ -85,6 +88,9 @@ pub struct JohnsonSbKernel {
     inv_panel: f64,
     /// φ(s = r²) tabulated for the line integrals (`radial_table.rs`), shared by clones.
     line_table: std::sync::Arc<RadialTable>,
+    /// g(s) with ∇φ = g x, tabulated likewise for the perpendicular part of the line
+    /// integrals' gradients.
+    radial_table: std::sync::Arc<RadialTable>,
 }
 
 impl JohnsonSbKernel {
@@ -107,13 +113,23 @@ impl JohnsonSbKernel {
             gl: Box::new(GaussLegendre::new(DEFAULT_QUADRATURE_POINTS)),
             inv_panel: 1.0 / (SB_PANEL_FRACTION * l),
             line_table: std::sync::Arc::new(RadialTable::new(1.0, 1, 0.0, |_| 0.0)),
+            radial_table: std::sync::Arc::new(RadialTable::new(1.0, 1, 0.0, |_| 0.0)),
         };
         let exact = kernel.clone();
-        // φ is largest at r = 0 for σ ≥ 1/√2 (the kernel is monotone in r).
+        // φ is largest at r = 0 for σ ≥ 1/√2 (the kernel is monotone in r); |g| is sampled.
         let tolerance = LINE_TABLE_TOLERANCE * exact.value_r2(0.0);
         kernel.line_table = std::sync::Arc::new(RadialTable::new(l * l, LINE_TABLE_INTERVALS, tolerance, |s| {
             exact.value_r2(s)
         }));
+        let g_max = (0..4096)
+            .map(|k| exact.value_and_radial(l * l * k as f64 / 4096.0).1.abs())
+            .fold(0.0, f64::max);
+        kernel.radial_table = std::sync::Arc::new(RadialTable::new(
+            l * l,
+            LINE_TABLE_INTERVALS,
+            GRADIENT_TABLE_TOLERANCE * g_max,
+            |s| exact.value_and_radial(s).1,
+        ));
         Ok(kernel)
     }
 
@@ -278,7 +294,8 @@ impl LineKernel for JohnsonSbKernel {
             let pm = chord.lo + hw * (2 * j + 1) as f64;
             for (t, w) in self.gl.nodes().iter().zip(self.gl.half_weights()) {
                 let p = pm + hw * t;
-                g0 += w * self.value_and_radial(line.b2 + p * p).1;
+                let s = line.b2 + p * p;
+                g0 += w * self.radial_table.value(s).unwrap_or_else(|| self.value_and_radial(s).1);
             }
         }
         let end = |p: f64, clipped: bool| {
@@ -385,7 +402,8 @@ mod tests {
     /// interval ends): within 2e-15 of φ's maximum for the paper's σ = 1, for the narrowest
     /// allowed σ = 1/√2 and for a sharp σ = 5, at two supports. For σ = 1 the table covers
     /// 99.9 % of r² (measured), for σ = 1/√2 96 %; for σ = 5 the peak at r = 0 is too sharp
-    /// for 1 024 intervals and every value is exact.
+    /// for 1 024 intervals and every value is exact. The gradient factor g (∇φ = g x) to
+    /// 2e-13 of max |g|, covering at least 90 % of r² for σ = 1.
     #[test]
     fn line_table_matches_exact_kernel() {
         for (l, sigma) in [(4.0, 1.0), (4.0, FRAC_1_SQRT_2), (4.0, 5.0), (0.7, 1.0)] {
@@ -402,6 +420,26 @@ mod tests {
             let coverage = k.line_table.valid_below() / (l * l);
             if sigma == 1.0 {
                 assert!(coverage > 0.99, "L={l}: the table covers only r²/L² < {coverage}");
+            }
+            // The gradient's radial factor g likewise, against its own largest magnitude.
+            let g: Vec<f64> = (0..n)
+                .map(|i| k.value_and_radial(l * l * i as f64 / n as f64).1)
+                .collect();
+            let g_peak = g.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let worst_g = (0..n)
+                .map(|i| {
+                    let s = l * l * i as f64 / n as f64;
+                    (k.radial_table.value(s).unwrap_or_else(|| k.value_and_radial(s).1) - g[i]).abs()
+                })
+                .fold(0.0, f64::max);
+            assert!(
+                worst_g < 2e-13 * g_peak,
+                "L={l} sigma={sigma}: g worst {:e} of its peak",
+                worst_g / g_peak
+            );
+            if sigma == 1.0 {
+                let coverage = k.radial_table.valid_below() / (l * l);
+                assert!(coverage > 0.9, "L={l}: the g table covers only r²/L² < {coverage}");
             }
             assert!(
                 worst < 2e-15 * peak,

@@ -43,13 +43,13 @@
 //!
 //! The closed forms agree with adaptive quadrature to ~1e-15 of φ(0).
 
-mod erfc_table;
 mod gaussian;
 mod heaviside;
 mod johnson_sb;
 mod line;
 mod lucy;
 mod radial_table;
+mod taylor_tables;
 
 mod time;
 
