@@ -16,6 +16,7 @@ use grainfield_core::wall::plane::Plane;
 use grainfield_core::wall::plate::Plate;
 use grainfield_core::wall::WallShape;
 use grainfield_core::Vec3;
+use grainfield_dem::counters::StepCounters;
 use grainfield_dem::insert::Rng;
 use grainfield_dem::prelude::*;
 
@@ -112,14 +113,35 @@ fn settled(n: usize) -> Simulation {
 /// Runs `steps` steps from a copy of `base` with the orifice opening at `open_at` (relative to
 /// its time), on the current pool.
 fn run(base: &Simulation, parallel: bool, open_offset: Option<f64>, steps: u64) -> Duration {
+    run_counted(base, parallel, open_offset, steps).0
+}
+
+/// [`run`], also returning the stage counters of the timed steps and the last step's
+/// contacts (pairs, walls) and the pair entries of the list.
+fn run_counted(
+    base: &Simulation,
+    parallel: bool,
+    open_offset: Option<f64>,
+    steps: u64,
+) -> (Duration, StepCounters, (usize, usize, usize)) {
     let open_at = open_offset.map_or(OPEN_AT, |o| base.time() + o);
     let bytes = base.checkpoint_bytes();
     let mut sim = Simulation::restore(&bytes, walls(open_at), model(), params(parallel), None).unwrap();
+    let before = sim.counters().clone();
     let t = Instant::now();
     for _ in 0..steps {
         sim.step();
     }
-    t.elapsed()
+    let elapsed = t.elapsed();
+    let c = sim.counters();
+    let timed = StepCounters {
+        steps: c.steps - before.steps,
+        particle_steps: c.particle_steps - before.particle_steps,
+        rebuilds: c.rebuilds - before.rebuilds,
+        ..c.clone()
+    };
+    let contacts = (c.pair_contacts, c.wall_contacts, sim.neighbors().pair_entries());
+    (elapsed, timed, contacts)
 }
 
 fn bench(c: &mut Criterion) {
@@ -193,7 +215,8 @@ fn main() {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             for (name, open) in [("closed", None), ("opening", Some(0.0))] {
                 let cpu0 = cpu_seconds();
-                let t = pool.install(|| run(&base, threads > 1, open, steps));
+                let (t, counters, (pairs, wall_contacts, entries)) =
+                    pool.install(|| run_counted(&base, threads > 1, open, steps));
                 let cpu = cpu_seconds() - cpu0;
                 let work = (n as u64 * steps) as f64;
                 println!(
@@ -201,6 +224,11 @@ fn main() {
                     t.as_secs_f64(),
                     work / t.as_secs_f64() / 1e6,
                     work / cpu / 1e6
+                );
+                println!(
+                    "    last step: {pairs} pair contacts ({:.2}/particle), {wall_contacts} wall contacts, {entries} pair entries; {} rebuilds; stages: {counters}",
+                    pairs as f64 / n as f64,
+                    counters.rebuilds
                 );
             }
         }
