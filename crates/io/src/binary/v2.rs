@@ -385,7 +385,7 @@ impl Blocks<'_, '_> {
         &mut self,
         field: &'static str,
         n: usize,
-        pred: Option<&dyn Fn() -> Vec<f64>>,
+        pred: Option<&dyn Fn(usize) -> f64>,
     ) -> Result<Vec<f64>, DecodeError> {
         let (width, predicted) = self.block(field, n, false, pred.is_some())?;
         let w = &self.d.words;
@@ -407,9 +407,9 @@ impl Blocks<'_, '_> {
         Ok(match pred.filter(|_| predicted) {
             Some(p) => {
                 let m = mask(bits);
-                p().into_iter()
-                    .zip(w)
-                    .map(|(p, &z)| value(word(p).wrapping_add(unzigzag(z, bits)) & m))
+                w.iter()
+                    .enumerate()
+                    .map(|(k, &z)| value(word(p(k)).wrapping_add(unzigzag(z, bits)) & m))
                     .collect()
             }
             None => w.iter().map(|&x| value(x)).collect(),
@@ -420,7 +420,7 @@ impl Blocks<'_, '_> {
         &mut self,
         field: &'static str,
         n: usize,
-        pred: Option<&dyn Fn() -> Vec<Vec3>>,
+        pred: Option<&dyn Fn(usize) -> Vec3>,
     ) -> Result<Vec<Vec3>, DecodeError> {
         let (width, predicted) = self.block(field, 3 * n, false, pred.is_some())?;
         let w = &self.d.words;
@@ -431,10 +431,10 @@ impl Blocks<'_, '_> {
             (None, 8) => rows
                 .map(|[x, y, z]| Vec3::new(f64::from_bits(x), f64::from_bits(y), f64::from_bits(z)))
                 .collect(),
-            (Some(p), 8) => p()
-                .into_iter()
-                .zip(rows)
-                .map(|(p, [x, y, z])| {
+            (Some(p), 8) => rows
+                .enumerate()
+                .map(|(k, [x, y, z])| {
+                    let p = p(k);
                     let g = |p: f64, z: u64| f64::from_bits(p.to_bits().wrapping_add(unzigzag(z, 64)));
                     Vec3::new(g(p.x, x), g(p.y, y), g(p.z, z))
                 })
@@ -445,10 +445,10 @@ impl Blocks<'_, '_> {
                     Vec3::new(g(x), g(y), g(z))
                 })
                 .collect(),
-            (Some(p), _) => p()
-                .into_iter()
-                .zip(rows)
-                .map(|(p, [x, y, z])| {
+            (Some(p), _) => rows
+                .enumerate()
+                .map(|(k, [x, y, z])| {
+                    let p = p(k);
                     let g = |p: f64, z: u64| {
                         f64::from(f32::from_bits(
                             (p as f32).to_bits().wrapping_add(unzigzag(z, 32) as u32),
@@ -465,7 +465,7 @@ impl Blocks<'_, '_> {
         on: bool,
         field: &'static str,
         n: usize,
-        pred: Option<&dyn Fn() -> Vec<Vec3>>,
+        pred: Option<&dyn Fn(usize) -> Vec3>,
     ) -> Result<Option<Vec<Vec3>>, DecodeError> {
         on.then(|| self.vecs(field, n, pred)).transpose()
     }
@@ -475,7 +475,7 @@ impl Blocks<'_, '_> {
         on: bool,
         field: &'static str,
         n: usize,
-        pred: Option<&dyn Fn() -> Vec<f64>>,
+        pred: Option<&dyn Fn(usize) -> f64>,
     ) -> Result<Option<Vec<f64>>, DecodeError> {
         on.then(|| self.floats(field, n, pred)).transpose()
     }
@@ -511,31 +511,31 @@ pub(super) fn decode(b: &[u8], d: &mut Decoder) -> Result<Frame, DecodeError> {
         on(bits::PAIR_POINT),
         "pairs.point",
         nc,
-        Some(&|| predict::pair_point(&position, &radius, &i, &j, normals())),
+        Some(&|k| predict::pair_point_row(&position, &radius, i[k], j[k], normals()[k])),
     )?;
     let torque_i = r.opt_vecs(
         on(bits::PAIR_TORQUE_I),
         "pairs.torque_i",
         nc,
-        Some(&|| predict::lever_torque(&radius, &i, normals().iter().map(|n| n.0), &force)),
+        Some(&|k| predict::lever_row(radius[i[k] as usize], normals()[k].0, force[k])),
     )?;
     let torque_j = r.opt_vecs(
         on(bits::PAIR_TORQUE_J),
         "pairs.torque_j",
         nc,
-        Some(&|| predict::lever_torque(&radius, &j, normals().iter().map(|n| n.0), &force)),
+        Some(&|k| predict::lever_row(radius[j[k] as usize], normals()[k].0, force[k])),
     )?;
     let power_i = r.opt_scalars(
         on(bits::PAIR_POWER_I),
         "pairs.power_i",
         nc,
-        Some(&|| predict::power(1.0, &force, &i, &velocity, torque_i.as_deref(), &spin)),
+        Some(&|k| predict::power_row(1.0, force[k], i[k], &velocity, torque_i.as_ref().map(|t| t[k]), &spin)),
     )?;
     let power_j = r.opt_scalars(
         on(bits::PAIR_POWER_J),
         "pairs.power_j",
         nc,
-        Some(&|| predict::power(-1.0, &force, &j, &velocity, torque_j.as_deref(), &spin)),
+        Some(&|k| predict::power_row(-1.0, force[k], j[k], &velocity, torque_j.as_ref().map(|t| t[k]), &spin)),
     )?;
     let heat_i = r.opt_scalars(on(bits::PAIR_HEAT_I), "pairs.heat_i", nc, None)?;
     let heat_j = r.opt_scalars(on(bits::PAIR_HEAT_J), "pairs.heat_j", nc, None)?;
@@ -552,19 +552,28 @@ pub(super) fn decode(b: &[u8], d: &mut Decoder) -> Result<Frame, DecodeError> {
     let normal = r.vecs(
         "walls.normal",
         nw,
-        Some(&|| predict::wall_normal(&position, &particle, &wpoint)),
+        Some(&|k| predict::wall_normal_row(position[particle[k] as usize], wpoint[k])),
     )?;
     let wtorque = r.opt_vecs(
         on(bits::WALL_TORQUE),
         "walls.torque",
         nw,
-        Some(&|| predict::lever_torque(&radius, &particle, normal.iter().copied(), &wforce)),
+        Some(&|k| predict::lever_row(radius[particle[k] as usize], normal[k], wforce[k])),
     )?;
     let wpower = r.opt_scalars(
         on(bits::WALL_POWER),
         "walls.power",
         nw,
-        Some(&|| predict::power(1.0, &wforce, &particle, &velocity, wtorque.as_deref(), &spin)),
+        Some(&|k| {
+            predict::power_row(
+                1.0,
+                wforce[k],
+                particle[k],
+                &velocity,
+                wtorque.as_ref().map(|t| t[k]),
+                &spin,
+            )
+        }),
     )?;
     let wheat = r.opt_scalars(on(bits::WALL_HEAT), "walls.heat", nw, None)?;
     if r.at != b.len() {
