@@ -19,6 +19,8 @@
 //! `Averager::run`, get the `FieldTable`. Cases:
 //! - `gauss_w0.5_parallel`: Gaussian w = 0.5 (cutoff 1.5), rayon over probes on all cores;
 //! - `gauss_w0.5_serial`: the same with `AveragerOptions::parallel = false` (one thread);
+//! - `gauss_w0.5_serial_probe_major`: the serial case with `Traversal::ProbeMajor`, the
+//!   reference path (the default for these point probes is item-major), for the ratio;
 //! - `read_only`: the 5 frames through `FrameStream` and nothing else (the I/O share);
 //! - `sb_L4_parallel`: Johnson S_B L = 4, σ = 1, all cores. Tens of seconds per run, so it is
 //!   timed by a manual loop (criterion wants at least 10 samples): 3 runs (env
@@ -701,6 +703,16 @@ fn main() {
             "serial and parallel runs differ"
         );
         eprintln!("check gauss serial: bit-identical to parallel, ok");
+        let probe_major = average_by(&scene, &gauss, false, Traversal::ProbeMajor);
+        let worst = probe_major
+            .rows
+            .iter()
+            .flatten()
+            .zip(table.rows.iter().flatten())
+            .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-12, "probe-major and item-major runs differ by {worst:e}");
+        eprintln!("check gauss probe-major: equal to item-major within {worst:.1e} (round-off), ok");
     }
 
     // Evaluation counts, by testing every particle and contact against every probe.
