@@ -4,6 +4,9 @@
 //! mantissa bytes of similar floats sit together in the high planes and compress; the low
 //! mantissa bytes are close to random and are usually stored as they are.
 
+use miniz_oxide::inflate::core::{decompress, inflate_flags, DecompressorOxide};
+use miniz_oxide::inflate::TINFLStatus;
+
 /// Plane codec byte: the plane's bytes as they are (length = words).
 pub const PLANE_STORED: u8 = 0;
 /// Plane codec byte: a raw deflate stream that inflates to exactly `words` bytes.
@@ -153,6 +156,7 @@ fn unpack(data: &[u8], n: usize, out: &mut Vec<u8>) -> Result<(), (usize, String
 /// advancing `*at`; `bufs` hold the inflated planes (`bufs[8]` zeros). With `vouch`, plane 0
 /// may not be [`PLANE_ZERO`] (it vouches for `n`). Errors give (byte offset within `b`,
 /// message).
+#[allow(clippy::too_many_arguments)]
 pub fn get_planes(
     b: &[u8],
     at: &mut usize,
@@ -160,6 +164,7 @@ pub fn get_planes(
     width: usize,
     words: &mut Vec<u64>,
     bufs: &mut [Vec<u8>; 9],
+    inflater: &mut DecompressorOxide,
     vouch: bool,
 ) -> Result<(), (usize, String)> {
     // Where each plane's bytes are: (true, index into bufs) or (false, offset into b).
@@ -202,28 +207,19 @@ pub fn get_planes(
                         format!("plane {p}: {n} bytes cannot come from a {len}-byte deflate stream (at most {MAX_INFLATE_RATIO}:1)"),
                     ));
                 }
-                let opts = zune_inflate::DeflateOptions::default()
-                    .set_limit(n)
-                    .set_size_hint(n)
-                    .set_confirm_checksum(false);
-                let made = zune_inflate::DeflateDecoder::new_with_options(data, opts).decode_deflate();
-                match made {
-                    Ok(v) if v.len() == n => bufs[p] = v,
-                    Ok(v) => {
-                        return Err((
-                            data_at,
-                            format!(
-                                "plane {p}: deflate stream of {len} bytes inflates to {} bytes, expected {n}",
-                                v.len()
-                            ),
-                        ))
-                    }
-                    Err(e) => {
-                        return Err((
-                            data_at,
-                            format!("plane {p}: deflate stream of {len} bytes is corrupt ({:?})", e.error),
-                        ))
-                    }
+                let buf = &mut bufs[p];
+                buf.clear();
+                buf.resize(n, 0);
+                inflater.init();
+                let flags = inflate_flags::TINFL_FLAG_USING_NON_WRAPPING_OUTPUT_BUF;
+                let (status, used, made) = decompress(inflater, data, buf, 0, flags);
+                if status != TINFLStatus::Done || made != n || used != len {
+                    return Err((
+                        data_at,
+                        format!(
+                            "plane {p}: deflate stream of {len} bytes is corrupt or does not inflate to {n} bytes ({status:?}, {made} bytes from {used})"
+                        ),
+                    ));
                 }
                 place[p] = (true, p);
             }
@@ -393,6 +389,7 @@ mod tests {
             .map(|k| (k.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (k % 7)) & 0x0000_00ff_ffff_ffff)
             .collect();
         let mut bufs: [Vec<u8>; 9] = Default::default();
+        let mut inf = DecompressorOxide::new();
         for width in [8, 4] {
             let words: Vec<u64> = words.iter().map(|w| w & mask(8 * width as u32)).collect();
             for n in [0, 1, 7, 8, 9, 1000] {
@@ -400,11 +397,11 @@ mod tests {
                 let (mut out, mut plane, mut back) = (Vec::new(), Vec::<u8>::new(), Vec::<u64>::new());
                 put_planes(&mut out, words, width, 6, &mut plane, true);
                 let mut at = 0;
-                get_planes(&out, &mut at, n, width, &mut back, &mut bufs, true).unwrap();
+                get_planes(&out, &mut at, n, width, &mut back, &mut bufs, &mut inf, true).unwrap();
                 assert_eq!((at, &back[..]), (out.len(), words));
                 // More rows than the planes hold: refused, nothing huge allocated.
                 let mut at = 0;
-                assert!(get_planes(&out, &mut at, 1 << 40, width, &mut back, &mut bufs, true).is_err());
+                assert!(get_planes(&out, &mut at, 1 << 40, width, &mut back, &mut bufs, &mut inf, true).is_err());
             }
         }
     }

@@ -10,6 +10,8 @@
 
 use grainfield_core::{Frame, PairContacts, Particles, Vec3, WallContacts};
 
+use miniz_oxide::inflate::core::DecompressorOxide;
+
 use super::planes::{get_planes, mask, put_planes, unzigzag, zigzag, MAX_INFLATE_RATIO};
 use super::{
     bits, f64_at, optional_bits, predict, read_box, u32_at, u64_at, write_header, DecodeError, FRAME_HEADER_LEN,
@@ -286,10 +288,17 @@ pub(super) fn check_counts(h: &[u8]) -> Result<(), (&'static str, String)> {
 }
 
 /// Reusable buffers of the decoder.
-#[derive(Debug, Default)]
+#[derive(Default)]
 pub(super) struct Decoder {
     words: Vec<u64>,
     planes: [Vec<u8>; 9],
+    inflater: Box<DecompressorOxide>,
+}
+
+impl std::fmt::Debug for Decoder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Decoder").finish_non_exhaustive()
+    }
 }
 
 struct Blocks<'a, 'd> {
@@ -334,8 +343,17 @@ impl Blocks<'_, '_> {
         };
         self.at += BLOCK_HEAD_LEN;
         let d = &mut *self.d;
-        get_planes(self.b, &mut self.at, n, width, &mut d.words, &mut d.planes, vouch)
-            .map_err(|(o, m)| (field, o, m))?;
+        get_planes(
+            self.b,
+            &mut self.at,
+            n,
+            width,
+            &mut d.words,
+            &mut d.planes,
+            &mut d.inflater,
+            vouch,
+        )
+        .map_err(|(o, m)| (field, o, m))?;
         Ok((width, predicted))
     }
 
