@@ -6,7 +6,7 @@
 //! are processed in two colours: first every even chunk (in parallel: their write ranges
 //! [chunk k, chunk k + 2) are disjoint), then every odd one.
 //!
-//! Within a chunk the entries are walked in order in three passes per batch of [`LANES`]
+//! Within a chunk the entries are walked in order in three passes per batch of `LANES`
 //! touching pairs:
 //!
 //! 1. *select*: the overlap test |r_j − r_i| < R_i + R_j of each entry, without a branch (the
@@ -20,9 +20,9 @@
 //!
 //! The own-spin rolling torque of a contact is −f ω_i with a scalar factor f ≥ 0 (see
 //! [`super::hertz_mindlin::rolling_factor_own`]); the pair loop sums the factors per particle
-//! in [`RollingState::factor`] and [`super::sphere_wall::wall_forces`] adds −(Σ f) ω_i to the
-//! torque of each particle (before its wall contacts). The recorded per-contact torques
-//! include their own −f ω terms.
+//! in `RollingState::factor` and the wall loop (`sphere_wall::wall_forces`) adds −(Σ f) ω_i
+//! to the torque of each particle (before its wall contacts). The recorded per-contact
+//! torques include their own −f ω terms.
 //!
 //! The chunking depends only on the list, never on the thread count, and the serial path runs
 //! the same schedule on one thread: every force is summed in the same order with the same
