@@ -457,6 +457,9 @@ struct Views<'a> {
 /// Where a chunk writes: forces, torques and rolling factors from particle `base` on,
 /// histories from entry `hist_base` on.
 struct Sink<'a> {
+    /// Zero `f`, `t` and `roll` before adding (the first colour, whose chunks' write ranges
+    /// cover every particle).
+    zero: bool,
     base: usize,
     f: &'a mut [Vec3],
     t: &'a mut [Vec3],
@@ -596,6 +599,11 @@ fn run_chunk(
     assert!(out.t.len() == out.f.len() && out.roll.len() == out.f.len());
     let k_end = start[rows.end] as usize;
     assert!(out.hist_base == start[rows.start] as usize && out.hist.len() == k_end - out.hist_base);
+    if out.zero {
+        out.f.fill(Vec3::ZERO);
+        out.t.fill(Vec3::ZERO);
+        out.roll.fill(0.0);
+    }
     let mut k = start[rows.start] as usize;
     let mut contacts = 0;
     BATCH.with(|cell| {
@@ -676,9 +684,8 @@ pub(crate) fn pair_forces(
         material,
         ..
     } = p;
-    force.clear();
+    // Sized here, zeroed by the first colour's chunks (their write ranges cover every row).
     force.resize(n, Vec3::ZERO);
-    torque.clear();
     torque.resize(n, Vec3::ZERO);
     let RollingState {
         norm,
@@ -687,7 +694,6 @@ pub(crate) fn pair_forces(
         lin,
         factor,
     } = rolling;
-    factor.clear();
     factor.resize(n, 0.0);
     let uniform = (model.n_materials() == 1).then(|| *model.pair_constants(0, 0));
     // The unchecked accesses of the chunk loop rely on every view having length n.
@@ -762,6 +768,7 @@ pub(crate) fn pair_forces(
             .map(|&k| {
                 let rows = bounds[k]..bounds[k + 1];
                 let sink = Sink {
+                    zero: colour == 0,
                     base: bounds[k],
                     f: fs.next().unwrap(),
                     t: ts.next().unwrap(),
