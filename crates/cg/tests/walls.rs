@@ -663,11 +663,12 @@ fn wall_contacts_are_completed_from_configured_walls() {
 /// The item-major traversal (the default for point probes) gives the probe-major fields to
 /// round-off, for every field family and boundary option: mirror images (densities, K′),
 /// Zhu–Yu rays and Weinhart's branches with t and its torque density, contact torques and
-/// powers (q_E, Γ, M′), fluctuations at the probe and at the particle, time averaging over
-/// three frames, Cartesian grid and azimuthal cylindrical probes (samples with rotations and
-/// weights). Tolerance: 1e-12 of each column's largest magnitude, since only the order of the
-/// sums differs (about 10² terms of O(1) per sum, each rounding at 1.1e-16). And the
-/// item-major path run serially equals its parallel run bit for bit.
+/// powers (q_E, Γ, M′), the balance residuals (with non-zero weight rates from an S_B time
+/// kernel), fluctuations at the probe and at the particle, time averaging over three frames,
+/// Cartesian grid and azimuthal cylindrical probes (samples with rotations and weights).
+/// Tolerance: 1e-12 of each column's largest magnitude, since only the order of the sums
+/// differs (about 10² terms of O(1) per sum, each rounding at 1.1e-16). And the item-major
+/// path run serially equals its parallel run bit for bit.
 #[test]
 fn traversals_agree() {
     use grainfield_cg::probe::CylindricalMode;
@@ -699,6 +700,9 @@ fn traversals_agree() {
         Field::Gamma,
         Field::ForceDensity,
         Field::TorqueDensity,
+        Field::ResMass,
+        Field::ResMom,
+        Field::ResAng,
     ];
     let wall = WallShape::Cylinder(Cylinder::new(Vec3::new(2.5, 2.5, 0.0), Vec3::Z, 6.0, None).unwrap());
     let grid = ProbeSet::grid([-0.5, -0.5, -0.5], [5.5, 5.5, 4.5], [7, 6, 5]).unwrap();
@@ -744,7 +748,7 @@ fn traversals_agree() {
                 traversal,
                 ..Default::default()
             };
-            Averager::new(sb(), TimeKernel::uniform(0.6).unwrap(), probes.clone(), options)
+            Averager::new(sb(), TimeKernel::johnson_sb(0.6, 1.0).unwrap(), probes.clone(), options)
                 .unwrap()
                 .run(frames.clone().into_iter().map(Ok::<_, String>), &[0.5], &|_| {})
                 .unwrap()

@@ -13,7 +13,7 @@
 //! contact adds to one sample is written once, in `terms.rs`:
 //! - probe-major (this file): each sample searches the frame's cell lists for the items in its
 //!   reach. It serves every footprint (grid directions integrated out) and computes the
-//!   balance residuals. Probes are independent, so the parallel path (rayon over probes) runs
+//!   balance residuals there. Probes are independent, so the parallel path (rayon over probes) runs
 //!   exactly the arithmetic of the serial path: the two agree bit for bit.
 //! - item-major (`scatter.rs`, the default for point probes): each item visits the samples in
 //!   its reach, with its geometry set up once; parallel over fixed slabs of samples, again bit
@@ -695,15 +695,15 @@ impl Averager {
         let n = self.probes.len();
         if let Some(index) = &self.samples {
             let (dens, flux) = self.scatter_sums(index, &window, at_particle.as_deref(), progress);
+            let bal = if self.needs.balance {
+                self.scatter_balance(index, &window)
+            } else {
+                vec![BalanceSums::default(); n]
+            };
             let row = |p: usize| {
-                let b = if self.needs.balance {
-                    self.probe_balance(p, &window)
-                } else {
-                    BalanceSums::default()
-                };
                 let mut row = Vec::new();
                 for field in &self.options.fields {
-                    field_values(*field, &dens[p], &flux[p], &b, rho_p, &mut row);
+                    field_values(*field, &dens[p], &flux[p], &bal[p], rho_p, &mut row);
                 }
                 row
             };
@@ -1092,61 +1092,38 @@ impl Averager {
     }
 
     /// Balance residuals at one point (Cartesian), from exact kernel derivatives with the
-    /// plain kernel: with x = r_i − r, ∇_r φ = −∇φ(x), and for a line or ray weight
-    /// ∇_r·(ψ d⊗f) = −(d·∇_a ψ) f.
+    /// plain kernel (the terms: `terms::add_balance_*`).
     fn balance_sums(&self, point: Vec3, window: &[Weighted]) -> BalanceSums {
-        let kernel = &self.space;
         let treatment = self.options.boundary.treatment;
-        let g = self.options.gravity;
         let mut b = BalanceSums::default();
         let point_fp = Footprint::point();
         for (pf, wk, rk) in window {
-            let ps = &pf.frame.particles;
-            let pc = &pf.frame.pairs;
             self.for_each_entry(&pf.plain, &pf.plain_cells, point, &point_fp, |e, h| {
-                let i = pf.plain.source[e] as usize;
                 let x = pf.plain.position[e] - point;
-                let (m, v, inertia, s) = (ps.mass[i], ps.velocity[i], ps.inertia[i], ps.spin[i]);
-                let grad = kernel.gradient(x);
-                let vg = v.dot(grad);
-                // ∂_t terms from the weight rates; ∇·(ρu), ∇·(Σ h m v⊗v), ∇·(Σ h v⊗Iω); −ρg.
-                b.mass += rk * h * m - wk * m * vg;
-                b.momentum += (rk * h * m) * v - (wk * m * vg) * v - (wk * h * m) * g;
-                b.angular += (rk * h * inertia) * s - (wk * vg * inertia) * s;
+                let i = pf.plain.source[e] as usize;
+                terms::add_balance_particle(
+                    &mut b,
+                    &self.space,
+                    &pf.frame.particles,
+                    i,
+                    x,
+                    h,
+                    (*wk, *rk),
+                    self.options.gravity,
+                );
             });
             if *wk == 0.0 {
                 continue;
             }
-            // −∇·T_c = (d·∇_aψ) f = (φ(r_j − r) − φ(r_i − r)) f; likewise for M_c; −M′.
             self.for_each_contact(pf, point, &point_fp, |e, a, d| {
                 let k = pf.contact_source[e] as usize;
-                let dpsi = kernel.segment_weight_gradient(a, d).dot(d);
-                b.momentum += (wk * dpsi) * pc.force[k];
-                let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
-                let (hi, hj) = (kernel.value(a), kernel.value(a + d));
-                b.angular += (wk * 0.5 * dpsi) * (mi - mj) - (wk * 0.5 * (hi + hj)) * (mi + mj);
+                terms::add_balance_contact(&mut b, &self.space, pf, k, a, d, *wk);
             });
             if treatment == Treatment::None {
                 continue;
             }
-            let wc = &pf.frame.walls;
             self.for_each_wall_contact(pf, point, &point_fp, |k, a| {
-                let (force, torque) = (wc.force[k], pf.wall_torque[k]);
-                match treatment {
-                    Treatment::Weinhart => {
-                        let d = wc.point[k] - ps.position[wc.particle[k] as usize];
-                        let dpsi = kernel.segment_weight_gradient(a, d).dot(d);
-                        let hc = kernel.value(a + d);
-                        b.momentum += (wk * dpsi) * force - (wk * hc) * force;
-                        b.angular += (wk * dpsi) * torque - (wk * hc) * torque;
-                    }
-                    _ => {
-                        let n = wc.normal[k];
-                        let dpsi = kernel.ray_weight_gradient(a, n).dot(n);
-                        b.momentum += (wk * dpsi) * force;
-                        b.angular += (wk * dpsi) * torque;
-                    }
-                }
+                terms::add_balance_wall(&mut b, &self.space, pf, k, a, treatment, *wk);
             });
         }
         b

@@ -13,12 +13,13 @@
 //! runs it, so the serial and parallel paths agree bit for bit. Against the probe-major
 //! traversal only the order of the sums differs (round-off; tested in `tests/identities.rs`).
 //!
-//! Pass 1 (densities) runs over all slabs, the probes' u and ω follow, then pass 2. The
-//! balance residuals stay probe-major (`Averager::balance_sums`).
+//! Pass 1 (densities) runs over all slabs, the probes' u and ω follow, then pass 2, and when
+//! asked the balance residuals (the same terms as `Averager::balance_sums`).
 
 use super::{terms, Averager, PreparedFrame, Weighted};
 use crate::boundary::ParticleEntries;
-use crate::field::sums::{DensitySums, FluxSums};
+use crate::boundary::Treatment;
+use crate::field::sums::{BalanceSums, DensitySums, FluxSums};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
 use crate::probe::ProbeSet;
@@ -211,6 +212,91 @@ impl Averager {
             flux.push(f);
         }
         (dens, flux)
+    }
+
+    /// The balance residual sums of every probe, item-major (in the probe's basis, summed over
+    /// its samples with their weights).
+    pub(super) fn scatter_balance(&self, index: &SampleIndex, window: &[Weighted]) -> Vec<BalanceSums> {
+        let slots: Vec<BalanceSums> = self.per_slab(index, |slab| self.balance_slab(index, slab, window));
+        let mut out = Vec::with_capacity(self.probes.len());
+        let mut sample = 0;
+        for p in 0..self.probes.len() {
+            let mut bal = BalanceSums::default();
+            let samples = self.probes.samples(p);
+            for (j, s) in samples.iter().enumerate() {
+                let b = slots[index.slot_of[sample + j] as usize];
+                bal.mass += s.weight * b.mass;
+                bal.momentum += s.weight * rotate_vector(&s.rotation, b.momentum);
+                bal.angular += s.weight * rotate_vector(&s.rotation, b.angular);
+            }
+            sample += samples.len();
+            out.push(bal);
+        }
+        out
+    }
+
+    /// The balance residual sums for the samples of one slab (Cartesian).
+    fn balance_slab(&self, index: &SampleIndex, slab: &Slab, window: &[Weighted]) -> Vec<BalanceSums> {
+        let base = slab.slots.start;
+        let mut acc = vec![BalanceSums::default(); slab.slots.len()];
+        let treatment = self.options.boundary.treatment;
+        let c = self.space.support_radius();
+        let c2 = c * c;
+        let reach = Vec3::splat(c);
+        for (pf, wk, rk) in window {
+            let (wk, rk) = (*wk, *rk);
+            let ps = &pf.frame.particles;
+            self.scatter_entries(index, slab, &pf.plain, &pf.plain_cells, |s, e, h| {
+                let x = pf.plain.position[e] - index.point(s);
+                let i = pf.plain.source[e] as usize;
+                terms::add_balance_particle(
+                    &mut acc[s - base],
+                    &self.space,
+                    ps,
+                    i,
+                    x,
+                    h,
+                    (wk, rk),
+                    self.options.gravity,
+                );
+            });
+            if wk == 0.0 {
+                continue;
+            }
+            let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
+            pf.contact_cells.for_each_in_box(qlo, qhi, |e| {
+                let k = pf.contact_source[e] as usize;
+                let start = pf.contact_start[e];
+                let d = pf.branches[k];
+                let (n, len) = (pf.branch_unit[k], pf.branch_len[k]);
+                let end = start + d;
+                index.for_each_slot(slab, start.min(end) - reach, start.max(end) + reach, |s| {
+                    let a = start - index.point(s);
+                    if segment_distance2(a, n, len) < c2 {
+                        terms::add_balance_contact(&mut acc[s - base], &self.space, pf, k, a, d, wk);
+                    }
+                });
+            });
+            if treatment == Treatment::None {
+                continue;
+            }
+            let walls = &pf.walls;
+            let (qlo, qhi) = index.item_box(slab, c + walls.half_length_max);
+            walls.cells.for_each_in_box(qlo, qhi, |e| {
+                let k = walls.source[e] as usize;
+                let (centre, seg) = (walls.centre[e], walls.segment[e]);
+                let len = seg.length();
+                let n = if len > 0.0 { seg / len } else { Vec3::ZERO };
+                let end = centre + seg;
+                index.for_each_slot(slab, centre.min(end) - reach, centre.max(end) + reach, |s| {
+                    let a = centre - index.point(s);
+                    if segment_distance2(a, n, len) < c2 {
+                        terms::add_balance_wall(&mut acc[s - base], &self.space, pf, k, a, treatment, wk);
+                    }
+                });
+            });
+        }
+        acc
     }
 
     /// `f` on every slab (in parallel when the options say so), results in slot order.

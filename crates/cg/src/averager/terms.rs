@@ -8,8 +8,9 @@
 //! velocity and spin (or, for fluctuations at the particle, the fields at the particle).
 
 use super::PreparedFrame;
-use crate::boundary::ParticleEntries;
-use crate::field::sums::{add_outer, DensitySums, FluxSums};
+use crate::boundary::{ParticleEntries, Treatment};
+use crate::field::sums::{add_outer, BalanceSums, DensitySums, FluxSums};
+use crate::kernel::SpaceKernel;
 use grainfield_core::{Particles, Vec3};
 
 /// Pass 1: entry `e` (a particle or a mirror image) with weight `h`.
@@ -172,6 +173,78 @@ pub(super) fn add_wall(
         add_outer(&mut f.couple_boundary, psi, d, torque);
         let s = pf.wall_power[k] + heat - force.dot(u) - torque.dot(w);
         f.energy_flux_boundary += (psi * s) * d;
+    }
+}
+
+/// Balance residuals, particle `i` at x = r_i − r with h = φ(x), frame weight and rate
+/// (w_k, ẇ_k): with ∇_r φ = −∇φ(x), the ∂_t terms from the weight rates, ∇·(ρu),
+/// ∇·(Σ h m v⊗v), ∇·(Σ h v⊗Iω) and −ρg.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn add_balance_particle(
+    b: &mut BalanceSums,
+    kernel: &SpaceKernel,
+    ps: &Particles,
+    i: usize,
+    x: Vec3,
+    h: f64,
+    (wk, rk): (f64, f64),
+    g: Vec3,
+) {
+    let (m, v, inertia, s) = (ps.mass[i], ps.velocity[i], ps.inertia[i], ps.spin[i]);
+    let vg = v.dot(kernel.gradient(x));
+    b.mass += rk * h * m - wk * m * vg;
+    b.momentum += (rk * h * m) * v - (wk * m * vg) * v - (wk * h * m) * g;
+    b.angular += (rk * h * inertia) * s - (wk * vg * inertia) * s;
+}
+
+/// Balance residuals, pair contact `k` with segment a + ρd (a = r_i − r): −∇·T_c =
+/// (d·∇_aψ) f = (φ(r_j − r) − φ(r_i − r)) f; likewise for M_c; −M′.
+#[inline]
+pub(super) fn add_balance_contact(
+    b: &mut BalanceSums,
+    kernel: &SpaceKernel,
+    pf: &PreparedFrame,
+    k: usize,
+    a: Vec3,
+    d: Vec3,
+    wk: f64,
+) {
+    let dpsi = kernel.segment_weight_gradient(a, d).dot(d);
+    b.momentum += (wk * dpsi) * pf.frame.pairs.force[k];
+    let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
+    let (hi, hj) = (kernel.value(a), kernel.value(a + d));
+    b.angular += (wk * 0.5 * dpsi) * (mi - mj) - (wk * 0.5 * (hi + hj)) * (mi + mj);
+}
+
+/// Balance residuals, wall contact `k` seen from a = r_i − r: −∇·T_b along the Zhu–Yu ray, or
+/// Weinhart's branch minus its contact-point force density t.
+#[inline]
+pub(super) fn add_balance_wall(
+    b: &mut BalanceSums,
+    kernel: &SpaceKernel,
+    pf: &PreparedFrame,
+    k: usize,
+    a: Vec3,
+    treatment: Treatment,
+    wk: f64,
+) {
+    let wc = &pf.frame.walls;
+    let (force, torque) = (wc.force[k], pf.wall_torque[k]);
+    match treatment {
+        Treatment::Weinhart => {
+            let d = wc.point[k] - pf.frame.particles.position[wc.particle[k] as usize];
+            let dpsi = kernel.segment_weight_gradient(a, d).dot(d);
+            let hc = kernel.value(a + d);
+            b.momentum += (wk * dpsi) * force - (wk * hc) * force;
+            b.angular += (wk * dpsi) * torque - (wk * hc) * torque;
+        }
+        _ => {
+            let n = wc.normal[k];
+            let dpsi = kernel.ray_weight_gradient(a, n).dot(n);
+            b.momentum += (wk * dpsi) * force;
+            b.angular += (wk * dpsi) * torque;
+        }
     }
 }
 
