@@ -953,12 +953,8 @@ impl Averager {
             // Cartesian sums for this frame, rotated once at the end.
             let mut f = FluxSums::default();
             // K′ is an energy density: it sees the images, so that E = K + K′ + U holds.
-            let kinetic = self.needs.kinetic;
-            let kinetic_plain = terms::KineticNeeds {
-                fluctuation_energy: kinetic.fluctuation_energy && pf.imaged.is_none(),
-                ..kinetic
-            };
-            if let (Some((entries, cells)), true) = (&pf.imaged, kinetic.fluctuation_energy) {
+            let (images_need_energy, kinetic_plain) = self.kinetic_needs(pf);
+            if let (Some((entries, cells)), true) = (&pf.imaged, images_need_energy) {
                 self.for_each_entry(entries, cells, point, fp, |e, h| {
                     let i = entries.source[e] as usize;
                     let mean = at_particle.map_or((u, w), |fields| fields[k][i]);
@@ -1031,6 +1027,18 @@ impl Averager {
             };
             terms::add_contact(f, pf, k, needs, psi, hsum, (u, w));
         });
+    }
+
+    /// Whether the mirror images carry K′ in frame `pf`, and the kinetic sums the particles
+    /// themselves owe (K′ only when there are no images).
+    fn kinetic_needs(&self, pf: &PreparedFrame) -> (bool, terms::KineticNeeds) {
+        let kinetic = self.needs.kinetic;
+        let images = kinetic.fluctuation_energy && pf.imaged.is_some();
+        let plain = terms::KineticNeeds {
+            fluctuation_energy: kinetic.fluctuation_energy && pf.imaged.is_none(),
+            ..kinetic
+        };
+        (images, plain)
     }
 
     /// The pair-contact sums the fields need.

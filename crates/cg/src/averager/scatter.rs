@@ -240,9 +240,7 @@ impl Averager {
         let base = slab.slots.start;
         let mut acc = vec![BalanceSums::default(); slab.slots.len()];
         let treatment = self.options.boundary.treatment;
-        let c = self.space.support_radius();
-        let c2 = c * c;
-        let reach = Vec3::splat(c);
+        let c2 = self.space.support_radius().powi(2);
         for (pf, wk, rk) in window {
             let (wk, rk) = (*wk, *rk);
             let ps = &pf.frame.particles;
@@ -263,37 +261,18 @@ impl Averager {
             if wk == 0.0 {
                 continue;
             }
-            let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
-            pf.contact_cells.for_each_in_box(qlo, qhi, |e| {
-                let k = pf.contact_source[e] as usize;
-                let start = pf.contact_start[e];
-                let d = pf.branches[k];
-                let (n, len) = (pf.branch_unit[k], pf.branch_len[k]);
-                let end = start + d;
-                index.for_each_slot(slab, start.min(end) - reach, start.max(end) + reach, |s| {
-                    let a = start - index.point(s);
-                    if segment_distance2(a, n, len) < c2 {
-                        terms::add_balance_contact(&mut acc[s - base], &self.space, pf, k, a, d, wk);
-                    }
-                });
+            self.for_each_contact_slot(index, slab, pf, |s, k, a| {
+                if segment_distance2(a, pf.branch_unit[k], pf.branch_len[k]) < c2 {
+                    terms::add_balance_contact(&mut acc[s - base], &self.space, pf, k, a, pf.branches[k], wk);
+                }
             });
             if treatment == Treatment::None {
                 continue;
             }
-            let walls = &pf.walls;
-            let (qlo, qhi) = index.item_box(slab, c + walls.half_length_max);
-            walls.cells.for_each_in_box(qlo, qhi, |e| {
-                let k = walls.source[e] as usize;
-                let (centre, seg) = (walls.centre[e], walls.segment[e]);
-                let len = seg.length();
-                let n = if len > 0.0 { seg / len } else { Vec3::ZERO };
-                let end = centre + seg;
-                index.for_each_slot(slab, centre.min(end) - reach, centre.max(end) + reach, |s| {
-                    let a = centre - index.point(s);
-                    if segment_distance2(a, n, len) < c2 {
-                        terms::add_balance_wall(&mut acc[s - base], &self.space, pf, k, a, treatment, wk);
-                    }
-                });
+            self.for_each_wall_slot(index, slab, pf, |s, k, a, n, len| {
+                if segment_distance2(a, n, len) < c2 {
+                    terms::add_balance_wall(&mut acc[s - base], &self.space, pf, k, a, treatment, wk);
+                }
             });
         }
         acc
@@ -374,12 +353,8 @@ impl Averager {
                 continue;
             }
             let ps = &pf.frame.particles;
-            let kinetic = self.needs.kinetic;
-            let kinetic_plain = terms::KineticNeeds {
-                fluctuation_energy: kinetic.fluctuation_energy && pf.imaged.is_none(),
-                ..kinetic
-            };
-            if let (Some((entries, cells)), true) = (&pf.imaged, kinetic.fluctuation_energy) {
+            let (images_need_energy, kinetic_plain) = self.kinetic_needs(pf);
+            if let (Some((entries, cells)), true) = (&pf.imaged, images_need_energy) {
                 self.scatter_entries(index, slab, entries, cells, |s, e, h| {
                     let i = entries.source[e] as usize;
                     let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
@@ -415,32 +390,21 @@ impl Averager {
     ) {
         let base = slab.slots.start;
         let needs = self.contact_needs();
-        let c = self.space.support_radius();
-        let reach = Vec3::splat(c);
-        let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
-        pf.contact_cells.for_each_in_box(qlo, qhi, |e| {
-            let k = pf.contact_source[e] as usize;
-            let start = pf.contact_start[e];
-            let d = pf.branches[k];
-            let (n, len) = (pf.branch_unit[k], pf.branch_len[k]);
-            let end = start + d;
-            index.for_each_slot(slab, start.min(end) - reach, start.max(end) + reach, |s| {
-                // No separate distance test: both weights are 0 beyond the support.
-                let a = start - index.point(s);
-                let psi = if needs.stress {
-                    self.space.segment_weight_unit(a, n, len)
-                } else {
-                    0.0
-                };
-                let hsum = if needs.sources {
-                    self.space.value(a) + self.space.value(a + d)
-                } else {
-                    0.0
-                };
-                if psi != 0.0 || hsum != 0.0 {
-                    terms::add_contact(&mut acc[s - base], pf, k, needs, wk * psi, wk * hsum, means[s]);
-                }
-            });
+        self.for_each_contact_slot(index, slab, pf, |s, k, a| {
+            // No separate distance test: both weights are 0 beyond the support.
+            let psi = if needs.stress {
+                self.space.segment_weight_unit(a, pf.branch_unit[k], pf.branch_len[k])
+            } else {
+                0.0
+            };
+            let hsum = if needs.sources {
+                self.space.value(a) + self.space.value(a + pf.branches[k])
+            } else {
+                0.0
+            };
+            if psi != 0.0 || hsum != 0.0 {
+                terms::add_contact(&mut acc[s - base], pf, k, needs, wk * psi, wk * hsum, means[s]);
+            }
         });
     }
 
@@ -455,26 +419,63 @@ impl Averager {
         acc: &mut [FluxSums],
     ) {
         let base = slab.slots.start;
-        let c = self.space.support_radius();
-        let c2 = c * c;
-        let reach = Vec3::splat(c);
+        let c2 = self.space.support_radius().powi(2);
         let point = Footprint::point();
+        self.for_each_wall_slot(index, slab, pf, |s, k, a, n, len| {
+            if segment_distance2(a, n, len) < c2 {
+                let (psi, d, hc) = self.wall_weights(pf, k, a, &point);
+                terms::add_wall(&mut acc[s - base], pf, k, wk * psi, d, wk * hc, means[s]);
+            }
+        });
+    }
+
+    /// Calls `f(slot, k, a)` for every pair contact k of `pf` and sample of `slab` inside the
+    /// bounding box of the contact's segment grown by the support radius (a = r_i − sample;
+    /// the caller applies the exact test or relies on zero weights).
+    #[inline]
+    fn for_each_contact_slot(
+        &self,
+        index: &SampleIndex,
+        slab: &Slab,
+        pf: &PreparedFrame,
+        mut f: impl FnMut(usize, usize, Vec3),
+    ) {
+        let c = self.space.support_radius();
+        let reach = Vec3::splat(c);
+        let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
+        pf.contact_cells.for_each_in_box(qlo, qhi, |e| {
+            let k = pf.contact_source[e] as usize;
+            let start = pf.contact_start[e];
+            let end = start + pf.branches[k];
+            index.for_each_slot(slab, start.min(end) - reach, start.max(end) + reach, |s| {
+                f(s, k, start - index.point(s))
+            });
+        });
+    }
+
+    /// Calls `f(slot, k, a, n, len)` for every wall-contact entry of `pf` (wall contact k, its
+    /// ray clipped to the probe domain or Weinhart's branch along unit n over `len`) and sample
+    /// of `slab` inside the entry's bounding box grown by the support radius (a = r_i − sample).
+    #[inline]
+    fn for_each_wall_slot(
+        &self,
+        index: &SampleIndex,
+        slab: &Slab,
+        pf: &PreparedFrame,
+        mut f: impl FnMut(usize, usize, Vec3, Vec3, f64),
+    ) {
+        let c = self.space.support_radius();
+        let reach = Vec3::splat(c);
         let walls = &pf.walls;
         let (qlo, qhi) = index.item_box(slab, c + walls.half_length_max);
         walls.cells.for_each_in_box(qlo, qhi, |e| {
             let k = walls.source[e] as usize;
-            let centre = walls.centre[e];
-            let seg = walls.segment[e];
+            let (centre, seg) = (walls.centre[e], walls.segment[e]);
             let len = seg.length();
             let n = if len > 0.0 { seg / len } else { Vec3::ZERO };
             let end = centre + seg;
             index.for_each_slot(slab, centre.min(end) - reach, centre.max(end) + reach, |s| {
-                let a = centre - index.point(s);
-                if segment_distance2(a, n, len) >= c2 {
-                    return;
-                }
-                let (psi, d, hc) = self.wall_weights(pf, k, a, &point);
-                terms::add_wall(&mut acc[s - base], pf, k, wk * psi, d, wk * hc, means[s]);
+                f(s, k, centre - index.point(s), n, len)
             });
         });
     }
