@@ -345,7 +345,7 @@ impl Averager {
         let samples = match options.traversal {
             Traversal::ProbeMajor => None,
             _ if !probes.footprint().is_point() || probes.is_empty() => None,
-            _ => Some(scatter::SampleIndex::new(&probes, space.support_radius())),
+            _ => scatter::SampleIndex::new(&probes, space.support_radius()),
         };
         Ok(Averager {
             space,

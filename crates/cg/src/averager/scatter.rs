@@ -11,7 +11,7 @@
 //! item's terms (`terms.rs`) with the frame's time weight folded in. Slabs write disjoint
 //! slots, so they run in parallel; the arithmetic of a slab does not depend on which thread
 //! runs it, so the serial and parallel paths agree bit for bit. Against the probe-major
-//! traversal only the order of the sums differs (round-off; tested in `tests/identities.rs`).
+//! traversal only the order of the sums differs (round-off; tested in `tests/walls.rs`).
 //!
 //! Pass 1 (densities) runs over all slabs, the probes' u and ω follow, then pass 2, and when
 //! asked the balance residuals (the same terms as `Averager::balance_sums`).
@@ -58,8 +58,10 @@ pub(super) struct SampleIndex {
 }
 
 impl SampleIndex {
-    /// Bins the samples of `probes` with cells of about a third of the support radius `c`.
-    pub(super) fn new(probes: &ProbeSet, c: f64) -> Self {
+    /// Bins the samples of `probes` with cells of about a third of the support radius `c`;
+    /// `None` when some sample cannot be binned (a non-finite point: the probe-major path
+    /// then handles it).
+    pub(super) fn new(probes: &ProbeSet, c: f64) -> Option<Self> {
         let points: Vec<Vec3> = (0..probes.len())
             .flat_map(|p| probes.samples(p).iter().map(|s| s.point))
             .collect();
@@ -75,6 +77,9 @@ impl SampleIndex {
         let permuted: Vec<Vec3> = points.iter().map(|p| permute(*p, perm)).collect();
         let cells = CellList::new(&permuted, c / 3.0);
         let slots = cells.slots();
+        if slots.len() != points.len() {
+            return None;
+        }
         let mut slot_of = vec![0u32; points.len()];
         for (slot, &s) in slots.iter().enumerate() {
             slot_of[s as usize] = slot as u32;
@@ -96,7 +101,7 @@ impl SampleIndex {
             })
             .filter(|s| !s.slots.is_empty())
             .collect();
-        SampleIndex {
+        Some(SampleIndex {
             perm,
             cells,
             x,
@@ -104,7 +109,7 @@ impl SampleIndex {
             z,
             slot_of,
             slabs,
-        }
+        })
     }
 
     /// Position of the sample in `slot`.
