@@ -12,6 +12,10 @@
 //! Run with `GFB_BENCH_RUN=/tmp/gfb-quick cargo bench -p grainfield-io --bench binary_read`;
 //! prints sizes, best-of-N read times of every frame, and the ratios. Every binary read is
 //! checked against the text frames (bit for bit for text, v1 and v2).
+//!
+//! `GFB_BENCH_PROFILE=x.gfb` instead reads that one file 100 times and prints the fastest and
+//! the median read: a fixed amount of work for `perf record` / `perf stat` or `time` (on a
+//! shared machine the CPU time it reports moves far less than the wall time).
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -180,6 +184,20 @@ fn compare(name: &str, text: &Path, scratch: &Path, runs: usize) {
 }
 
 fn main() {
+    // Profiling aid: `GFB_BENCH_PROFILE=x.gfb` reads that file 100 times (a fixed amount of
+    // work, for `perf stat`) and prints the fastest and the median read.
+    if let Some(path) = std::env::var_os("GFB_BENCH_PROFILE") {
+        let mut t: Vec<Duration> = (0..100)
+            .map(|_| {
+                let t = Instant::now();
+                std::hint::black_box(read_gfb(Path::new(&path)));
+                t.elapsed()
+            })
+            .collect();
+        t.sort();
+        println!("100 reads: fastest {:.2?}, median {:.2?}", t[0], t[50]);
+        return;
+    }
     let dir = tempfile::tempdir().expect("tempdir");
     let text = dir.path().join("text");
     std::fs::create_dir_all(&text).expect("mkdir");
