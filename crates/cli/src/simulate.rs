@@ -14,7 +14,8 @@
 //! always stands for "everything up to and including its time is in the output folder". The
 //! checkpoint carries the config's physics fingerprint
 //! ([`LoadedSimulateConfig::physics_fingerprint`]: particles, insertion, contact, walls,
-//! gravity, `time.dt`, skin, sink; not the end time, outputs, checkpoint interval or threads).
+//! gravity, `time.dt`, skin, sink, the `[domain]` periodic box; not the end time, outputs,
+//! checkpoint interval or threads).
 //!
 //! `--restart PATH` continues the run from the checkpoint at PATH (refused, naming the file,
 //! when it was written for another physics fingerprint); the later frames are bit for bit
@@ -81,7 +82,7 @@ pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, resta
                 .with_context(|| format!("restarting from {} with {}", path.display(), config.display()))?;
             if sim.checkpoint_tag() != fingerprint {
                 anyhow::bail!(
-                    "{}: this checkpoint does not belong to {}: it was written for physics fingerprint {:016x}, the config has {:016x} (particles, insertion, contact, walls, gravity, time.dt, neighbor and sink must be those of the run that wrote it)",
+                    "{}: this checkpoint does not belong to {}: it was written for physics fingerprint {:016x}, the config has {:016x} (particles, insertion, contact, walls, gravity, time.dt, neighbor, sink and domain must be those of the run that wrote it)",
                     path.display(),
                     config.display(),
                     sim.checkpoint_tag(),

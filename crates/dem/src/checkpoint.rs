@@ -5,16 +5,18 @@
 //! velocities, spins, the last forces and torques, reference positions of the skin criterion,
 //! removed flags), the neighbour and wall lists with their tangential histories, the wall
 //! switching state and the sink count. The static description (walls, contact model,
-//! parameters, sink) comes from the config again at restart; Δt, the skin and the number of
-//! walls are checked against the saved values. The caller's tag
+//! parameters, sink) comes from the config again at restart; Δt, the skin, the periodic box
+//! and the number of walls are checked against the saved values. The caller's tag
 //! ([`Simulation::set_checkpoint_tag`], e.g. a fingerprint of the config that describes the
 //! run) is saved too, so that a program can refuse a checkpoint of another run.
 //!
-//! Format (little-endian): the 8 bytes `GFDEMCK\0`, a `u32` version (2), then the fields in
+//! Format (little-endian): the 8 bytes `GFDEMCK\0`, a `u32` version (3), then the fields in
 //! a fixed order, each array as a `u64` length followed by its elements (f64 as IEEE bits,
-//! vectors as three f64); version 2 has the tag (`u64`) after the step. Version 1 files
-//! (without the tag) are still read, with tag 0. Files are written to a temporary name and
-//! renamed into place.
+//! vectors as three f64); version 2 added the tag (`u64`) after the step, version 3 the
+//! periodic box after the start time: a `u64` of axis flags (bit 0 x, bit 1 y, bit 2 z; 0
+//! for none) and the corners lo, hi (zero without a periodic axis). Version 1 files (no tag:
+//! tag 0) and version 2 files (no box: no periodic axis) are still read. Files are written to
+//! a temporary name and renamed into place.
 
 use std::io::Write;
 use std::path::Path;
@@ -25,11 +27,21 @@ use crate::contact::ContactModel;
 use crate::error::DemError;
 use crate::neighbor::NeighborList;
 use crate::particles::ParticleSet;
+use crate::periodic::{PeriodicBox, AXES};
 use crate::pipeline::{Simulation, SimulationParams};
 use crate::wall::{Sink, Wall};
 
 const MAGIC: &[u8; 8] = b"GFDEMCK\0";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
+
+/// The periodic box as saved: axis flags (bit a for axis a), lo, hi; zeros without a
+/// periodic axis.
+fn box_fields(params: &SimulationParams) -> (u64, Vec3, Vec3) {
+    match params.periodic.filter(PeriodicBox::any_periodic) {
+        Some(b) => ((0..3).filter(|&a| b.periodic[a]).map(|a| 1u64 << a).sum(), b.lo, b.hi),
+        None => (0, Vec3::ZERO, Vec3::ZERO),
+    }
+}
 
 struct Writer(Vec<u8>);
 
@@ -116,6 +128,10 @@ impl Simulation {
         w.f64(self.params.dt);
         w.f64(self.params.skin);
         w.f64(self.params.start_time);
+        let (flags, lo, hi) = box_fields(&self.params);
+        w.u64(flags);
+        w.vec3(lo);
+        w.vec3(hi);
         w.u64(self.removed_total);
         w.u64(self.pending_removal as u64);
         w.u64(self.needs_rebuild as u64);
@@ -186,9 +202,9 @@ impl Simulation {
             ));
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-        if version != VERSION && version != 1 {
+        if !(1..=VERSION).contains(&version) {
             return Err(DemError::Checkpoint(format!(
-                "version {version}, expected 1 or {VERSION}"
+                "version {version}, expected 1 to {VERSION}"
             )));
         }
         let mut r = Reader { data: bytes, at: 12 };
@@ -201,6 +217,34 @@ impl Simulation {
             return Err(DemError::Checkpoint(format!(
                 "written with dt = {dt}, skin = {skin}, start time = {start_time}; the config has dt = {}, skin = {}, start time = {}",
                 params.dt, params.skin, params.start_time
+            )));
+        }
+        let saved = if version >= 3 {
+            (
+                r.u64("periodic flags")?,
+                r.vec3("periodic box")?,
+                r.vec3("periodic box")?,
+            )
+        } else {
+            (0, Vec3::ZERO, Vec3::ZERO)
+        };
+        let wanted = box_fields(&params);
+        // Compared bit for bit (−0.0 and 0.0 differ, as everything else a checkpoint holds).
+        let bits =
+            |(f, lo, hi): (u64, Vec3, Vec3)| (f, lo.to_array().map(f64::to_bits), hi.to_array().map(f64::to_bits));
+        if bits(saved) != bits(wanted) {
+            let show = |(f, lo, hi): (u64, Vec3, Vec3)| {
+                if f == 0 {
+                    "no periodic axis".to_string()
+                } else {
+                    let axes: Vec<&str> = (0..3).filter(|a| f >> a & 1 == 1).map(|a| AXES[a]).collect();
+                    format!("periodic {} in the box {lo} to {hi}", axes.join(", "))
+                }
+            };
+            return Err(DemError::Checkpoint(format!(
+                "written with {}; the config has {}",
+                show(saved),
+                show(wanted)
             )));
         }
         let removed_total = r.u64("removed count")?;
@@ -289,7 +333,7 @@ impl Simulation {
         if r.at != bytes.len() {
             return Err(DemError::Checkpoint(format!("{} trailing bytes", bytes.len() - r.at)));
         }
-        Simulation::validate(&particles, &walls, &model, &params)?;
+        Simulation::validate(&particles, &walls, &model, &params, sink.as_ref())?;
         let mut sim = Simulation::assemble(particles, walls, model, params, sink, nl, wall_active);
         sim.step = step;
         sim.checkpoint_tag = tag;

@@ -4,13 +4,15 @@
 //! rolling friction; walls from `grainfield_core::wall` (plane, plate with an orifice and its
 //! rim, cylinder, cone) switched on and off in time; a sink that removes and counts particles;
 //! cell lists with a Verlet skin and spatial re-sorting; velocity-Verlet integration; rayon
-//! parallelism with results bit-identical to the serial path.
+//! parallelism with results bit-identical to the serial path; optionally periodic along any
+//! of x, y, z ([`periodic`]).
 //!
 //! Folders follow the time step ([`pipeline::Simulation::step`]):
 //! [`integrate`] (kick, drift) → [`wall`] (sink, switching) → [`neighbor`] (rebuild when a
 //! particle moved more than half the skin) → [`contact`] (pairs, then walls) → [`integrate`]
 //! (kick). [`insert`] places particles at random without overlap; [`output`] turns the state
-//! into `grainfield_core::Frame`s; [`checkpoint`] saves and restores the exact state.
+//! into `grainfield_core::Frame`s; [`checkpoint`] saves and restores the exact state;
+//! [`periodic`] holds the periodic box (wrapping, minimum image).
 //!
 //! Units: reduced, d = m = g = 1 (METHOD.md §1): the reference particle has diameter 1 and mass
 //! 1, so its density is 6/π; time is in √(d/g), forces in mg, moduli in mg/d².
@@ -42,6 +44,7 @@ pub mod integrate;
 pub mod neighbor;
 pub mod output;
 pub mod particles;
+pub mod periodic;
 pub mod pipeline;
 pub mod wall;
 
@@ -53,6 +56,7 @@ pub mod prelude {
     pub use crate::error::DemError;
     pub use crate::insert::{Insertion, InsertionRegion, RadiusDistribution};
     pub use crate::particles::{ParticleSet, ParticleSpec};
+    pub use crate::periodic::PeriodicBox;
     pub use crate::pipeline::{Energies, Simulation, SimulationParams};
     pub use crate::wall::{Sink, Wall};
 }

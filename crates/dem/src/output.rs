@@ -8,12 +8,32 @@
 //! into the wall, the torque and the power f·v + m·ω, sorted by wall, then particle. Contacts
 //! are present only when the current step was recorded ([`Simulation::step_recorded`]);
 //! otherwise the contact tables are empty.
+//!
+//! The frame's box spans the particles (centre ± radius) along axes that are not periodic;
+//! along periodic axes it is the periodic box, flagged periodic, so that readers and the
+//! averaging take minimum images there (positions are wrapped into it; a pair's contact
+//! point lies beside r_i and may be outside).
 
 use grainfield_core::{Frame, PairContacts, Particles, Real, SimBox, Vec3, WallContacts};
 
 use crate::pipeline::Simulation;
 
 impl Simulation {
+    /// The frame's box from the particles' extent `lo`..`hi` and the periodic box.
+    fn frame_box(&self, mut lo: Vec3, mut hi: Vec3) -> SimBox {
+        let mut periodic = [false; 3];
+        if let Some(b) = self.periodic_box() {
+            for a in 0..3 {
+                if b.periodic[a] {
+                    lo[a] = b.lo[a];
+                    hi[a] = b.hi[a];
+                    periodic[a] = true;
+                }
+            }
+        }
+        SimBox { lo, hi, periodic }
+    }
+
     /// The current state as a frame (see the module head).
     pub fn frame(&self) -> Frame {
         let p = &self.particles;
@@ -104,11 +124,7 @@ impl Simulation {
             particles,
             pairs,
             walls,
-            sim_box: Some(SimBox {
-                lo,
-                hi,
-                periodic: [false; 3],
-            }),
+            sim_box: Some(self.frame_box(lo, hi)),
         }
     }
 }

@@ -3,13 +3,19 @@
 //! [`Simulation::step`] runs the stages of one velocity-Verlet step in order, each timed in
 //! [`StepCounters`]:
 //!
-//! 1. integrate, first half: kick by ½Δt with the last forces, drift by Δt;
+//! 1. integrate, first half: kick by ½Δt with the last forces, drift by Δt (and wrap the
+//!    centres into the periodic box, when there is one);
 //! 2. sink: particles below the sink height are removed (parked far away and dropped at the
 //!    next rebuild) and counted; walls switch on or off at the new time;
 //! 3. neighbour update: rebuild (re-sort, lists, history transfer) only when a particle moved
 //!    more than half the skin, a wall switched, or particles must be compacted;
 //! 4. pair contact forces; 5. wall contact forces;
 //! 6. integrate, second half: kick by ½Δt with the new forces.
+//!
+//! With [`SimulationParams::periodic`] the axes flagged there are periodic
+//! ([`crate::periodic`]): centres stay wrapped in the box, the neighbour search and every
+//! pair quantity use the minimum image; walls are unchanged. Without it (or with no axis
+//! flagged) no stage does any periodic work.
 //!
 //! Units are reduced (d = m = g = 1, METHOD.md §1). With `parallel = true` the stages run on
 //! the current rayon pool; results are bit-identical to the serial path for any thread count.
@@ -29,6 +35,7 @@ use crate::integrate::timestep::{
 use crate::integrate::{kick, kick_drift};
 use crate::neighbor::NeighborList;
 use crate::particles::{ParticleSet, ParticleSpec};
+use crate::periodic::{MinimumImage, PeriodicBox, AXES};
 use crate::wall::{Sink, Wall};
 
 /// Integration parameters.
@@ -44,6 +51,9 @@ pub struct SimulationParams {
     pub parallel: bool,
     /// Simulated time at step 0 (default 0). The time after k steps is t₀ + k Δt.
     pub start_time: Real,
+    /// The periodic box (default `None`: no periodic axis). Each periodic length must be at
+    /// least 2 (2 R_max + skin); see [`crate::periodic`].
+    pub periodic: Option<PeriodicBox>,
 }
 
 impl Default for SimulationParams {
@@ -54,6 +64,7 @@ impl Default for SimulationParams {
             skin: 0.2,
             parallel: true,
             start_time: 0.0,
+            periodic: None,
         }
     }
 }
@@ -123,6 +134,7 @@ impl Simulation {
         walls: &[Wall],
         model: &ContactModel,
         params: &SimulationParams,
+        sink: Option<&Sink>,
     ) -> Result<(), DemError> {
         let positive = |name: &str, v: Real| {
             if v.is_finite() && v > 0.0 {
@@ -138,6 +150,15 @@ impl Simulation {
         positive("skin", params.skin)?;
         if !params.gravity.is_finite() {
             return Err(DemError::parameter("gravity", "expected finite components"));
+        }
+        if let Some(b) = params.periodic.filter(PeriodicBox::any_periodic) {
+            b.check(2.0 * (2.0 * set.max_radius() + params.skin))?;
+            if b.periodic[2] && sink.is_some() {
+                return Err(DemError::parameter(
+                    format!("periodic box, axis {}", AXES[2]),
+                    "a sink (removal below a height) cannot be combined with a periodic z axis",
+                ));
+            }
         }
         if model.materials.is_empty() {
             return Err(DemError::parameter("materials", "at least one material is needed"));
@@ -195,7 +216,7 @@ impl Simulation {
         params: SimulationParams,
         sink: Option<Sink>,
     ) -> Result<Self, DemError> {
-        Self::validate(&set, &walls, &model, &params)?;
+        Self::validate(&set, &walls, &model, &params, sink.as_ref())?;
         let wall_active = walls.iter().map(|w| w.is_active(params.start_time)).collect();
         let nl = NeighborList::new(params.skin);
         let mut sim = Self::assemble(set, walls, model, params, sink, nl, wall_active);
@@ -244,7 +265,8 @@ impl Simulation {
 
         // 1. First half kick and drift.
         let t = Instant::now();
-        let max_d2 = kick_drift(&mut self.particles, gravity, dt, parallel);
+        let periodic = self.params.periodic;
+        let max_d2 = kick_drift(&mut self.particles, gravity, dt, periodic.as_ref(), parallel);
         self.counters.integrate += t.elapsed();
 
         // 2. Sink; walls switching at the new time.
@@ -302,12 +324,30 @@ impl Simulation {
         }
     }
 
+    /// The periodic box when at least one axis is periodic.
+    #[inline]
+    pub fn periodic_box(&self) -> Option<&PeriodicBox> {
+        self.params.periodic.as_ref().filter(|b| b.any_periodic())
+    }
+
     fn rebuild(&mut self) {
         let t = Instant::now();
+        let periodic = self.params.periodic.filter(PeriodicBox::any_periodic);
+        if let Some(b) = periodic {
+            // Centres moved by hand (`particles_mut`) or given outside the box; a no-op after
+            // the drift's own wrapping. Removed (parked) particles are dropped below.
+            let p = &mut self.particles;
+            for i in 0..p.len() {
+                if !p.removed[i] {
+                    p.position[i] = b.wrap(p.position[i]);
+                }
+            }
+        }
         self.neighbors.rebuild(
             &mut self.particles,
             &self.walls,
             &self.wall_active,
+            periodic.as_ref(),
             self.params.parallel,
         );
         self.needs_rebuild = false;
@@ -345,6 +385,7 @@ impl Simulation {
     pub(crate) fn evaluate_forces(&mut self, hist_dt: Real) {
         let mut s = StepConstants::new(&self.model.options, self.params.dt);
         s.hist_dt = hist_dt;
+        s.image = self.periodic_box().map(MinimumImage::new);
         let record = std::mem::take(&mut self.record_next);
         let parallel = self.params.parallel;
         let t = Instant::now();
@@ -497,12 +538,14 @@ impl Simulation {
     pub fn energies(&self) -> Energies {
         let p = &self.particles;
         let nl = &self.neighbors;
+        let image = self.periodic_box().map(MinimumImage::new);
         let mut elastic = 0.0;
         for i in 0..p.len() {
             for k in nl.row(i) {
                 let j = nl.nbr[k] as usize;
                 let rs = p.radius[i] + p.radius[j];
-                let d = (p.position[j] - p.position[i]).length();
+                let d = p.position[j] - p.position[i];
+                let d = image.map_or(d, |m| m.apply(d)).length();
                 if d < rs {
                     let c = self.model.pair_constants(p.material[i], p.material[j]);
                     elastic += crate::contact::hertz_mindlin::elastic_energy(

@@ -1,8 +1,23 @@
-//! A bed settled on a floor is in static equilibrium: the floor carries exactly its weight
-//! (Newton: Σ F_floor = Σ m g once every acceleration has died out). The box is made of walls,
-//! not laterally periodic (the engine has no periodic boundaries): its side walls are
-//! frictionless (μ_s = μ_r = 0) so that they carry no vertical load and the balance is still
-//! floor force = weight. Claim: to 1e-6 relative once settled (issue 4).
+//! A bed settled on the floor of a laterally periodic box is in static equilibrium: the floor
+//! carries exactly its weight (issue 4: "the floor force equals the weight to 1e-6 once
+//! settled").
+//!
+//! Claim: summing Newton's law over the particles, the pair forces cancel (the engine adds
+//! f_ij to i and −f_ij to j, so exactly), and the box is periodic in x and y with no side
+//! walls, so F_floor − W = Σ m_i a_i,z = dP_z/dt. Once settled that residual is the bed's
+//! leftover vibration: a mode of velocity amplitude v at angular frequency ω contributes
+//! about M ω v to dP_z/dt, i.e. a relative error ω v / g. The stiffest modes are the contact
+//! oscillations, ω ≲ π/t_c ≈ 60 (t_c ≈ 0.05, METHOD §10 at these moduli); for 1e-6 the
+//! bed's rms speed must then be below 1e-6/60 ≈ 1.7e-8, a kinetic energy per unit mass
+//! below ½(1.7e-8)² ≈ 1.4e-16 (rotation does not enter Σ m a_z). The test settles for 80
+//! time units (about 1600 contact times; c_n = 0.1 and c_t = 0.3 damp every contact mode)
+//! and checks that bound on the translational kinetic energy before it checks the force, so
+//! a failure says which of the two it is.
+//!
+//! The paper's coefficients are used (μ_s 0.6 between particles, 0.3 on the floor, μ_r =
+//! 0.001, c_n 0.1, c_t 0.3), polydisperse radii 0.45–0.5 so that the bed is disordered, and
+//! the test checks that contacts across the periodic seams carry load (otherwise the bed
+//! would not be testing the periodic boundaries at all).
 
 mod common;
 
@@ -11,57 +26,62 @@ use grainfield_core::Vec3;
 use grainfield_dem::prelude::*;
 
 #[test]
-fn settled_bed_floor_force_equals_weight() {
-    let w = 5.0;
+fn settled_bed_in_a_periodic_box_floor_force_equals_weight() {
+    let w = 6.0;
     let floor = plane(Vec3::ZERO, Vec3::Z);
-    let side = |p: Vec3, n: Vec3| plane(p, n).with_material(1);
-    let walls = vec![
-        floor,
-        side(Vec3::ZERO, Vec3::X),
-        side(Vec3::ZERO, Vec3::Y),
-        side(Vec3::new(w, w, 0.0), -Vec3::X),
-        side(Vec3::new(w, w, 0.0), -Vec3::Y),
-    ];
-    let mut model = ContactModel::new(
-        vec![PAPER_MATERIAL, PAPER_MATERIAL],
-        interaction(0.6, 0.001, 0.1, 0.3),
-        interaction(0.3, 0.001, 0.1, 0.3),
-        ContactOptions::default(),
-    );
-    model.set_wall(0, 1, interaction(0.0, 0.0, 0.1, 0.0));
     let region = InsertionRegion::Box {
         lo: Vec3::ZERO,
         hi: Vec3::new(w, w, 12.0),
     };
     let specs = Insertion::new(
         region,
-        100,
+        150,
         RadiusDistribution::Uniform { min: 0.45, max: 0.5 },
         6.0 / std::f64::consts::PI,
         5,
     )
     .generate(&[])
     .unwrap();
-    let weight: f64 = specs.iter().map(|s| s.mass).sum();
-    let mut sim = Simulation::new(specs, walls, model, params(1e-3, Vec3::new(0.0, 0.0, -1.0)), None).unwrap();
-    sim.run_until(60.0);
+    let mass: f64 = specs.iter().map(|s| s.mass).sum();
+    let weight = mass; // g = 1
+    let mut p = params(1e-3, Vec3::new(0.0, 0.0, -1.0));
+    p.periodic = Some(PeriodicBox::new(Vec3::ZERO, Vec3::new(w, w, 0.0), [true, true, false]));
+    let mut sim = Simulation::new(specs, vec![floor], paper_model(), p, None).unwrap();
+    sim.run_until(80.0);
     sim.step_recorded();
     let f = sim.frame();
-    let floor_force: f64 = (0..f.walls.len())
-        .filter(|&k| f.walls.wall[k] == 0)
-        .map(|k| f.walls.force[k].z)
-        .sum();
-    let side_vertical: f64 = (0..f.walls.len())
-        .filter(|&k| f.walls.wall[k] != 0)
-        .map(|k| f.walls.force[k].z.abs())
+    assert_eq!(f.sim_box.unwrap().periodic, [true, true, false]);
+    let floor_force: f64 = f.walls.force.iter().map(|f| f.z).sum();
+    // Pair contacts across a seam: the raw centre distance is more than half the box.
+    let seam = (0..f.pairs.len())
+        .filter(|&k| {
+            let raw = f.particles.position[f.pairs.j[k] as usize] - f.particles.position[f.pairs.i[k] as usize];
+            raw.x.abs() > 0.5 * w || raw.y.abs() > 0.5 * w
+        })
+        .count();
+    let seam_load: f64 = (0..f.pairs.len())
+        .filter(|&k| {
+            let raw = f.particles.position[f.pairs.j[k] as usize] - f.particles.position[f.pairs.i[k] as usize];
+            raw.x.abs() > 0.5 * w || raw.y.abs() > 0.5 * w
+        })
+        .map(|k| f.pairs.force[k].length())
         .sum();
     let e = sim.energies();
+    let kinetic = e.translational;
     eprintln!(
-        "floor force {floor_force:.12}, weight {weight:.12}, relative error {:.3e}; kinetic {:.3e}, side walls vertical {side_vertical:.1e}",
+        "floor force {floor_force:.12}, weight {weight:.12}, relative error {:.3e}; translational kinetic energy per mass {:.3e} (rotational {:.3e}); {} pair contacts, {seam} across a seam (|f| sum {seam_load:.3}), {} on the floor",
         floor_force / weight - 1.0,
-        e.translational + e.rotational
+        kinetic / mass,
+        e.rotational / mass,
+        f.pairs.len(),
+        f.walls.len()
     );
-    assert!(side_vertical < 1e-12);
+    assert!(seam >= 10 && seam_load > 1.0, "{seam} contacts across the seams");
+    assert!(
+        kinetic / mass < 1.4e-16,
+        "not settled: kinetic energy per mass {}",
+        kinetic / mass
+    );
     assert!(
         (floor_force / weight - 1.0).abs() < 1e-6,
         "floor {floor_force}, weight {weight}"

@@ -34,6 +34,11 @@
 //! region = { type = "cylinder", center = [0.0, 0.0], radius = 14.5, z = [0.5, 70.0] }
 //! seed = 2002
 //!
+//! [domain]                           # optional; default: no periodic axis
+//! periodic = []                      # axes among "x", "y", "z", e.g. ["x", "y"]
+//! lo = [-15.0, -15.0, 0.0]           # the box along the periodic axes (others unused)
+//! hi = [15.0, 15.0, 70.0]
+//!
 //! [gravity]
 //! acceleration = [0.0, 0.0, -1.0]
 //!
@@ -56,6 +61,7 @@ use std::path::{Path, PathBuf};
 use grainfield_core::Vec3;
 use grainfield_dem::contact::{ContactModel, ContactOptions, Interaction, Material, RollingMode};
 use grainfield_dem::insert::{Insertion, InsertionRegion, RadiusDistribution};
+use grainfield_dem::periodic::PeriodicBox;
 use grainfield_dem::pipeline::SimulationParams;
 use grainfield_dem::wall::{Sink, Wall};
 use serde::Deserialize;
@@ -81,6 +87,9 @@ pub struct SimulateConfig {
     pub walls: Vec<WallConfig>,
     /// Where and how particles are inserted.
     pub insertion: InsertionConfig,
+    /// The periodic box (default: no periodic axis).
+    #[serde(default)]
+    pub domain: Option<DomainConfig>,
     /// Gravity (default (0, 0, −1)).
     #[serde(default)]
     pub gravity: GravityConfig,
@@ -268,6 +277,46 @@ pub enum RegionConfig {
         /// z range [from, to].
         z: [f64; 2],
     },
+}
+
+/// An axis name in `domain.periodic`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum AxisConfig {
+    /// x.
+    X,
+    /// y.
+    Y,
+    /// z.
+    Z,
+}
+
+impl AxisConfig {
+    fn index(self) -> usize {
+        match self {
+            AxisConfig::X => 0,
+            AxisConfig::Y => 1,
+            AxisConfig::Z => 2,
+        }
+    }
+}
+
+/// `[domain]`: the periodic box. Along each axis in `periodic` the particles' centres are
+/// wrapped into [lo, hi) and pairs interact through the minimum image (walls are not
+/// wrapped). Each periodic length hi − lo must be at least 2 (d_max + skin), twice the
+/// neighbour cutoff.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainConfig {
+    /// The periodic axes, each once: `"x"`, `"y"`, `"z"` (default none; z cannot be combined
+    /// with a `[sink]`).
+    #[serde(default)]
+    pub periodic: Vec<AxisConfig>,
+    /// Lower corner of the box, in d (the components of axes that are not periodic are not
+    /// used).
+    pub lo: [f64; 3],
+    /// Upper corner of the box, in d.
+    pub hi: [f64; 3],
 }
 
 /// `[gravity]`.
@@ -556,6 +605,44 @@ impl LoadedSimulateConfig {
             positive("time.checkpoint_interval", v)?;
         }
         positive("neighbor.skin", c.neighbor.skin)?;
+        if let Some(d) = &c.domain {
+            let mut seen = [false; 3];
+            for &axis in &d.periodic {
+                let a = axis.index();
+                let name = ["x", "y", "z"][a];
+                if seen[a] {
+                    return Err(self.err("domain.periodic", format!("axis \"{name}\" is listed twice")));
+                }
+                seen[a] = true;
+                let (lo, hi) = (d.lo[a], d.hi[a]);
+                if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+                    return Err(self.err(
+                        "domain.hi",
+                        format!("periodic axis {name}: expected hi > lo, found lo = {lo}, hi = {hi}"),
+                    ));
+                }
+                let d_max = match c.particles.diameter {
+                    DiameterConfig::Fixed(d) => d,
+                    DiameterConfig::Range { max, .. } => max,
+                };
+                let min = 2.0 * (d_max + c.neighbor.skin);
+                if hi - lo < min {
+                    return Err(self.err(
+                        "domain.hi",
+                        format!(
+                            "periodic axis {name}: the length {} is below {min} = 2 (largest diameter + neighbor.skin), twice the neighbour cutoff",
+                            hi - lo
+                        ),
+                    ));
+                }
+            }
+            if seen[2] && c.sink.is_some() {
+                return Err(self.err(
+                    "domain.periodic",
+                    "a periodic z axis cannot be combined with a [sink] (removal below a height)",
+                ));
+            }
+        }
         if let Some(n) = c.threads {
             if n == 0 {
                 return Err(self.err("threads", "expected at least 1"));
@@ -651,7 +738,8 @@ impl LoadedSimulateConfig {
         ins
     }
 
-    /// The integration parameters.
+    /// The integration parameters (with the periodic box of `[domain]`, when it has a
+    /// periodic axis).
     pub fn params(&self, parallel: bool) -> SimulationParams {
         SimulationParams {
             dt: self.config.time.dt,
@@ -659,7 +747,19 @@ impl LoadedSimulateConfig {
             skin: self.config.neighbor.skin,
             parallel,
             start_time: 0.0,
+            periodic: self.periodic_box(),
         }
+    }
+
+    /// The periodic box of `[domain]`, if it has a periodic axis.
+    pub fn periodic_box(&self) -> Option<PeriodicBox> {
+        let d = self.config.domain.as_ref()?;
+        let mut flags = [false; 3];
+        for a in &d.periodic {
+            flags[a.index()] = true;
+        }
+        let b = PeriodicBox::new(Vec3::from_array(d.lo), Vec3::from_array(d.hi), flags);
+        b.any_periodic().then_some(b)
     }
 
     /// The sink, if any.
@@ -669,7 +769,9 @@ impl LoadedSimulateConfig {
 
     /// A fingerprint (64-bit FNV-1a) of everything that determines the simulated trajectory:
     /// the particles and their insertion, the contact model, the walls (shapes, materials,
-    /// switching times; not their names), gravity, `time.dt`, the neighbour skin and the sink.
+    /// switching times; not their names), gravity, `time.dt`, the neighbour skin, the sink and
+    /// the periodic box (`[domain]` with a periodic axis; without one the fingerprint is the
+    /// one earlier versions computed, so their checkpoints still restart).
     /// Not included, so that a restart may change them: `threads`, `time.end`, the output
     /// interval and windows, `time.impact_speed`, `time.checkpoint_interval` and `[output]`.
     /// `grainfield simulate` saves it in its checkpoints and refuses to restart from a
@@ -680,12 +782,14 @@ impl LoadedSimulateConfig {
             .into_iter()
             .map(|w| (w.shape, w.material, w.active_from, w.active_until))
             .collect();
+        // Without a periodic box the parameters print as they did before it existed.
+        let params = format!("{:?}", self.params(false)).replace(", periodic: None", "");
         let text = format!(
-            "grainfield simulate physics v1\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}",
+            "grainfield simulate physics v1\n{:?}\n{:?}\n{:?}\n{}\n{:?}",
             self.insertion(),
             self.contact_model(),
             walls,
-            self.params(false),
+            params,
             self.sink()
         );
         Ok(fnv1a(text.as_bytes()))
@@ -790,6 +894,78 @@ mod tests {
         assert!(e.contains("unknown field `colour`"), "{e}");
     }
 
+    /// Proves: `[domain]` gives the engine its periodic box, and bad domains are refused with
+    /// the key named.
+    #[test]
+    fn domain_gives_the_periodic_box() {
+        let text = doc_example();
+        let c = LoadedSimulateConfig::from_str(&text, Path::new("sim.toml")).unwrap();
+        assert_eq!(c.params(false).periodic, None);
+        let xy = text.replace("periodic = []", "periodic = [\"y\", \"x\"]");
+        let c = LoadedSimulateConfig::from_str(&xy, Path::new("sim.toml")).unwrap();
+        assert_eq!(
+            c.params(true).periodic,
+            Some(PeriodicBox::new(
+                Vec3::new(-15.0, -15.0, 0.0),
+                Vec3::new(15.0, 15.0, 70.0),
+                [true, true, false]
+            ))
+        );
+        let small = xy.replace("hi = [15.0, 15.0, 70.0]", "hi = [-13.0, 15.0, 70.0]");
+        let inverted = xy.replace("hi = [15.0, 15.0, 70.0]", "hi = [15.0, -16.0, 70.0]");
+        let cases = [
+            (
+                text.replace("periodic = []", "periodic = [\"x\", \"x\"]"),
+                "sim.toml: domain.periodic: axis \"x\" is listed twice".to_string(),
+            ),
+            (
+                text.replace("periodic = []", "periodic = [\"z\"]"),
+                "sim.toml: domain.periodic: a periodic z axis cannot be combined with a [sink] (removal below a height)".to_string(),
+            ),
+            (
+                small,
+                "sim.toml: domain.hi: periodic axis x: the length 2 is below 2.4 = 2 (largest diameter + neighbor.skin), twice the neighbour cutoff".to_string(),
+            ),
+            (
+                inverted,
+                "sim.toml: domain.hi: periodic axis y: expected hi > lo, found lo = -15, hi = -16".to_string(),
+            ),
+        ];
+        for (t, expected) in cases {
+            let e = LoadedSimulateConfig::from_str(&t, Path::new("sim.toml"))
+                .unwrap_err()
+                .to_string();
+            assert_eq!(e, expected);
+        }
+        let e = LoadedSimulateConfig::from_str(
+            &text.replace("periodic = []", "periodic = [\"w\"]"),
+            Path::new("sim.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("unknown variant `w`"), "{e}");
+        let e = LoadedSimulateConfig::from_str(
+            &text.replace("periodic = []", "periodic = []\nwrap = true"),
+            Path::new("sim.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("unknown field `wrap`"), "{e}");
+    }
+
+    /// The documented example config (the module head's TOML block).
+    fn doc_example() -> String {
+        let doc = include_str!("dem_config.rs");
+        let start = doc.find("//! ```toml").unwrap();
+        let end = start + doc[start..].find("//! ```\n").unwrap();
+        doc[start..end]
+            .lines()
+            .skip(1)
+            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
     /// Proves: the physics fingerprint ignores what a restart may change (end time, outputs,
     /// checkpoints, threads, wall names) and changes with the physics (friction, a wall's
     /// switching time, the insertion seed, Δt).
@@ -811,6 +987,12 @@ mod tests {
                 .unwrap()
         };
         let base = fp(&text);
+        // Regression: without a periodic axis the fingerprint is the one grainfield computed
+        // before `[domain]` existed (for this very example), so older checkpoints restart.
+        assert_eq!(base, 0x4917_55b0_c59f_c0a8);
+        let start = text.find("[domain]").unwrap();
+        let end = start + text[start..].find("\n\n").unwrap();
+        assert_eq!(fp(&format!("{}{}", &text[..start], &text[end..])), base);
         for (a, b) in [
             ("end = 244.0", "end = 100.0"),
             (
@@ -829,6 +1011,7 @@ mod tests {
             ("active_until = 80.0", "active_until = 81.0"),
             ("seed = 2002", "seed = 2003"),
             ("dt = 0.001", "dt = 0.0005"),
+            ("periodic = []", "periodic = [\"x\"]"),
         ] {
             assert!(text.contains(a), "{a}");
             assert_ne!(fp(&text.replace(a, b)), base, "{a} -> {b}");

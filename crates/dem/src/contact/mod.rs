@@ -328,6 +328,8 @@ pub(crate) struct StepConstants {
     pub rolling_k: Real,
     /// 1/(n_max Δt).
     pub rolling_lin: Real,
+    /// The minimum image of the pair branches, in a periodic box (`None`: no periodic axis).
+    pub image: Option<crate::periodic::MinimumImage>,
 }
 
 impl StepConstants {
@@ -343,6 +345,7 @@ impl StepConstants {
             lever_to_point: o.lever_to_contact_point,
             rolling_k: o.rolling_max_contacts * dt,
             rolling_lin: 1.0 / (o.rolling_max_contacts * dt),
+            image: None,
         }
     }
 }

@@ -24,6 +24,12 @@
 //! to the torque of each particle (before its wall contacts). The recorded per-contact
 //! torques include their own −f ω terms.
 //!
+//! In a periodic box the branch d = r_j − r_i is the minimum image
+//! ([`crate::periodic::PeriodicBox::minimum_image`]) in the select and gather passes, so
+//! forces, torques, contact points (r_i + (R_i − δ_n/2) n, possibly outside the box) and
+//! branches are those of the nearest image. The chunk loop is compiled twice (a const
+//! generic): without a periodic axis it does no periodic work at all.
+//!
 //! The chunking depends only on the list, never on the thread count, and the serial path runs
 //! the same schedule on one thread: every force is summed in the same order with the same
 //! operands, so serial and parallel results agree to the last bit, for any thread count.
@@ -39,6 +45,7 @@ use super::hertz_mindlin::{
 use super::{ContactModel, LawConstants, PairRecord, RollingMode, StepConstants};
 use crate::neighbor::NeighborList;
 use crate::particles::ParticleSet;
+use crate::periodic::MinimumImage;
 
 /// Smallest chunk (rows).
 const MIN_CHUNK: usize = 1024;
@@ -476,13 +483,15 @@ struct Context<'a> {
     /// The law constants when the model has one material.
     uniform: Option<LawConstants>,
     lanes: LaneOptions,
+    /// The minimum image (used by the `PERIODIC = true` instances only).
+    image: MinimumImage,
 }
 
 /// Gathers the selected lanes' inputs (their indices are in `b.i`, `b.j`, `b.entry`).
 ///
 /// Requires (checked by [`run_chunk`]): every `b.i`, `b.j` < the particle count (the length
 /// of every view) and every `b.entry` in `out`'s history range.
-fn gather(b: &mut Batch, cx: &Context, out: &Sink) {
+fn gather<const PERIODIC: bool>(b: &mut Batch, cx: &Context, out: &Sink) {
     let v = &cx.v;
     let len = b.len.min(LANES);
     for l in 0..len {
@@ -490,6 +499,7 @@ fn gather(b: &mut Batch, cx: &Context, out: &Sink) {
         // SAFETY: i, j < n = the length of every view and e < out.hist.len() (see above).
         unsafe {
             let d = at(v.pos, j) - at(v.pos, i);
+            let d = if PERIODIC { cx.image.apply(d) } else { d };
             let (ri, rj) = (at(v.radius, i), at(v.radius, j));
             let dv = at(v.vel, i) - at(v.vel, j);
             let w = ri * at(v.spin, i) + rj * at(v.spin, j);
@@ -583,7 +593,7 @@ fn flush(b: &mut Batch, cx: &Context, out: &mut Sink, mut record: Option<&mut Pa
 /// rows lie inside the particles and inside `out`'s write range, the history slice is the
 /// rows' entry range, and every selected j satisfies i < j < the end of the write range.
 #[allow(clippy::too_many_arguments)]
-fn run_chunk(
+fn run_chunk<const PERIODIC: bool>(
     cx: &Context,
     start: &[u32],
     row: &[u32],
@@ -626,6 +636,7 @@ fn run_chunk(
                     );
                     // SAFETY: i < j < hi <= n.
                     let (d, rs) = unsafe { (at(v.pos, j) - at(v.pos, i), at(v.radius, i) + at(v.radius, j)) };
+                    let d = if PERIODIC { cx.image.apply(d) } else { d };
                     let l = b.len.min(LANES - 1);
                     b.i[l] = i as u32;
                     b.j[l] = j as u32;
@@ -635,7 +646,7 @@ fn run_chunk(
                 k = stop;
             }
             // 2. Gather, then clear the walked histories (the touching ones are rewritten).
-            gather(b, cx, &out);
+            gather::<PERIODIC>(b, cx, &out);
             out.hist[k0 - out.hist_base..k - out.hist_base].fill(Vec3::ZERO);
             contacts += b.len;
             // 3. Law and scatter.
@@ -738,6 +749,7 @@ pub(crate) fn pair_forces(
             inv_omega_min: 1.0 / s.omega_min,
             dt: s.hist_dt,
         },
+        image: s.image.unwrap_or(MinimumImage::NONE),
     };
     let NeighborList {
         start,
@@ -747,6 +759,15 @@ pub(crate) fn pair_forces(
         max_forward,
         ..
     } = nl;
+    let (start, row, nbr): (&[u32], &[u32], &[u32]) = (start, row, nbr);
+    let periodic = s.image.is_some();
+    let run = |rows: std::ops::Range<usize>, sink: Sink, record: Option<&mut PairRecord>| {
+        if periodic {
+            run_chunk::<true>(&cx, start, row, nbr, rows, sink, record)
+        } else {
+            run_chunk::<false>(&cx, start, row, nbr, rows, sink, record)
+        }
+    };
     let chunk = (*max_forward).max(MIN_CHUNK);
     let bounds: Vec<usize> = (0..n).step_by(chunk).chain(std::iter::once(n)).collect();
     let m = bounds.len() - 1;
@@ -782,12 +803,12 @@ pub(crate) fn pair_forces(
         contacts += if parallel && record.is_none() && jobs.len() > 1 {
             jobs.into_par_iter()
                 .with_max_len(1)
-                .map(|(rows, sink)| run_chunk(&cx, start, row, nbr, rows, sink, None))
+                .map(|(rows, sink)| run(rows, sink, None))
                 .sum::<usize>()
         } else {
             let mut c = 0;
             for (rows, sink) in jobs {
-                c += run_chunk(&cx, start, row, nbr, rows, sink, record.as_deref_mut());
+                c += run(rows, sink, record.as_deref_mut());
             }
             c
         };

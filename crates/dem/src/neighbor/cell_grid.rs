@@ -5,8 +5,15 @@
 //! the half stencil have larger numbers than the cell itself, so a particle's forward
 //! neighbours all have larger sorted indices: the half list holds each pair once, as (i, j)
 //! with i < j.
+//!
+//! Along a periodic axis the grid spans the periodic length exactly (cells of L/n ≥ the
+//! cutoff) and neighbouring cells wrap around ([`CellGrid::periodic_neighbors`]); the forward
+//! stencil's ordering argument then fails across the seam, so the rebuild visits the whole
+//! stencil and keeps j > i.
 
 use grainfield_core::{Real, Vec3};
+
+use crate::periodic::PeriodicBox;
 
 /// The grid and the sorted cell ranges.
 #[derive(Clone, Debug, Default)]
@@ -21,6 +28,8 @@ pub struct CellGrid {
     pub start: Vec<u32>,
     /// Cell of each sorted particle.
     pub cell_of: Vec<u32>,
+    /// Periodic flag per axis (from the last sort).
+    pub periodic: [bool; 3],
 }
 
 /// Offsets (dx, dy, dz) of the 13 forward cells of the half stencil.
@@ -43,8 +52,16 @@ pub const FORWARD: [[i32; 3]; 13] = [
 impl CellGrid {
     /// Sets up the grid over `positions[k]` for k in `members` with cells of at least `cutoff`
     /// (the number of cells is capped near 4 per particle), and returns the sorted order
-    /// (new index → member) in `order`.
-    pub fn sort(&mut self, positions: &[Vec3], members: &[u32], cutoff: Real, order: &mut Vec<u32>) {
+    /// (new index → member) in `order`. Along the periodic axes of `periodic` the grid spans
+    /// the box (the members' centres must be wrapped into it).
+    pub fn sort(
+        &mut self,
+        positions: &[Vec3],
+        members: &[u32],
+        cutoff: Real,
+        periodic: Option<&PeriodicBox>,
+        order: &mut Vec<u32>,
+    ) {
         order.clear();
         let n = members.len();
         let (mut lo, mut hi) = (Vec3::splat(Real::INFINITY), Vec3::splat(Real::NEG_INFINITY));
@@ -56,6 +73,16 @@ impl CellGrid {
         if n == 0 {
             lo = Vec3::ZERO;
             hi = Vec3::ZERO;
+        }
+        self.periodic = [false; 3];
+        if let Some(b) = periodic {
+            for a in 0..3 {
+                if b.periodic[a] {
+                    lo[a] = b.lo[a];
+                    hi[a] = b.hi[a];
+                    self.periodic[a] = true;
+                }
+            }
         }
         let extent = (hi - lo).max(Vec3::splat(1e-9));
         let mut h = cutoff.max(1e-9);
@@ -115,6 +142,30 @@ impl CellGrid {
         let iy = (c / self.dims[0]) % self.dims[1];
         let iz = c / (self.dims[0] * self.dims[1]);
         [ix as i32, iy as i32, iz as i32]
+    }
+
+    /// The distinct cells whose coordinates differ from `q` by at most 1 per axis, wrapping
+    /// around periodic axes (`q`'s own cell included), into `out` (cleared first), sorted.
+    pub fn periodic_neighbors(&self, q: [i32; 3], out: &mut Vec<usize>) {
+        out.clear();
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let mut c = [q[0] + dx, q[1] + dy, q[2] + dz];
+                    for (a, v) in c.iter_mut().enumerate() {
+                        let n = self.dims[a] as i32;
+                        if self.periodic[a] {
+                            *v = v.rem_euclid(n);
+                        }
+                    }
+                    if let Some(cc) = self.cell_at(c) {
+                        out.push(cc);
+                    }
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
     }
 
     /// The cell at integer coordinates, if inside the grid.

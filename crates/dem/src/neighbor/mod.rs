@@ -10,6 +10,11 @@
 //! The list stays valid while no particle has moved more than half the skin since the rebuild;
 //! the integrator measures that, and the pipeline rebuilds only then (or when a wall switches
 //! on or off, or particles were removed and the list must be compacted).
+//!
+//! In a periodic box ([`crate::periodic`]) distances are minimum images and the cells wrap
+//! around the periodic axes; a pair across the seam is listed once, in the row of its smaller
+//! sorted index, like any other. Such a row's reach j − i can be up to about two layers of
+//! cells (y) instead of one, which only makes the pair loop's chunks larger.
 
 pub mod cell_grid;
 
@@ -19,6 +24,7 @@ use rayon::prelude::*;
 
 use crate::contact::tangential::find_pair_history;
 use crate::particles::{ParticleSet, PermuteScratch};
+use crate::periodic::{MinimumImage, PeriodicBox};
 use crate::wall::Wall;
 use cell_grid::{CellGrid, FORWARD};
 
@@ -115,8 +121,17 @@ impl NeighborList {
     }
 
     /// Re-sorts `particles` (dropping removed ones), rebuilds both lists and carries the
-    /// histories over. `active[w]` says which walls exist now.
-    pub fn rebuild(&mut self, particles: &mut ParticleSet, walls: &[Wall], active: &[bool], parallel: bool) {
+    /// histories over. `active[w]` says which walls exist now. With `periodic` the centres
+    /// of the particles not removed must lie in its box along its periodic axes.
+    pub fn rebuild(
+        &mut self,
+        particles: &mut ParticleSet,
+        walls: &[Wall],
+        active: &[bool],
+        periodic: Option<&PeriodicBox>,
+        parallel: bool,
+    ) {
+        let periodic = periodic.filter(|b| b.any_periodic());
         self.builds += 1;
         // 1. Spatial sort of the particles that remain.
         self.members.clear();
@@ -124,7 +139,7 @@ impl NeighborList {
             .extend((0..particles.len() as u32).filter(|&k| !particles.removed[k as usize]));
         let cutoff = 2.0 * particles.max_radius() + self.skin;
         self.grid
-            .sort(&particles.position, &self.members, cutoff, &mut self.order);
+            .sort(&particles.position, &self.members, cutoff, periodic, &mut self.order);
         particles.permute(&self.order, &mut self.scratch);
         let n = particles.len();
 
@@ -156,6 +171,7 @@ impl NeighborList {
             prev_wall_index: &self.prev_wall_index,
             prev_wall_history: &self.prev_wall_history,
             walls: &candidates,
+            image: periodic.map(MinimumImage::new),
         };
         let ranges: Vec<std::ops::Range<usize>> = (0..n)
             .step_by(REBUILD_CHUNK)
@@ -215,6 +231,8 @@ struct BuildContext<'a> {
     prev_wall_index: &'a [u32],
     prev_wall_history: &'a [Vec3],
     walls: &'a [(u32, WallShape)],
+    /// The minimum image, in a periodic box.
+    image: Option<MinimumImage>,
 }
 
 impl BuildContext<'_> {
@@ -229,26 +247,59 @@ impl BuildContext<'_> {
             wall_index: Vec::new(),
             wall_history: Vec::new(),
         };
+        let mut cells = Vec::with_capacity(27);
         for i in rows {
             let xi = p.position[i];
             let ri = p.radius[i] + self.skin;
             let oi = self.order[i];
             let c = g.cell_of[i];
-            let visit = |js: std::ops::Range<usize>, out: &mut RowChunk| {
-                for j in js {
-                    let cut = ri + p.radius[j];
-                    if (p.position[j] - xi).length_squared() < cut * cut {
-                        out.nbr.push(j as u32);
-                        let h = find_pair_history(self.prev_start, self.prev_nbr, self.prev_history, oi, self.order[j]);
-                        out.history.push(h);
+            match self.image {
+                None => {
+                    let visit = |js: std::ops::Range<usize>, out: &mut RowChunk| {
+                        for j in js {
+                            let cut = ri + p.radius[j];
+                            if (p.position[j] - xi).length_squared() < cut * cut {
+                                out.nbr.push(j as u32);
+                                let h = find_pair_history(
+                                    self.prev_start,
+                                    self.prev_nbr,
+                                    self.prev_history,
+                                    oi,
+                                    self.order[j],
+                                );
+                                out.history.push(h);
+                            }
+                        }
+                    };
+                    visit(i + 1..g.start[c as usize + 1] as usize, &mut out);
+                    let q = g.coords(c);
+                    for off in FORWARD {
+                        if let Some(cc) = g.cell_at([q[0] + off[0], q[1] + off[1], q[2] + off[2]]) {
+                            visit(g.start[cc] as usize..g.start[cc + 1] as usize, &mut out);
+                        }
                     }
                 }
-            };
-            visit(i + 1..g.start[c as usize + 1] as usize, &mut out);
-            let q = g.coords(c);
-            for off in FORWARD {
-                if let Some(cc) = g.cell_at([q[0] + off[0], q[1] + off[1], q[2] + off[2]]) {
-                    visit(g.start[cc] as usize..g.start[cc + 1] as usize, &mut out);
+                Some(image) => {
+                    // The whole stencil (wrapping), keeping j > i: across the seam the forward
+                    // cells do not hold the larger indices.
+                    g.periodic_neighbors(g.coords(c), &mut cells);
+                    for &cc in &cells {
+                        let js = (g.start[cc] as usize).max(i + 1)..g.start[cc + 1] as usize;
+                        for j in js {
+                            let cut = ri + p.radius[j];
+                            if image.apply(p.position[j] - xi).length_squared() < cut * cut {
+                                out.nbr.push(j as u32);
+                                let h = find_pair_history(
+                                    self.prev_start,
+                                    self.prev_nbr,
+                                    self.prev_history,
+                                    oi,
+                                    self.order[j],
+                                );
+                                out.history.push(h);
+                            }
+                        }
+                    }
                 }
             }
             out.row_end.push(out.nbr.len() as u32);

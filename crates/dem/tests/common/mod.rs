@@ -63,5 +63,6 @@ pub fn params(dt: f64, gravity: Vec3) -> SimulationParams {
         skin: 0.2,
         parallel: false,
         start_time: 0.0,
+        periodic: None,
     }
 }
