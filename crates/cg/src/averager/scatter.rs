@@ -160,7 +160,7 @@ impl Averager {
         progress: &(dyn Fn(usize) + Sync),
     ) -> (Vec<DensitySums>, Vec<FluxSums>) {
         let n = self.probes.len();
-        let total = 2 * index.slabs.len();
+        let total = index.slabs.len() * if self.needs.fluxes { 2 } else { 1 };
         let done = std::sync::atomic::AtomicUsize::new(0);
         let tick = || {
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
