@@ -7,8 +7,9 @@
 //! The scene: 60 spheres dropped onto a floor in a 5 × 5 box periodic in x and y (no side
 //! walls), Δt = 0.001, to t = 0.3, frames every 0.1, a checkpoint at 0.3.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
+
+use common::simulate;
 
 use grainfield_io::binary::BinaryFrames;
 
@@ -56,16 +57,6 @@ dir = "out"
 formats = ["lammps", "binary"]
 "#
     )
-}
-
-fn simulate(dir: &Path, extra: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_grainfield"))
-        .current_dir(dir)
-        .args(["simulate", "sim.toml", "--threads", "2"])
-        .args(extra)
-        .output()
-        .expect("running grainfield");
-    (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 #[test]

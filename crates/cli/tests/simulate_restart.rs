@@ -9,9 +9,11 @@
 //! The uninterrupted run goes to t = 0.7 (so its end is not a checkpoint time); the stopped
 //! run ends at its checkpoint t = 0.3 and is restarted with the full config.
 
+mod common;
+
+use common::simulate;
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::Command;
 
 fn config(end: f64, friction: f64) -> String {
     format!(
@@ -71,17 +73,6 @@ dir = "out"
 formats = ["lammps", "binary"]
 "#
     )
-}
-
-/// Runs `grainfield simulate sim.toml --threads 2 [extra]` in `dir`; returns (success, stderr).
-fn simulate(dir: &Path, extra: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_grainfield"))
-        .current_dir(dir)
-        .args(["simulate", "sim.toml", "--threads", "2"])
-        .args(extra)
-        .output()
-        .expect("running grainfield");
-    (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 /// Every file of `dir` (not the hidden temporary ones) with its bytes.
