@@ -16,6 +16,9 @@
 //! `GFB_BENCH_PROFILE=x.gfb` instead reads that one file 100 times and prints the fastest and
 //! the median read: a fixed amount of work for `perf record` / `perf stat` or `time` (on a
 //! shared machine the CPU time it reports moves far less than the wall time).
+//! With `GFB_BENCH_RECODE=y.gfb` it first re-encodes the frames of x.gfb (any version) with
+//! the default writer to y.gfb and reads that. `GFB_BENCH_KEEP=dir` keeps the `.gfb` files a bench run writes (`run-1.gfb` is the run as
+//! v2) in `dir`, e.g. to profile them.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -186,7 +189,12 @@ fn compare(name: &str, text: &Path, scratch: &Path, runs: usize) {
 fn main() {
     // Profiling aid: `GFB_BENCH_PROFILE=x.gfb` reads that file 100 times (a fixed amount of
     // work, for `perf stat`) and prints the fastest and the median read.
-    if let Some(path) = std::env::var_os("GFB_BENCH_PROFILE") {
+    if let Some(mut path) = std::env::var_os("GFB_BENCH_PROFILE") {
+        if let Some(out) = std::env::var_os("GFB_BENCH_RECODE") {
+            // Re-encode the frames of `path` with today's default writer first, to `out`.
+            binary::write_frames(Path::new(&out), &read_gfb(Path::new(&path))).expect("recode");
+            path = out;
+        }
         let mut t: Vec<Duration> = (0..100)
             .map(|_| {
                 let t = Instant::now();
@@ -199,13 +207,16 @@ fn main() {
         return;
     }
     let dir = tempfile::tempdir().expect("tempdir");
+    let keep = std::env::var_os("GFB_BENCH_KEEP").map(std::path::PathBuf::from);
+    let scratch = keep.as_deref().unwrap_or(dir.path());
+    std::fs::create_dir_all(scratch).expect("mkdir");
     let text = dir.path().join("text");
     std::fs::create_dir_all(&text).expect("mkdir");
     write_frame(&text, &frame(), 3, None, DumpSelection::default()).expect("write text");
     println!("best of N reads, warm cache; read = open + decode every frame");
-    compare("synthetic", &text, dir.path(), 30);
+    compare("synthetic", &text, scratch, 30);
     match std::env::var_os("GFB_BENCH_RUN") {
-        Some(run) => compare("run", Path::new(&run), dir.path(), 10),
+        Some(run) => compare("run", Path::new(&run), scratch, 10),
         None => println!("\n(set GFB_BENCH_RUN to a simulate output folder with text dumps for the real-run rows)"),
     }
 }

@@ -946,3 +946,42 @@ fn input_config_reads_binary() {
         "{e}"
     );
 }
+
+/// The frames of the version 2 fixtures `tests/data/binary/v2-three-frames.gfb` (lossless) and
+/// `v2-single-three-frames.gfb` (single precision): a DEM-like frame with constant radii,
+/// masses and inertias (zero, packed, deflated and stored planes, predicted arrays), a frame
+/// without contacts, a frame with every optional array and a periodic box.
+fn v2_fixture_frames() -> Vec<Frame> {
+    let mut rng = Rng(0x5eed_0002);
+    let mut a = dem_like_frame(&mut rng, 40, 100, 8);
+    a.particles.radius.iter_mut().for_each(|r| *r = 0.5);
+    a.particles.mass.iter_mut().for_each(|m| *m = 1.0);
+    a.particles.inertia.iter_mut().for_each(|i| *i = 0.1);
+    a.walls
+        .wall
+        .iter_mut()
+        .enumerate()
+        .for_each(|(k, w)| *w = (k / 3) as u32);
+    vec![
+        a,
+        random_frame(&mut rng, 5, 0, 2, 0, false),
+        random_frame(&mut rng, 7, 9, 3, binary::bits::ALL, true),
+    ]
+}
+
+// Proves: version 2 files written by the version 2 writer before version 3 existed (fixtures
+// written from `v2_fixture_frames` at commit 9285758: stored, zero, packed and deflated
+// planes, predicted arrays, lossless and single precision) still read, bit for bit.
+#[test]
+fn reads_version_2_files_written_before_version_3() {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/binary");
+    let frames = v2_fixture_frames();
+    for (name, single) in [("v2-three-frames.gfb", false), ("v2-single-three-frames.gfb", true)] {
+        let mut r = BinaryFrames::open(&d.join(name)).unwrap();
+        assert_eq!((r.version(), r.len(), r.was_scanned()), (2, 3, false), "{name}");
+        for (k, f) in frames.iter().enumerate() {
+            let want = if single { round_f32(f) } else { f.clone() };
+            assert!(same_bits(&r.frame(k).unwrap(), &want), "{name}: frame {k}");
+        }
+    }
+}
