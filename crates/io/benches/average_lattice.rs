@@ -654,6 +654,56 @@ fn cli() -> (Vec<String>, bool) {
     (filters, test || !bench)
 }
 
+/// CPU time of the calling thread so far, in seconds (`/proc/thread-self/schedstat`: time on a
+/// CPU in ns; Linux).
+fn thread_cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|t| t.parse::<u64>().ok()))
+        .map_or(f64::NAN, |ns| ns as f64 * 1e-9)
+}
+
+/// `GRAINFIELD_BENCH_CPU=N`: N rounds of the two serial Gaussian cases, interleaved, timed by
+/// the thread's CPU time as well as the wall clock, and their medians. On a shared machine the
+/// CPU time of a serial run moves far less with the load than its wall time, so this is the
+/// way to compare two builds or the two traversals when the machine is busy. Each run prints a
+/// digest of its result's bits, so two builds can also be shown to compute the same numbers.
+fn cpu_rounds(scene: &Scene, gauss: &SpaceKernel, rounds: usize) {
+    let cases: [(&str, Traversal); 2] = [
+        ("gauss_w0.5_serial", Traversal::Auto),
+        ("gauss_w0.5_serial_probe_major", Traversal::ProbeMajor),
+    ];
+    let mut cpu = vec![Vec::new(); cases.len()];
+    let mut wall = vec![Vec::new(); cases.len()];
+    for round in 0..rounds {
+        for (k, (name, traversal)) in cases.iter().enumerate() {
+            let (c0, t0) = (thread_cpu_seconds(), Instant::now());
+            let table = black_box(average_by(scene, gauss, false, *traversal));
+            let (c, t) = (thread_cpu_seconds() - c0, t0.elapsed().as_secs_f64());
+            // FNV-1a over the bits of the table: equal for two builds that compute the same.
+            let digest = table.rows.iter().flatten().fold(0xcbf2_9ce4_8422_2325u64, |h, v| {
+                (h ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3)
+            });
+            eprintln!(
+                "cpu round {}/{rounds} {name}: cpu {c:.3} s, wall {t:.3} s, result digest {digest:016x}",
+                round + 1
+            );
+            cpu[k].push(c);
+            wall[k].push(t);
+        }
+    }
+    for (k, (name, _)) in cases.iter().enumerate() {
+        let med = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            (v[v.len() / 2], v[0], v[v.len() - 1])
+        };
+        let ((c, c_lo, c_hi), (t, _, _)) = (med(&mut cpu[k]), med(&mut wall[k]));
+        eprintln!(
+            "average_lattice/{name}: median cpu {c:.3} s ({c_lo:.3}-{c_hi:.3}), median wall {t:.3} s, {rounds} rounds"
+        );
+    }
+}
+
 fn main() {
     let (filters, test_mode) = cli();
     let wants = |name: &str| filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()));
@@ -770,6 +820,14 @@ fn main() {
         (Reach::default(), 0)
     };
     let sb_evals = sr.particles + gl * sr.contacts;
+
+    if let Some(rounds) = std::env::var("GRAINFIELD_BENCH_CPU")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+    {
+        cpu_rounds(&scene, &gauss, rounds.max(1));
+        return;
+    }
 
     let mut c = Criterion::default()
         .sample_size(10)

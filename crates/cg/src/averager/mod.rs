@@ -34,6 +34,7 @@ use grainfield_core::math::{rotate_tensor, rotate_vector, rotate_vector_back, Te
 use grainfield_core::{Frame, Vec3};
 use rayon::prelude::*;
 
+mod candidates;
 mod scatter;
 mod terms;
 

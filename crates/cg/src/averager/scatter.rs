@@ -16,6 +16,7 @@
 //! Pass 1 (densities) runs over all slabs, the probes' u and ω follow, then pass 2, and when
 //! asked the balance residuals (the same terms as `Averager::balance_sums`).
 
+use super::candidates::Candidates;
 use super::{terms, Averager, PreparedFrame, Weighted};
 use crate::boundary::ParticleEntries;
 use crate::boundary::Treatment;
@@ -131,9 +132,28 @@ impl SampleIndex {
     /// Calls `f(slot)` for the slab's samples whose cells overlap the box [lo, hi].
     #[inline]
     fn for_each_slot(&self, slab: &Slab, lo: Vec3, hi: Vec3, mut f: impl FnMut(usize)) {
+        self.for_each_run(slab, lo, hi, |slots| slots.for_each(&mut f));
+    }
+
+    /// Calls `f(slots)` for the runs of consecutive slots (cell rows) that hold the slab's
+    /// samples whose cells overlap the box [lo, hi].
+    #[inline]
+    fn for_each_run(&self, slab: &Slab, lo: Vec3, hi: Vec3, f: impl FnMut(Range<usize>)) {
         let (plo, phi) = (permute(lo, self.perm), permute(hi, self.perm));
-        self.cells
-            .for_each_row_in_box(plo, phi, slab.planes.clone(), |slots| slots.for_each(&mut f));
+        self.cells.for_each_row_in_box(plo, phi, slab.planes.clone(), f);
+    }
+
+    /// The runs of [`SampleIndex::for_each_run`] as (start, end) pairs into `runs` (emptied
+    /// first); returns how many samples they hold.
+    #[inline]
+    fn runs_in_box(&self, slab: &Slab, lo: Vec3, hi: Vec3, runs: &mut Vec<(usize, usize)>) -> usize {
+        runs.clear();
+        let mut total = 0;
+        self.for_each_run(slab, lo, hi, |r| {
+            total += r.len();
+            runs.push((r.start, r.end));
+        });
+        total
     }
 }
 
@@ -304,20 +324,21 @@ impl Averager {
         mut f: impl FnMut(usize, usize, f64),
     ) {
         let c = self.space.support_radius();
-        let c2 = c * c;
         let (qlo, qhi) = index.item_box(slab, c);
         let reach = Vec3::splat(c);
+        let (mut runs, mut weights) = (Vec::new(), Vec::new());
         cells.for_each_in_box(qlo, qhi, |e| {
             let x = entries.position[e];
-            index.for_each_slot(slab, x - reach, x + reach, |s| {
-                let r2 = (x - index.point(s)).length_squared();
-                if r2 < c2 {
-                    let h = self.space.value_r2(r2);
-                    if h != 0.0 {
-                        f(s, e, h);
-                    }
+            let total = index.runs_in_box(slab, x - reach, x + reach, &mut runs);
+            weights.resize(total, 0.0);
+            self.space
+                .values_at_runs(x, &runs, &index.x, &index.y, &index.z, &mut weights);
+            let slots = runs.iter().flat_map(|&(lo, hi)| lo..hi);
+            for (s, &h) in slots.zip(weights.iter()) {
+                if h != 0.0 {
+                    f(s, e, h);
                 }
-            });
+            }
         });
     }
 
@@ -383,7 +404,9 @@ impl Averager {
         acc
     }
 
-    /// Pair-contact part of pass 2 for one slab and frame (time weight `wk`).
+    /// Pair-contact part of pass 2 for one slab and frame (time weight `wk`): per contact, the
+    /// samples within reach of its segment are gathered densely (`candidates.rs`), then their
+    /// weights computed in one batch and their terms added in visiting order.
     fn scatter_contacts(
         &self,
         index: &SampleIndex,
@@ -395,20 +418,37 @@ impl Averager {
     ) {
         let base = slab.slots.start;
         let needs = self.contact_needs();
-        self.for_each_contact_slot(index, slab, pf, |s, k, a| {
-            // No separate distance test: both weights are 0 beyond the support.
-            let psi = if needs.stress {
-                self.space.segment_weight_unit(a, pf.branch_unit[k], pf.branch_len[k])
+        let c = self.space.support_radius();
+        let (c2, reach) = (c * c, Vec3::splat(c));
+        let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
+        let (mut near, mut runs, mut weights) = (Candidates::default(), Vec::new(), Vec::new());
+        pf.contact_cells.for_each_in_box(qlo, qhi, |e| {
+            let k = pf.contact_source[e] as usize;
+            let start = pf.contact_start[e];
+            let (n, len) = (pf.branch_unit[k], pf.branch_len[k]);
+            let end = start + pf.branches[k];
+            index.runs_in_box(slab, start.min(end) - reach, start.max(end) + reach, &mut runs);
+            near.near_segment(start, n, len, c2, &runs, &index.x, &index.y, &index.z);
+            let m = near.len;
+            weights.resize(m, 0.0);
+            if needs.stress {
+                self.space
+                    .segment_weights_unit(start, n, len, &near.x[..m], &near.y[..m], &near.z[..m], &mut weights);
             } else {
-                0.0
-            };
-            let hsum = if needs.sources {
-                self.space.value(a) + self.space.value(a + pf.branches[k])
-            } else {
-                0.0
-            };
-            if psi != 0.0 || hsum != 0.0 {
-                terms::add_contact(&mut acc[s - base], pf, k, needs, wk * psi, wk * hsum, means[s]);
+                weights.fill(0.0);
+            }
+            for (&slot, &psi) in near.slot[..m].iter().zip(weights.iter()) {
+                let s = slot as usize;
+                // No separate distance test: both weights are 0 beyond the support.
+                let hsum = if needs.sources {
+                    let a = start - index.point(s);
+                    self.space.value(a) + self.space.value(a + pf.branches[k])
+                } else {
+                    0.0
+                };
+                if psi != 0.0 || hsum != 0.0 {
+                    terms::add_contact(&mut acc[s - base], pf, k, needs, wk * psi, wk * hsum, means[s]);
+                }
             }
         });
     }

@@ -113,7 +113,7 @@ pub(super) struct ContactNeeds {
 
 /// Pass 2, pair contact `k` with segment weight `psi` (T_c, M_c, q_E) and end-point weight sum
 /// `hsum` = h_i + h_j (M′, Γ). `u`, `w` are the sample's mean fields.
-#[inline]
+#[inline(always)]
 pub(super) fn add_contact(
     f: &mut FluxSums,
     pf: &PreparedFrame,

@@ -19,7 +19,7 @@ const CUTOFF: f64 = 3.0;
 /// instead of the difference of two erf values. The series' first omitted term is
 /// H₁₀ δ¹⁰/(2¹⁰·11!) ≤ 30240·1e-10/4.1e10 ≈ 1e-16 relative; the erf difference loses
 /// ≈ 2.5e-16 w/|d| relative to φ(0), 2e-15 at the switch.
-const SERIES_DELTA: f64 = 0.1;
+pub(super) const SERIES_DELTA: f64 = 0.1;
 
 /// The fraction of a 3-D standard normal inside radius k: erf(k/√2) − √(2/π) k e^{−k²/2}.
 fn mass_3d(k: f64) -> f64 {
@@ -45,17 +45,17 @@ fn erf_diff(y1: f64, y0: f64) -> f64 {
 #[derive(Clone, Debug, PartialEq)]
 pub struct GaussianKernel {
     w: f64,
-    r2max: f64,
+    pub(super) r2max: f64,
     /// (2πw²)^{-3/2}/M₃ = φ(0).
-    n0: f64,
+    pub(super) n0: f64,
     /// −1/(2w²).
-    neg_inv_2w2: f64,
+    pub(super) neg_inv_2w2: f64,
     /// 1/w².
     inv_w2: f64,
     /// 1/(√2 w).
-    inv_sqrt2_w: f64,
+    pub(super) inv_sqrt2_w: f64,
     /// φ(0) w √(π/2) = 1/(4π w² M₃).
-    line_pref: f64,
+    pub(super) line_pref: f64,
     /// φ just inside the cut, φ(0) e^{−9/2}.
     phi_cut: f64,
     mass: f64,

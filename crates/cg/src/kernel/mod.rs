@@ -44,6 +44,7 @@
 //! The closed forms agree with adaptive quadrature to ~1e-15 of φ(0).
 
 mod gaussian;
+mod gaussian_batch;
 mod heaviside;
 mod johnson_sb;
 mod line;
@@ -202,6 +203,65 @@ impl SpaceKernel {
             SpaceKernel::Gaussian(k) => line::segment_unit(k, a, n, len),
             SpaceKernel::Lucy(k) => line::segment_unit(k, a, n, len),
             SpaceKernel::Heaviside(k) => line::segment_unit(k, a, n, len),
+        }
+    }
+
+    /// φ(|centre − p_s|) for the points p_s = (xs[s], ys[s], zs[s]) of the slots s in each run
+    /// `lo..hi` of `runs`, one after another into `out` (0 at and beyond the support): the
+    /// bits of `value_r2((centre − p_s).length_squared())`, several points at a time for the
+    /// Gaussian (`gaussian_batch.rs`).
+    #[inline]
+    pub(crate) fn values_at_runs(
+        &self,
+        centre: Vec3,
+        runs: &[(usize, usize)],
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        out: &mut [f64],
+    ) {
+        if let SpaceKernel::Gaussian(k) = self {
+            return k.values_at_runs(centre, runs, xs, ys, zs, out);
+        }
+        let c = self.space_support2();
+        let mut k = 0;
+        for &(lo, hi) in runs {
+            for s in lo..hi {
+                let r2 = (centre - Vec3::new(xs[s], ys[s], zs[s])).length_squared();
+                out[k] = if r2 < c { self.value_r2(r2) } else { 0.0 };
+                k += 1;
+            }
+        }
+    }
+
+    /// The squared support radius, as the traversals compute it.
+    #[inline]
+    fn space_support2(&self) -> f64 {
+        let c = self.support_radius();
+        c * c
+    }
+
+    /// `out[i]` = [`SpaceKernel::segment_weight_unit`]`(start − p_i, n, len)` for the points
+    /// p_i = (xs[i], ys[i], zs[i]), bit for bit, several points at a time for the Gaussian.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn segment_weights_unit(
+        &self,
+        start: Vec3,
+        n: Vec3,
+        len: f64,
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        out: &mut [f64],
+    ) {
+        match self {
+            SpaceKernel::Gaussian(k) if len > 0.0 => k.segment_weights_unit(start, n, len, xs, ys, zs, out),
+            _ => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = self.segment_weight_unit(start - Vec3::new(xs[i], ys[i], zs[i]), n, len);
+                }
+            }
         }
     }
 

@@ -89,6 +89,41 @@ fn exp_table() -> &'static TaylorTable {
     })
 }
 
+/// The raw table behind [`erfc`] or [`exp`], for the batched evaluations of
+/// `gaussian_batch.rs`, which must reproduce [`TaylorTable::eval`] operation for operation.
+#[derive(Clone, Copy)]
+pub(crate) struct TableParts {
+    /// `INTERVALS` × 6 coefficients, interval by interval.
+    pub coef: &'static [[f64; 6]],
+    pub lo: f64,
+    pub h: f64,
+    pub inv_h: f64,
+}
+
+impl TaylorTable {
+    fn parts(&'static self) -> TableParts {
+        TableParts {
+            coef: &self.coef,
+            lo: self.lo,
+            h: self.h,
+            inv_h: self.inv_h,
+        }
+    }
+}
+
+/// The erfc table (valid for 0 ≤ x < 2.25).
+pub(crate) fn erfc_parts() -> TableParts {
+    erfc_table().parts()
+}
+
+/// The exp table (valid for −5 ≤ x ≤ 0).
+pub(crate) fn exp_parts() -> TableParts {
+    exp_table().parts()
+}
+
+/// Intervals per table (the last valid index is `INTERVALS − 1`).
+pub(crate) const TABLE_INTERVALS: usize = INTERVALS;
+
 /// erfc(x), from the table for 0 ≤ x < 2.25.
 #[inline]
 pub(crate) fn erfc(x: f64) -> f64 {

@@ -1,0 +1,438 @@
+//! The truncated Gaussian's point values and segment weights for a run of samples at once,
+//! four lanes at a time with AVX2 when the CPU has it.
+//!
+//! The item-major traversal (`averager/scatter.rs`) asks, for one particle or contact, for
+//! its weights at the samples of a cell row, whose coordinates lie contiguously in memory.
+//! These functions return **exactly the bits** of the scalar [`GaussianKernel::value_r2`] and
+//! `line::segment_unit` at each sample: the lanes perform the same IEEE 754 binary64
+//! operations in the same order (no fused multiply-add, no reassociation), the clipping and
+//! the erfc/exp tables are evaluated branch-free with both outcomes computed and the right
+//! one selected (the short-chord series only in the groups of four that need it). So results
+//! do not depend on whether the vector path runs (tested bit for bit below).
+//!
+//! Lanes whose sample is outside the kernel's reach compute garbage that is masked to 0; the
+//! table indices are clamped first, so no lane reads outside a table.
+
+use super::gaussian::{GaussianKernel, SERIES_DELTA};
+use super::line;
+use grainfield_core::Vec3;
+
+impl GaussianKernel {
+    /// φ(|centre − p_s|) (0 at and beyond the cut) for the points p_s = (xs[s], ys[s], zs[s])
+    /// of the slots s in each run `lo..hi` of `runs`, one after another into `out` (as long as
+    /// the runs together): the bits of [`GaussianKernel::value_r2`] of
+    /// (centre − p_s).length_squared().
+    pub(crate) fn values_at_runs(
+        &self,
+        centre: Vec3,
+        runs: &[(usize, usize)],
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        out: &mut [f64],
+    ) {
+        assert_eq!(
+            out.len(),
+            runs.iter().map(|r| r.1 - r.0).sum::<usize>(),
+            "output length"
+        );
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is available (checked above); every run is sliced (bounds-checked)
+            // before use and the output length matches the runs.
+            unsafe { avx2::values_at_runs(self, centre, runs, xs, ys, zs, out) };
+            return;
+        }
+        let mut k = 0;
+        for &(lo, hi) in runs {
+            for s in lo..hi {
+                out[k] = self.value_r2((centre - Vec3::new(xs[s], ys[s], zs[s])).length_squared());
+                k += 1;
+            }
+        }
+    }
+
+    /// `out[i]` = ∫₀¹ φ(|a_i + ρ len n̂|) dρ with a_i = start − p_i, for a unit n̂ and len > 0:
+    /// the bits of `line::segment_unit(self, a_i, n̂, len)`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn segment_weights_unit(
+        &self,
+        start: Vec3,
+        n: Vec3,
+        len: f64,
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        out: &mut [f64],
+    ) {
+        let m = out.len();
+        let (xs, ys, zs) = (&xs[..m], &ys[..m], &zs[..m]);
+        #[cfg(target_arch = "x86_64")]
+        if len > 0.0 && std::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is available (checked above); the slices have equal lengths.
+            unsafe { avx2::segment_weights_unit(self, start, n, len, xs, ys, zs, out) };
+            return;
+        }
+        for i in 0..m {
+            out[i] = line::segment_unit(self, start - Vec3::new(xs[i], ys[i], zs[i]), n, len);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::super::taylor_tables::{erfc_parts, exp_parts, TableParts, TABLE_INTERVALS};
+    use super::{GaussianKernel, SERIES_DELTA};
+    use grainfield_core::Vec3;
+    use std::arch::x86_64::*;
+
+    /// Four coordinates from `v[i..]`, the last one repeated past the end of `v`.
+    #[inline(always)]
+    unsafe fn load4(v: &[f64], i: usize) -> __m256d {
+        if i + 4 <= v.len() {
+            _mm256_loadu_pd(v.as_ptr().add(i))
+        } else {
+            let last = v[v.len() - 1];
+            let pick = |j: usize| v.get(i + j).copied().unwrap_or(last);
+            _mm256_setr_pd(pick(0), pick(1), pick(2), pick(3))
+        }
+    }
+
+    /// Stores the lanes of `x` that fall inside `out[i..]`.
+    #[inline(always)]
+    unsafe fn store4(out: &mut [f64], i: usize, x: __m256d) {
+        if i + 4 <= out.len() {
+            _mm256_storeu_pd(out.as_mut_ptr().add(i), x);
+        } else {
+            let mut lanes = [0.0; 4];
+            _mm256_storeu_pd(lanes.as_mut_ptr(), x);
+            let rest = out.len() - i;
+            out[i..].copy_from_slice(&lanes[..rest]);
+        }
+    }
+
+    /// `TaylorTable::eval` lane by lane: the interval index (clamped to the table), the exact
+    /// offset from its mid-point and the degree-5 polynomial in the scalar code's order.
+    #[inline(always)]
+    unsafe fn table(t: &TableParts, x: __m256d) -> __m256d {
+        let lo = _mm256_set1_pd(t.lo);
+        let k = _mm256_cvttpd_epi32(_mm256_mul_pd(_mm256_sub_pd(x, lo), _mm256_set1_pd(t.inv_h)));
+        let k = _mm_min_epi32(
+            _mm_max_epi32(k, _mm_setzero_si128()),
+            _mm_set1_epi32(TABLE_INTERVALS as i32 - 1),
+        );
+        let mid = _mm256_add_pd(
+            lo,
+            _mm256_mul_pd(
+                _mm256_add_pd(_mm256_cvtepi32_pd(k), _mm256_set1_pd(0.5)),
+                _mm256_set1_pd(t.h),
+            ),
+        );
+        let dt = _mm256_sub_pd(x, mid);
+        // The four lanes' coefficient rows, loaded whole and transposed (cheaper than six
+        // gathers): c0..c3 as 4 × 4, c4, c5 as 4 × 2.
+        let mut ks = [0i32; 4];
+        _mm_storeu_si128(ks.as_mut_ptr() as *mut __m128i, k);
+        let row = |j: usize| t.coef.as_ptr().add(ks[j] as usize) as *const f64;
+        let (ra, rb, rc, rd) = (row(0), row(1), row(2), row(3));
+        let (a, b, c, d) = (
+            _mm256_loadu_pd(ra),
+            _mm256_loadu_pd(rb),
+            _mm256_loadu_pd(rc),
+            _mm256_loadu_pd(rd),
+        );
+        let (ab_even, ab_odd) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+        let (cd_even, cd_odd) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
+        let c0 = _mm256_permute2f128_pd::<0x20>(ab_even, cd_even);
+        let c2 = _mm256_permute2f128_pd::<0x31>(ab_even, cd_even);
+        let c1 = _mm256_permute2f128_pd::<0x20>(ab_odd, cd_odd);
+        let c3 = _mm256_permute2f128_pd::<0x31>(ab_odd, cd_odd);
+        let (a, b, c, d) = (
+            _mm_loadu_pd(ra.add(4)),
+            _mm_loadu_pd(rb.add(4)),
+            _mm_loadu_pd(rc.add(4)),
+            _mm_loadu_pd(rd.add(4)),
+        );
+        let c4 = _mm256_set_m128d(_mm_unpacklo_pd(c, d), _mm_unpacklo_pd(a, b));
+        let c5 = _mm256_set_m128d(_mm_unpackhi_pd(c, d), _mm_unpackhi_pd(a, b));
+        let t2 = _mm256_mul_pd(dt, dt);
+        let p01 = _mm256_add_pd(c0, _mm256_mul_pd(c1, dt));
+        let p23 = _mm256_add_pd(c2, _mm256_mul_pd(c3, dt));
+        let p45 = _mm256_add_pd(c4, _mm256_mul_pd(c5, dt));
+        _mm256_add_pd(p01, _mm256_mul_pd(t2, _mm256_add_pd(p23, _mm256_mul_pd(t2, p45))))
+    }
+
+    #[inline(always)]
+    unsafe fn splat3(v: Vec3) -> [__m256d; 3] {
+        [_mm256_set1_pd(v.x), _mm256_set1_pd(v.y), _mm256_set1_pd(v.z)]
+    }
+
+    /// (u_x v_x + u_y v_y) + u_z v_z, glam's order.
+    #[inline(always)]
+    unsafe fn dot(u: &[__m256d; 3], v: &[__m256d; 3]) -> __m256d {
+        _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(u[0], v[0]), _mm256_mul_pd(u[1], v[1])),
+            _mm256_mul_pd(u[2], v[2]),
+        )
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn values_at_runs(
+        k: &GaussianKernel,
+        centre: Vec3,
+        runs: &[(usize, usize)],
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        out: &mut [f64],
+    ) {
+        let exp_t = exp_parts();
+        let c = splat3(centre);
+        let (r2max, n0, neg) = (
+            _mm256_set1_pd(k.r2max),
+            _mm256_set1_pd(k.n0),
+            _mm256_set1_pd(k.neg_inv_2w2),
+        );
+        let mut at = 0;
+        for &(lo, hi) in runs {
+            let (xs, ys, zs) = (&xs[lo..hi], &ys[lo..hi], &zs[lo..hi]);
+            let out = &mut out[at..at + (hi - lo)];
+            at += hi - lo;
+            for i in (0..out.len()).step_by(4) {
+                let d = [
+                    _mm256_sub_pd(c[0], load4(xs, i)),
+                    _mm256_sub_pd(c[1], load4(ys, i)),
+                    _mm256_sub_pd(c[2], load4(zs, i)),
+                ];
+                let r2 = dot(&d, &d);
+                let inside = _mm256_cmp_pd::<_CMP_LT_OQ>(r2, r2max);
+                let h = _mm256_mul_pd(n0, table(&exp_t, _mm256_mul_pd(r2, neg)));
+                store4(out, i, _mm256_and_pd(h, inside));
+            }
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn segment_weights_unit(
+        k: &GaussianKernel,
+        start: Vec3,
+        n: Vec3,
+        len: f64,
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        out: &mut [f64],
+    ) {
+        let (erfc_t, exp_t) = (erfc_parts(), exp_parts());
+        let s = splat3(start);
+        let nv = splat3(n);
+        let lenv = _mm256_set1_pd(len);
+        let zero = _mm256_setzero_pd();
+        let sign = _mm256_set1_pd(-0.0);
+        let (r2max, neg, inv_s2w) = (
+            _mm256_set1_pd(k.r2max),
+            _mm256_set1_pd(k.neg_inv_2w2),
+            _mm256_set1_pd(k.inv_sqrt2_w),
+        );
+        let (pref, two, series_delta) = (
+            _mm256_set1_pd(k.line_pref),
+            _mm256_set1_pd(2.0),
+            _mm256_set1_pd(SERIES_DELTA),
+        );
+        for i in (0..out.len()).step_by(4) {
+            // Line::new: p0 = a·n̂, b = a − n̂ p0, b².
+            let a = [
+                _mm256_sub_pd(s[0], load4(xs, i)),
+                _mm256_sub_pd(s[1], load4(ys, i)),
+                _mm256_sub_pd(s[2], load4(zs, i)),
+            ];
+            let p0 = dot(&a, &nv);
+            let b = [
+                _mm256_sub_pd(a[0], _mm256_mul_pd(nv[0], p0)),
+                _mm256_sub_pd(a[1], _mm256_mul_pd(nv[1], p0)),
+                _mm256_sub_pd(a[2], _mm256_mul_pd(nv[2], p0)),
+            ];
+            let b2 = dot(&b, &b);
+            // chord_of and Chord::segment.
+            let h2 = _mm256_sub_pd(r2max, b2);
+            let meets = _mm256_cmp_pd::<_CMP_GT_OQ>(h2, zero);
+            let pe = _mm256_add_pd(p0, lenv);
+            let lo_clip = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_LT_OQ>(p0, zero),
+                _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_mul_pd(p0, p0), h2),
+            );
+            let hi_clip = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_GT_OQ>(pe, zero),
+                _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_mul_pd(pe, pe), h2),
+            );
+            let h = _mm256_sqrt_pd(h2);
+            let lo = _mm256_blendv_pd(p0, _mm256_xor_pd(h, sign), lo_clip);
+            let hi = _mm256_blendv_pd(pe, h, hi_clip);
+            let valid = _mm256_and_pd(meets, _mm256_cmp_pd::<_CMP_GT_OQ>(hi, lo));
+            let clen = _mm256_blendv_pd(lenv, _mm256_sub_pd(hi, lo), _mm256_or_pd(lo_clip, hi_clip));
+            // GaussianKernel::chord_integral: short chords take the series (scalar, below).
+            let series = _mm256_and_pd(
+                valid,
+                _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_mul_pd(clen, inv_s2w), series_delta),
+            );
+            // erf_diff(y1, y0) with erfc of |y| on each side.
+            let y1 = _mm256_mul_pd(hi, inv_s2w);
+            let y0 = _mm256_mul_pd(lo, inv_s2w);
+            let e1 = table(&erfc_t, _mm256_andnot_pd(sign, y1));
+            let e0 = table(&erfc_t, _mm256_andnot_pd(sign, y0));
+            let across = _mm256_sub_pd(_mm256_sub_pd(two, e1), e0);
+            let below = _mm256_sub_pd(e1, e0);
+            let above = _mm256_sub_pd(e0, e1);
+            let diff = _mm256_blendv_pd(
+                _mm256_blendv_pd(across, below, _mm256_cmp_pd::<_CMP_LE_OQ>(y1, zero)),
+                above,
+                _mm256_cmp_pd::<_CMP_GE_OQ>(y0, zero),
+            );
+            // erf_integral, then / len.
+            let e = table(&exp_t, _mm256_mul_pd(b2, neg));
+            let mut integral = _mm256_mul_pd(_mm256_mul_pd(pref, e), diff);
+            if _mm256_movemask_pd(series) != 0 {
+                let by_series = series_integral(k, &exp_t, b2, lo, hi, clen);
+                integral = _mm256_blendv_pd(integral, by_series, series);
+            }
+            let psi = _mm256_div_pd(integral, lenv);
+            store4(out, i, _mm256_and_pd(psi, valid));
+        }
+    }
+
+    /// `GaussianKernel::series_integral` lane by lane (the divisions by the series' constants
+    /// are divisions there too, so they stay divisions here).
+    #[inline(always)]
+    unsafe fn series_integral(
+        k: &GaussianKernel,
+        exp_t: &TableParts,
+        b2: __m256d,
+        lo: __m256d,
+        hi: __m256d,
+        clen: __m256d,
+    ) -> __m256d {
+        let c = |v: f64| _mm256_set1_pd(v);
+        let (add, sub, mul, div) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd);
+        let inv = c(k.inv_sqrt2_w);
+        let delta = mul(clen, inv);
+        let pm = mul(c(0.5), add(lo, hi));
+        let y = mul(pm, inv);
+        let y2 = mul(y, y);
+        let h2 = sub(mul(c(4.0), y2), c(2.0));
+        let h4 = add(mul(sub(mul(c(16.0), y2), c(48.0)), y2), c(12.0));
+        let h6 = sub(
+            mul(add(mul(sub(mul(c(64.0), y2), c(480.0)), y2), c(720.0)), y2),
+            c(120.0),
+        );
+        let h8 = add(
+            mul(
+                sub(
+                    mul(add(mul(sub(mul(c(256.0), y2), c(3584.0)), y2), c(13440.0)), y2),
+                    c(13440.0),
+                ),
+                y2,
+            ),
+            c(1680.0),
+        );
+        let d2 = mul(delta, delta);
+        let inner = add(div(h6, c(322_560.0)), div(mul(d2, h8), c(92_897_280.0)));
+        let inner = add(div(h4, c(1920.0)), mul(d2, inner));
+        let series = add(c(1.0), mul(d2, add(div(h2, c(24.0)), mul(d2, inner))));
+        let e = table(exp_t, mul(add(b2, mul(pm, pm)), c(k.neg_inv_2w2)));
+        mul(mul(mul(c(k.n0), e), clen), series)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::line;
+    use super::GaussianKernel;
+    use grainfield_core::Vec3;
+
+    /// A small deterministic generator (no rand crate).
+    struct Lcg(u64);
+    impl Lcg {
+        fn uniform(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        }
+        fn vec(&mut self, half: f64) -> Vec3 {
+            Vec3::new(self.uniform() - 0.5, self.uniform() - 0.5, self.uniform() - 0.5) * (2.0 * half)
+        }
+    }
+
+    /// Sample rows of every length 1..=11 (full chunks and tails) scattered over and beyond the
+    /// support of segments of every kind: inside the ball, clipped at one or both ends, missing
+    /// it, short enough for the series, axis-aligned with samples on the line itself; and
+    /// points at exactly the cut radius. Each weight must equal the scalar code's bit for bit.
+    #[test]
+    fn batches_equal_the_scalar_weights_bit_for_bit() {
+        let mut rng = Lcg(0x5eed);
+        let mut checked = [0usize; 3];
+        for w in [0.5, 0.13, 2.0] {
+            let k = GaussianKernel::new(w).unwrap();
+            let reach = 3.0 * w;
+            for case in 0..3000 {
+                let m = 1 + case % 11;
+                let len = match case % 5 {
+                    0 => 0.004 * w,
+                    1 => 0.1 * w,
+                    2 => 2.5 * reach,
+                    _ => 2.0 * w * rng.uniform(),
+                };
+                let n = if case % 7 == 0 {
+                    Vec3::X
+                } else {
+                    rng.vec(1.0).normalize_or(Vec3::Z)
+                };
+                let start = rng.vec(reach);
+                let mut pts: Vec<Vec3> = (0..m).map(|_| rng.vec(1.6 * reach)).collect();
+                if case % 7 == 0 {
+                    // On the line, with the segment's start at the sample.
+                    pts[0] = start;
+                    pts[m - 1] = start + n * (0.5 * len);
+                }
+                if case % 13 == 0 {
+                    // At the cut radius of the start point.
+                    pts[0] = start - Vec3::new(reach, 0.0, 0.0);
+                }
+                let xs: Vec<f64> = pts.iter().map(|p| p.x).collect();
+                let ys: Vec<f64> = pts.iter().map(|p| p.y).collect();
+                let zs: Vec<f64> = pts.iter().map(|p| p.z).collect();
+                let mut psi = vec![f64::NAN; m];
+                k.segment_weights_unit(start, n, len, &xs, &ys, &zs, &mut psi);
+                let mut h = vec![f64::NAN; m];
+                // As two runs (the second possibly empty), to test the run bookkeeping.
+                let runs = [(0, m / 2), (m / 2, m)];
+                k.values_at_runs(start, &runs, &xs, &ys, &zs, &mut h);
+                for (j, p) in pts.iter().enumerate() {
+                    let want = line::segment_unit(&k, start - *p, n, len);
+                    assert_eq!(
+                        psi[j].to_bits(),
+                        want.to_bits(),
+                        "w {w} case {case} lane {j}: {} vs {want}",
+                        psi[j]
+                    );
+                    let want_h = k.value_r2((start - *p).length_squared());
+                    assert_eq!(h[j].to_bits(), want_h.to_bits(), "w {w} case {case} lane {j}");
+                    checked[0] += 1;
+                    if want != 0.0 {
+                        checked[1] += 1;
+                    }
+                    if want != 0.0 && len * k.inv_sqrt2_w < 0.1 {
+                        checked[2] += 1;
+                    }
+                }
+            }
+        }
+        // The cases exercised both the weights and the series lanes, not just zeros.
+        assert!(
+            checked[1] > checked[0] / 10 && checked[2] > 1000,
+            "too few nonzero or series lanes: {checked:?}"
+        );
+    }
+}
