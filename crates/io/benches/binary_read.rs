@@ -1,24 +1,28 @@
 //! Size and read time of LAMMPS text dumps against binary `.gfb` (version 1: raw arrays;
-//! version 2: predicted, byte-planed, deflated; version 2 single precision), side by side in
-//! one run, on two data sets:
+//! version 2: predicted, byte-planed, packed or deflated; version 3, the default: version 2
+//! with constant, sparse and rANS planes; version 3 single precision), side by side in one
+//! run, on two data sets:
 //!
 //! 1. one synthetic frame (10 000 particles, 28 000 pair contacts with points, torques and
 //!    powers, 600 wall contacts on 3 walls), every value an independent full-precision random
 //!    number: no structure for a predictor to find, the worst case;
 //! 2. a real run when `GFB_BENCH_RUN` names a `grainfield simulate` output folder written with
 //!    `[output] formats = ["lammps", "binary"]` (e.g. `examples/hopper-quick.toml` with that
-//!    line, `--out /tmp/gfb-quick`): its text dumps, re-encoded here as v1, v2 and v2 single.
+//!    line, `--out /tmp/gfb-quick`): its text dumps, re-encoded here as v1, v2, v3 and v3 single.
 //!
 //! Run with `GFB_BENCH_RUN=/tmp/gfb-quick cargo bench -p grainfield-io --bench binary_read`;
-//! prints sizes, best-of-N read times of every frame, and the ratios. Every binary read is
-//! checked against the text frames (bit for bit for text, v1 and v2).
+//! prints sizes, best-of-N read times of every frame (text and binary reads interleaved in
+//! rounds, so that they see the same load), and the ratios. Every binary read is
+//! checked against the text frames (bit for bit for v1, v2 and v3).
 //!
 //! `GFB_BENCH_PROFILE=x.gfb` instead reads that one file 100 times and prints the fastest and
-//! the median read: a fixed amount of work for `perf record` / `perf stat` or `time` (on a
+//! the median read (several files separated by `:` are read in turn, to compare them under
+//! the same load): a fixed amount of work for `perf record` / `perf stat` or `time` (on a
 //! shared machine the CPU time it reports moves far less than the wall time).
 //! With `GFB_BENCH_RECODE=y.gfb` it first re-encodes the frames of x.gfb (any version) with
-//! the default writer to y.gfb and reads that. `GFB_BENCH_KEEP=dir` keeps the `.gfb` files a bench run writes (`run-1.gfb` is the run as
-//! v2) in `dir`, e.g. to profile them.
+//! the default writer to y.gfb and reads that. `GFB_BENCH_KEEP=dir` keeps the `.gfb` files a
+//! bench run writes (`run-1.gfb` is the run as v2, `run-2.gfb` as v3) in `dir`, e.g. to
+//! profile them.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -125,7 +129,7 @@ fn same_bits(a: &[Frame], b: &[Frame]) -> bool {
             .all(|(a, b)| a == b && format!("{a:?}") == format!("{b:?}"))
 }
 
-/// Sizes and read times of the text folder `text` and of its frames as v1, v2 and v2 single.
+/// Sizes and read times of the text folder `text` and of its frames as v1, v2, v3 and v3 single.
 fn compare(name: &str, text: &Path, scratch: &Path, runs: usize) {
     let frames = read_text(text);
     let count = |f: fn(&Frame) -> usize| frames.iter().map(f).sum::<usize>();
@@ -144,9 +148,16 @@ fn compare(name: &str, text: &Path, scratch: &Path, runs: usize) {
                 ..Default::default()
             },
         ),
-        ("v2 (lossless)", BinaryOptions::default()),
         (
-            "v2 single (lossy)",
+            "v2 (lossless)",
+            BinaryOptions {
+                version: 2,
+                ..Default::default()
+            },
+        ),
+        ("v3 (lossless)", BinaryOptions::default()),
+        (
+            "v3 single (lossy)",
             BinaryOptions {
                 precision: Precision::Single,
                 ..Default::default()
@@ -154,9 +165,34 @@ fn compare(name: &str, text: &Path, scratch: &Path, runs: usize) {
         ),
     ];
     let ts = dumps_size(text);
-    let tt = best(runs.div_ceil(3).max(2), || {
-        std::hint::black_box(read_text(text));
-    });
+    // Write and check every variant first, then time the reads in rounds (each round: the
+    // text once, then each file runs/rounds times), so that text and binary reads see the same
+    // load on a shared machine; best of all rounds.
+    let mut files = Vec::new();
+    for (k, (label, opts)) in variants.iter().enumerate() {
+        let path = scratch.join(format!("{name}-{k}.gfb"));
+        let t = Instant::now();
+        binary::write_frames_with(&path, &frames, *opts).expect("write gfb");
+        let tw = t.elapsed();
+        let back = read_gfb(&path);
+        if opts.precision == Precision::Double {
+            assert!(same_bits(&frames, &back), "{label}: frames differ from the text");
+        }
+        files.push((label, path, tw));
+    }
+    let rounds = runs.div_ceil(3).max(2);
+    let mut tt = Duration::MAX;
+    let mut tb = vec![Duration::MAX; files.len()];
+    for _ in 0..rounds {
+        tt = tt.min(best(1, || {
+            std::hint::black_box(read_text(text));
+        }));
+        for ((_, path, _), tb) in files.iter().zip(&mut tb) {
+            *tb = (*tb).min(best(runs.div_ceil(rounds), || {
+                std::hint::black_box(read_gfb(path));
+            }));
+        }
+    }
     println!(
         "{:<20} {:>12} {:>8} {:>12} {:>8} {:>12}",
         "format", "bytes", "text/x", "read", "text/x", "write"
@@ -165,19 +201,8 @@ fn compare(name: &str, text: &Path, scratch: &Path, runs: usize) {
         "{:<20} {ts:>12} {:>8} {:>12.2?} {:>8} {:>12}",
         "LAMMPS text", "1.00", tt, "1.0", ""
     );
-    for (k, (label, opts)) in variants.iter().enumerate() {
-        let path = scratch.join(format!("{name}-{k}.gfb"));
-        let t = Instant::now();
-        binary::write_frames_with(&path, &frames, *opts).expect("write gfb");
-        let tw = t.elapsed();
-        let bs = std::fs::metadata(&path).expect("meta").len();
-        let back = read_gfb(&path);
-        if opts.precision == Precision::Double {
-            assert!(same_bits(&frames, &back), "{label}: frames differ from the text");
-        }
-        let tb = best(runs, || {
-            std::hint::black_box(read_gfb(&path));
-        });
+    for ((label, path, tw), tb) in files.iter().zip(tb) {
+        let bs = std::fs::metadata(path).expect("meta").len();
         println!(
             "{label:<20} {bs:>12} {:>8.2} {tb:>12.2?} {:>8.1} {tw:>12.2?}",
             ts as f64 / bs as f64,
@@ -195,15 +220,21 @@ fn main() {
             binary::write_frames(Path::new(&out), &read_gfb(Path::new(&path))).expect("recode");
             path = out;
         }
-        let mut t: Vec<Duration> = (0..100)
-            .map(|_| {
-                let t = Instant::now();
-                std::hint::black_box(read_gfb(Path::new(&path)));
-                t.elapsed()
-            })
-            .collect();
-        t.sort();
-        println!("100 reads: fastest {:.2?}, median {:.2?}", t[0], t[50]);
+        // Several files separated by ':' are read in turn, 100 times each, so that they see
+        // the same load.
+        let paths: Vec<std::path::PathBuf> = std::env::split_paths(&path).collect();
+        let mut t: Vec<Vec<Duration>> = vec![Vec::new(); paths.len()];
+        for _ in 0..100 {
+            for (p, t) in paths.iter().zip(&mut t) {
+                let t0 = Instant::now();
+                std::hint::black_box(read_gfb(p));
+                t.push(t0.elapsed());
+            }
+        }
+        for (p, t) in paths.iter().zip(&mut t) {
+            t.sort();
+            println!("{}: 100 reads: fastest {:.2?}, median {:.2?}", p.display(), t[0], t[50]);
+        }
         return;
     }
     let dir = tempfile::tempdir().expect("tempdir");

@@ -537,18 +537,28 @@ fn v2_blocks(f: &[u8]) -> Vec<usize> {
     blocks
 }
 
-// Proves (version 2): truncation anywhere, corrupted counts (huge and off by one), a bad word
-// width, predictor flag and plane codec, a lying plane length, a contact index out of range, a
-// frame length that cuts the last block and a bad footer give errors naming the file, the
-// frame, the array and the byte offset; nothing panics.
+// Proves (versions 2 and 3): truncation anywhere, corrupted counts (huge and off by one), a bad
+// word width, predictor flag and plane codec, a lying plane length, a contact index out of
+// range, a frame length that cuts the last block and a bad footer give errors naming the file,
+// the frame, the array and the byte offset; nothing panics.
 #[test]
 fn corrupt_and_truncated_v2_files_are_refused_with_location() {
+    for version in [2, 3] {
+        corrupt_and_truncated_planed_files(version);
+    }
+}
+
+fn corrupt_and_truncated_planed_files(version: u32) {
     let dir = tempfile::tempdir().unwrap();
     let good = dir.path().join("good.gfb");
-    write_some(&good, 3);
+    let opts = BinaryOptions {
+        version,
+        ..Default::default()
+    };
+    write_some_with(&good, 3, opts);
     let bytes = std::fs::read(&good).unwrap();
     let r = BinaryFrames::open(&good).unwrap();
-    assert_eq!(r.version(), 2);
+    assert_eq!(r.version(), version);
     let offs: Vec<usize> = (0..3).map(|k| r.offset(k).unwrap() as usize).collect();
     let bad = dir.path().join("bad.gfb");
     let put = |b: &[u8]| std::fs::write(&bad, b).unwrap();
@@ -590,9 +600,15 @@ fn corrupt_and_truncated_v2_files_are_refused_with_location() {
             &["frame 1", &format!("byte {}", offs[1]), "counts", "cannot fit"],
         );
     }
-    // One particle too many (frame 1 has 21): the first plane of the ids (its deflate stream,
-    // after the 2-byte block head and the 5-byte plane descriptor) does not hold it.
+    // One particle too many (frame 1 has 21): the first plane of the ids does not hold it:
+    // its deflate stream (version 2: after the 2-byte block head and the 5-byte plane
+    // descriptor) or its descriptor (version 3 stores so small a plane).
     let blocks1 = v2_blocks(&bytes[offs[1]..offs[2]]);
+    let id_plane = offs[1] + blocks1[0] + 2;
+    let id_error_at = match bytes[id_plane] {
+        1 => id_plane + 5,
+        _ => id_plane,
+    };
     let mut b = bytes.clone();
     b[offs[1] + 24..offs[1] + 32].copy_from_slice(&22u64.to_le_bytes());
     put(&b);
@@ -601,7 +617,7 @@ fn corrupt_and_truncated_v2_files_are_refused_with_location() {
         &bad,
         &[
             "frame 1",
-            &format!("byte {}", offs[1] + blocks1[0] + 2 + 5),
+            &format!("byte {id_error_at}"),
             "particles.id",
             "plane 0",
             "22",
@@ -653,7 +669,7 @@ fn corrupt_and_truncated_v2_files_are_refused_with_location() {
         BinaryOptions {
             level: 0,
             predict: false,
-            ..Default::default()
+            ..opts
         },
     );
     let rb = std::fs::read(&raw).unwrap();
@@ -680,6 +696,132 @@ fn corrupt_and_truncated_v2_files_are_refused_with_location() {
     b[at..at + 8].copy_from_slice(&999u64.to_le_bytes());
     put(&b);
     expect_err(&bad, &bad, &["footer"]);
+}
+
+/// (byte offset of the plane descriptor, codec) of every plane of a version 2 or 3 frame `f`.
+fn planes_of(f: &[u8]) -> Vec<(usize, u8)> {
+    let mut out = Vec::new();
+    for b in v2_blocks(f) {
+        let mut at = b + 2;
+        for _ in 0..f[b] {
+            out.push((at, f[at]));
+            at += 5 + u32::from_le_bytes(f[at + 1..at + 5].try_into().unwrap()) as usize;
+        }
+    }
+    out
+}
+
+// Proves (version 3): DEM-like frames get constant and rANS planes and read back bit for bit;
+// a corrupt rANS frequency table, a rANS plane whose words do not end cleanly, and the version
+// 3 codecs in a file that claims version 2 give errors naming the file, the frame, the array,
+// the plane and the byte offset; flipping any byte of the file never panics.
+#[test]
+fn version_3_constant_and_rans_planes_round_trip_and_refuse_corruption() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.gfb");
+    let mut rng = Rng(0x5eed_0003);
+    let mut frames: Vec<Frame> = (0..2).map(|_| dem_like_frame(&mut rng, 300, 800, 40)).collect();
+    for f in &mut frames {
+        f.particles.mass.iter_mut().for_each(|m| *m = 1.0);
+    }
+    binary::write_frames(&good, &frames).unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+    let mut r = BinaryFrames::open(&good).unwrap();
+    assert_eq!(r.version(), 3);
+    for (k, f) in frames.iter().enumerate() {
+        assert!(same_bits(&r.frame(k).unwrap(), f), "frame {k}");
+    }
+    let (o0, o1) = (r.offset(0).unwrap() as usize, r.offset(1).unwrap() as usize);
+    let planes = planes_of(&bytes[o0..o1]);
+    let codecs: std::collections::BTreeSet<u8> = planes.iter().map(|p| p.1).collect();
+    assert!(codecs.contains(&4) && codecs.contains(&5), "{codecs:?}");
+    let bad = dir.path().join("bad.gfb");
+    let put = |b: &[u8]| std::fs::write(&bad, b).unwrap();
+    // The first rANS plane of frame 0: which array and plane it is, from the block walk.
+    let blocks = v2_blocks(&bytes[o0..o1]);
+    let (d, _) = *planes.iter().find(|p| p.1 == 5).unwrap();
+    let block = blocks.iter().rposition(|&b| b < d).unwrap();
+    let plane = planes.iter().filter(|p| p.0 > blocks[block] && p.0 < d).count();
+    let names = [
+        "particles.id",
+        "particles.position",
+        "particles.velocity",
+        "particles.spin",
+        "particles.radius",
+        "particles.mass",
+        "particles.inertia",
+        "pairs.i",
+        "pairs.j",
+        "pairs.force",
+        "pairs.point",
+        "pairs.torque_i",
+        "pairs.torque_j",
+        "pairs.power_i",
+        "pairs.power_j",
+        "walls.particle",
+        "walls.wall",
+        "walls.force",
+        "walls.point",
+        "walls.normal",
+        "walls.torque",
+        "walls.power",
+    ];
+    let name = names[block];
+    let data = o0 + d + 5;
+    // The first frequency (after the 32-byte symbol set) set to 0.
+    let mut b = bytes.clone();
+    b[data + 32] = 0;
+    put(&b);
+    expect_err(
+        &bad,
+        &bad,
+        &[
+            "frame 0",
+            &format!("byte {}", data + 32),
+            name,
+            &format!("plane {plane}"),
+            "rANS frequency 0",
+        ],
+    );
+    // The last word of the plane changed: the states do not end at 2^16.
+    let len = u32::from_le_bytes(bytes[o0 + d + 1..o0 + d + 5].try_into().unwrap()) as usize;
+    let mut b = bytes.clone();
+    b[data + len - 1] ^= 0x40;
+    put(&b);
+    expect_err(
+        &bad,
+        &bad,
+        &["frame 0", name, &format!("plane {plane}"), "does not end cleanly"],
+    );
+    // The same bytes claiming version 2: the new codecs are unknown there.
+    let mut b = bytes.clone();
+    b[4] = 2;
+    put(&b);
+    let e = expect_err(
+        &bad,
+        &bad,
+        &[
+            "frame 0",
+            "unknown plane codec",
+            "(0 stored, 1 deflate, 2 zero, 3 packed)",
+        ],
+    );
+    assert!(e.contains("codec 4") || e.contains("codec 5"), "{e}");
+    // Every byte flipped (every 7th offset, three patterns): frames or an error, never a panic.
+    for at in (0..bytes.len()).step_by(7) {
+        for x in [0x01u8, 0x80, 0xff] {
+            let mut b = bytes.clone();
+            b[at] ^= x;
+            put(&b);
+            if let Ok(r) = BinaryFrames::open(&bad) {
+                for f in r.into_iter() {
+                    if f.is_err() {
+                        break;
+                    }
+                }
+            }
+        }
+    }
 }
 
 // Proves: flipping any single byte of a version 2 file (each of several values at every

@@ -9,12 +9,15 @@
 //!   without one (an interrupted run) it scans the frame headers from the start. A trailing
 //!   frame that is cut short is reported as an error after the complete frames.
 //!
-//! Two frame encodings, chosen per file by the version in the file header (the reader takes
-//! both): version 1 (`v1.rs`) stores every array raw; version 2 (`v2.rs`, written by default)
-//! stores each array as byte planes (`planes.rs`), deflated where that pays, after subtracting
-//! a prediction from the arrays already decoded (`predict.rs`: contact points from the two
+//! Three frame encodings, chosen per file by the version in the file header (the reader takes
+//! all three): version 1 (`v1.rs`) stores every array raw; version 2 (`v2.rs`) stores each
+//! array as byte planes (`planes.rs`), packed or deflated where that pays, after subtracting a
+//! prediction from the arrays already decoded (`predict.rs`: contact points from the two
 //! centres and radii, torques from the lever arm and the force, powers from force, velocity,
-//! torque and spin, wall normals from centre and contact point, deltas of ids and indices).
+//! torque and spin, wall normals from centre and contact point, deltas of ids and indices);
+//! version 3 (written by default) is version 2 with two more plane codecs: constant planes and
+//! order-0 rANS (`rans.rs`), smaller than deflate on the sign/exponent planes and several
+//! times faster to decode.
 //!
 //! Lossless by default: every number comes back with its exact bits. [`Precision::Single`]
 //! stores floats as f32 (lossy, opt-in). Corrupt or truncated data gives [`IoError::Binary`]
@@ -23,6 +26,7 @@
 
 mod planes;
 mod predict;
+mod rans;
 mod v1;
 mod v2;
 
@@ -33,15 +37,17 @@ use std::path::{Path, PathBuf};
 use grainfield_core::{Frame, SimBox, Vec3};
 
 use crate::error::IoError;
+use planes::Codecs;
 
 /// File magic, bytes 0..4.
 pub const MAGIC: [u8; 4] = *b"GFBF";
 /// Footer magic, the last 8 bytes of a finished file.
 pub const FOOTER_MAGIC: [u8; 8] = *b"GFBFEND\0";
-/// Format version written by default (version 1 is still read, and written on request).
-pub const VERSION: u32 = 2;
+/// Format version written by default (versions 1 and 2 are still read, and written on
+/// request).
+pub const VERSION: u32 = 3;
 /// The versions this reader reads.
-pub const VERSIONS_READ: [u32; 2] = [1, 2];
+pub const VERSIONS_READ: [u32; 3] = [1, 2, 3];
 /// Bytes of the file header (magic, version, flags, reserved).
 pub const FILE_HEADER_LEN: u64 = 16;
 /// Bytes of a frame header.
@@ -167,7 +173,7 @@ fn check_lengths(f: &Frame) -> Result<(), String> {
     Ok(())
 }
 
-/// Appends the 104-byte frame header (both versions; the length field is 0, to be set by
+/// Appends the 104-byte frame header (every version; the length field is 0, to be set by
 /// the caller).
 fn write_header(f: &Frame, opt: u32, out: &mut Vec<u8>) {
     out.extend_from_slice(&0u64.to_le_bytes());
@@ -207,7 +213,7 @@ fn read_box(b: &[u8]) -> Option<SimBox> {
     })
 }
 
-/// How floats are stored (version 2).
+/// How floats are stored (versions 2 and 3).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Precision {
     /// f64 with their exact bits: lossless (the default).
@@ -222,12 +228,14 @@ pub enum Precision {
 /// Options of [`BinaryFrameWriter::create_with`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BinaryOptions {
-    /// Format version to write: [`VERSION`] (2, default) or 1 (raw arrays, for readers that
-    /// only know version 1).
+    /// Format version to write: [`VERSION`] (3, default), 2 (no constant or rANS planes, for
+    /// readers that know only versions 1 and 2) or 1 (raw arrays, for readers that know only
+    /// version 1).
     pub version: u32,
-    /// Float precision (version 2 only; version 1 is always double).
+    /// Float precision (versions 2 and 3; version 1 is always double).
     pub precision: Precision,
-    /// Deflate level of the byte planes, 0 (store every plane) to 10; default 6.
+    /// Deflate level of the byte planes, 0 (store every plane; no packed, constant or rANS
+    /// planes either) to 10; default 6.
     pub level: u8,
     /// Store residuals against the predictors (default true; false stores the values).
     pub predict: bool,
@@ -261,7 +269,7 @@ pub struct BinaryFrameWriter {
 impl BinaryFrameWriter {
     /// Starts a file that will be named `path` on [`finish`](Self::finish); until then the
     /// frames go to `.<name>.<pid>.tmp` beside it (folders are created as needed). Writes
-    /// version 2, lossless ([`BinaryOptions::default`]).
+    /// version 3, lossless ([`BinaryOptions::default`]).
     pub fn create(path: &Path) -> Result<Self, IoError> {
         Self::create_with(path, BinaryOptions::default())
     }
@@ -271,7 +279,7 @@ impl BinaryFrameWriter {
     pub fn create_with(path: &Path, options: BinaryOptions) -> Result<Self, IoError> {
         let bad = |m: String| Err(err(path, None, 0, "options", m));
         if !VERSIONS_READ.contains(&options.version) {
-            return bad(format!("version {} cannot be written (1 or 2)", options.version));
+            return bad(format!("version {} cannot be written (1, 2 or 3)", options.version));
         }
         if options.version == 1 && options.precision != Precision::Double {
             return bad("version 1 stores every float in double precision".into());
@@ -307,6 +315,7 @@ impl BinaryFrameWriter {
                 level: options.level,
                 single: options.precision == Precision::Single,
                 predict: options.predict,
+                codecs: if options.version >= 3 { Codecs::V3 } else { Codecs::V2 },
                 ..Default::default()
             },
         })
@@ -362,7 +371,7 @@ impl BinaryFrameWriter {
     }
 }
 
-/// Writes `frames` to `path` in one go (atomically), version 2, lossless.
+/// Writes `frames` to `path` in one go (atomically), version 3, lossless.
 pub fn write_frames<'a>(path: &Path, frames: impl IntoIterator<Item = &'a Frame>) -> Result<usize, IoError> {
     write_frames_with(path, frames, BinaryOptions::default())
 }
@@ -394,7 +403,7 @@ pub struct BinaryFrames {
     tail_error: Option<(usize, u64, String, String)>,
     /// End of the frame region (start of the index, or the file length when scanned).
     frame_end: u64,
-    /// Format version of the file (1 or 2).
+    /// Format version of the file (1, 2 or 3).
     version: u32,
     buf: Vec<u8>,
     decoder: v2::Decoder,
@@ -486,7 +495,7 @@ impl BinaryFrames {
                 None,
                 4,
                 "version",
-                format!("version {version} is not supported (this reader reads versions 1 and 2)"),
+                format!("version {version} is not supported (this reader reads versions 1, 2 and 3)"),
             ));
         }
         let mut me = BinaryFrames {
@@ -595,7 +604,7 @@ impl BinaryFrames {
         Ok(())
     }
 
-    /// Format version of the file (1 or 2).
+    /// Format version of the file (1, 2 or 3).
     pub fn version(&self) -> u32 {
         self.version
     }
@@ -658,7 +667,8 @@ impl BinaryFrames {
         let frame = if self.version == 1 {
             v1::decode(&self.buf)
         } else {
-            v2::decode(&self.buf, &mut self.decoder)
+            let codecs = if self.version >= 3 { Codecs::V3 } else { Codecs::V2 };
+            v2::decode(&self.buf, &mut self.decoder, codecs)
         };
         frame.map_err(|(f, o, m)| err(&self.path, Some(k), at + o as u64, f, m))
     }

@@ -11,6 +11,13 @@ use grainfield_core::{SimBox, Vec3};
 /// Unit normal n = d (1/|d|) from particle i to particle j (d = x_j − x_i, minimum image on the
 /// periodic axes of the box) and |d|, per pair; n = 0 when |d| = 0.
 pub fn pair_normals(pos: &[Vec3], i: &[u32], j: &[u32], sim_box: Option<&SimBox>) -> Vec<(Vec3, f64)> {
+    let mut out = Vec::with_capacity(i.len());
+    pair_normals_into(pos, i, j, sim_box, &mut out);
+    out
+}
+
+/// [`pair_normals`] appended to `out`.
+pub fn pair_normals_into(pos: &[Vec3], i: &[u32], j: &[u32], sim_box: Option<&SimBox>, out: &mut Vec<(Vec3, f64)>) {
     let period = |a: usize| -> Option<f64> {
         sim_box
             .filter(|b| b.periodic[a])
@@ -18,25 +25,22 @@ pub fn pair_normals(pos: &[Vec3], i: &[u32], j: &[u32], sim_box: Option<&SimBox>
             .filter(|l| *l > 0.0)
     };
     let per = [period(0), period(1), period(2)];
-    i.iter()
-        .zip(j)
-        .map(|(&i, &j)| {
-            let (a, b) = (pos[i as usize], pos[j as usize]);
-            let mut d = [b.x - a.x, b.y - a.y, b.z - a.z];
-            for (x, p) in d.iter_mut().zip(per) {
-                if let Some(l) = p {
-                    *x -= l * (*x / l).round();
-                }
+    out.extend(i.iter().zip(j).map(|(&i, &j)| {
+        let (a, b) = (pos[i as usize], pos[j as usize]);
+        let mut d = [b.x - a.x, b.y - a.y, b.z - a.z];
+        for (x, p) in d.iter_mut().zip(per) {
+            if let Some(l) = p {
+                *x -= l * (*x / l).round();
             }
-            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            if len > 0.0 {
-                let inv = 1.0 / len;
-                (Vec3::new(d[0] * inv, d[1] * inv, d[2] * inv), len)
-            } else {
-                (Vec3::ZERO, 0.0)
-            }
-        })
-        .collect()
+        }
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        if len > 0.0 {
+            let inv = 1.0 / len;
+            (Vec3::new(d[0] * inv, d[1] * inv, d[2] * inv), len)
+        } else {
+            (Vec3::ZERO, 0.0)
+        }
+    }));
 }
 
 /// Pair contact point x_i + s n with s = R_i − ((R_i + R_j) − |d|)/2 (the middle of the

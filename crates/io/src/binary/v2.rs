@@ -10,9 +10,7 @@
 
 use grainfield_core::{Frame, PairContacts, Particles, Vec3, WallContacts};
 
-use miniz_oxide::inflate::core::DecompressorOxide;
-
-use super::planes::{get_planes, mask, put_planes, unzigzag, zigzag, MAX_INFLATE_RATIO};
+use super::planes::{get_planes, put_planes, unzigzag, zigzag, Codecs, Scratch, MAX_INFLATE_RATIO};
 use super::{
     bits, f64_at, optional_bits, predict, read_box, u32_at, u64_at, write_header, DecodeError, FRAME_HEADER_LEN,
 };
@@ -29,6 +27,8 @@ pub(super) struct Encoder {
     pub single: bool,
     /// Store residuals against the predictors (else the values).
     pub predict: bool,
+    /// The plane codecs of the file's version.
+    pub codecs: Codecs,
     pub plane: Vec<u8>,
     pub words: Vec<u64>,
 }
@@ -123,7 +123,7 @@ impl Encoder {
         }
         out.push(8);
         out.push(u8::from(self.predict));
-        put_planes(out, &self.words, 8, self.level, &mut self.plane, vouch);
+        put_planes(out, &self.words, 8, self.level, &mut self.plane, vouch, self.codecs);
     }
 
     /// A float array; `preds` is its prediction when it has a predictor.
@@ -152,7 +152,7 @@ impl Encoder {
         };
         out.push(width as u8);
         out.push(u8::from(predicted));
-        put_planes(out, &words, width, self.level, &mut self.plane, false);
+        put_planes(out, &words, width, self.level, &mut self.plane, false, self.codecs);
         self.words = words;
     }
 
@@ -291,8 +291,9 @@ pub(super) fn check_counts(h: &[u8]) -> Result<(), (&'static str, String)> {
 #[derive(Default)]
 pub(super) struct Decoder {
     words: Vec<u64>,
-    planes: [Vec<u8>; 9],
-    inflater: Box<DecompressorOxide>,
+    planes: Scratch,
+    /// The pair normals of the last frame (kept for their memory).
+    normals: Vec<(Vec3, f64)>,
 }
 
 impl std::fmt::Debug for Decoder {
@@ -305,6 +306,7 @@ struct Blocks<'a, 'd> {
     b: &'a [u8],
     at: usize,
     d: &'d mut Decoder,
+    codecs: Codecs,
 }
 
 impl Blocks<'_, '_> {
@@ -350,8 +352,8 @@ impl Blocks<'_, '_> {
             width,
             &mut d.words,
             &mut d.planes,
-            &mut d.inflater,
             vouch,
+            self.codecs,
         )
         .map_err(|(o, m)| (field, o, m))?;
         Ok((width, predicted))
@@ -378,7 +380,8 @@ impl Blocks<'_, '_> {
         Ok(out)
     }
 
-    /// Particle indices (u32 below `np`); `pred` as in [`Self::ints`].
+    /// Particle indices (u32 below `np`); `pred` as in [`Self::ints`]. One pass, no
+    /// intermediate array.
     fn indices(
         &mut self,
         field: &'static str,
@@ -387,58 +390,65 @@ impl Blocks<'_, '_> {
         pred: impl Fn(usize, u64) -> u64,
     ) -> Result<Vec<u32>, DecodeError> {
         let at = self.at;
-        let v = self.ints(field, n, pred)?;
-        match v.iter().position(|&i| i >= np as u64) {
-            Some(k) => Err((
-                field,
-                at,
-                format!("row {k}: particle index {} out of range ({np} particles)", v[k]),
-            )),
-            None => Ok(v.into_iter().map(|x| x as u32).collect()),
+        let (_, predicted) = self.block(field, n, true, true)?;
+        let w = &self.d.words;
+        let mut out = Vec::with_capacity(n);
+        let mut prev = 0u64;
+        for (k, &z) in w.iter().enumerate() {
+            let v = if predicted {
+                pred(k, prev).wrapping_add(unzigzag(z, 64))
+            } else {
+                z
+            };
+            if v >= np as u64 {
+                return Err((
+                    field,
+                    at,
+                    format!("row {k}: particle index {v} out of range ({np} particles)"),
+                ));
+            }
+            out.push(v as u32);
+            prev = v;
         }
+        Ok(out)
     }
 
-    /// `n` floats; `pred(k)` gives the prediction of word k when the block is predicted.
-    fn floats(
+    /// `n` floats; `pred(k)` gives the prediction of word k when the block is predicted
+    /// (generic, so that the predictor is inlined into the loop).
+    fn floats<P: Fn(usize) -> f64>(
         &mut self,
         field: &'static str,
         n: usize,
-        pred: Option<&dyn Fn(usize) -> f64>,
+        pred: Option<P>,
     ) -> Result<Vec<f64>, DecodeError> {
         let (width, predicted) = self.block(field, n, false, pred.is_some())?;
         let w = &self.d.words;
-        let bits = 8 * width as u32;
-        let value = |x: u64| {
-            if width == 4 {
-                f64::from(f32::from_bits(x as u32))
-            } else {
-                f64::from_bits(x)
-            }
-        };
-        let word = |x: f64| {
-            if width == 4 {
-                u64::from((x as f32).to_bits())
-            } else {
-                x.to_bits()
-            }
-        };
-        Ok(match pred.filter(|_| predicted) {
-            Some(p) => {
-                let m = mask(bits);
-                w.iter()
-                    .enumerate()
-                    .map(|(k, &z)| value(word(p(k)).wrapping_add(unzigzag(z, bits)) & m))
-                    .collect()
-            }
-            None => w.iter().map(|&x| value(x)).collect(),
+        // One loop per width, so that no row tests it.
+        Ok(match (pred.filter(|_| predicted), width) {
+            (Some(p), 8) => w
+                .iter()
+                .enumerate()
+                .map(|(k, &z)| f64::from_bits(p(k).to_bits().wrapping_add(unzigzag(z, 64))))
+                .collect(),
+            (Some(p), _) => w
+                .iter()
+                .enumerate()
+                .map(|(k, &z)| {
+                    f64::from(f32::from_bits(
+                        (p(k) as f32).to_bits().wrapping_add(unzigzag(z, 32) as u32),
+                    ))
+                })
+                .collect(),
+            (None, 8) => w.iter().map(|&x| f64::from_bits(x)).collect(),
+            (None, _) => w.iter().map(|&x| f64::from(f32::from_bits(x as u32))).collect(),
         })
     }
 
-    fn vecs(
+    fn vecs<P: Fn(usize) -> Vec3>(
         &mut self,
         field: &'static str,
         n: usize,
-        pred: Option<&dyn Fn(usize) -> Vec3>,
+        pred: Option<P>,
     ) -> Result<Vec<Vec3>, DecodeError> {
         let (width, predicted) = self.block(field, 3 * n, false, pred.is_some())?;
         let w = &self.d.words;
@@ -478,29 +488,42 @@ impl Blocks<'_, '_> {
         })
     }
 
-    fn opt_vecs(
+    fn opt_vecs<P: Fn(usize) -> Vec3>(
         &mut self,
         on: bool,
         field: &'static str,
         n: usize,
-        pred: Option<&dyn Fn(usize) -> Vec3>,
+        pred: Option<P>,
     ) -> Result<Option<Vec<Vec3>>, DecodeError> {
         on.then(|| self.vecs(field, n, pred)).transpose()
     }
 
-    fn opt_scalars(
+    fn opt_scalars<P: Fn(usize) -> f64>(
         &mut self,
         on: bool,
         field: &'static str,
         n: usize,
-        pred: Option<&dyn Fn(usize) -> f64>,
+        pred: Option<P>,
     ) -> Result<Option<Vec<f64>>, DecodeError> {
         on.then(|| self.floats(field, n, pred)).transpose()
     }
+
+    fn plain_vecs(&mut self, field: &'static str, n: usize) -> Result<Vec<Vec3>, DecodeError> {
+        self.vecs(field, n, None::<fn(usize) -> Vec3>)
+    }
+
+    fn plain_floats(&mut self, field: &'static str, n: usize) -> Result<Vec<f64>, DecodeError> {
+        self.floats(field, n, None::<fn(usize) -> f64>)
+    }
+
+    fn opt_plain_floats(&mut self, on: bool, field: &'static str, n: usize) -> Result<Option<Vec<f64>>, DecodeError> {
+        self.opt_scalars(on, field, n, None::<fn(usize) -> f64>)
+    }
 }
 
-/// Decodes a version 2 frame whose header has passed the checks and whose bytes are all in `b`.
-pub(super) fn decode(b: &[u8], d: &mut Decoder) -> Result<Frame, DecodeError> {
+/// Decodes a version 2 or 3 frame (`codecs`: the plane codecs of the version) whose header
+/// has passed the checks and whose bytes are all in `b`.
+pub(super) fn decode(b: &[u8], d: &mut Decoder, codecs: Codecs) -> Result<Frame, DecodeError> {
     let (np, nc, nw) = (u64_at(b, 24) as usize, u64_at(b, 32) as usize, u64_at(b, 40) as usize);
     let opt = u32_at(b, 48);
     let on = |x: u32| opt & x != 0;
@@ -509,54 +532,60 @@ pub(super) fn decode(b: &[u8], d: &mut Decoder) -> Result<Frame, DecodeError> {
         b,
         at: FRAME_HEADER_LEN as usize,
         d,
+        codecs,
     };
     let id = r.ints("particles.id", np, |_, prev| prev)?;
-    let position = r.vecs("particles.position", np, None)?;
-    let velocity = r.vecs("particles.velocity", np, None)?;
-    let spin = r.vecs("particles.spin", np, None)?;
-    let radius = r.floats("particles.radius", np, None)?;
-    let mass = r.floats("particles.mass", np, None)?;
-    let inertia = r.floats("particles.inertia", np, None)?;
-    let intrinsic_energy = r.opt_scalars(on(bits::INTRINSIC_ENERGY), "particles.intrinsic_energy", np, None)?;
-    let heat_source = r.opt_scalars(on(bits::HEAT_SOURCE), "particles.heat_source", np, None)?;
+    let position = r.plain_vecs("particles.position", np)?;
+    let velocity = r.plain_vecs("particles.velocity", np)?;
+    let spin = r.plain_vecs("particles.spin", np)?;
+    let radius = r.plain_floats("particles.radius", np)?;
+    let mass = r.plain_floats("particles.mass", np)?;
+    let inertia = r.plain_floats("particles.inertia", np)?;
+    let intrinsic_energy = r.opt_plain_floats(on(bits::INTRINSIC_ENERGY), "particles.intrinsic_energy", np)?;
+    let heat_source = r.opt_plain_floats(on(bits::HEAT_SOURCE), "particles.heat_source", np)?;
 
     let i = r.indices("pairs.i", nc, np, |_, prev| prev)?;
     let j = r.indices("pairs.j", nc, np, |k, _| u64::from(i[k]))?;
-    let force = r.vecs("pairs.force", nc, None)?;
-    let normals = std::cell::OnceCell::new();
-    let normals = || normals.get_or_init(|| predict::pair_normals(&position, &i, &j, sim_box.as_ref()));
+    let force = r.plain_vecs("pairs.force", nc)?;
+    // The pair normals, once, when a predictor needs them.
+    let mut normals = std::mem::take(&mut r.d.normals);
+    normals.clear();
+    if on(bits::PAIR_POINT | bits::PAIR_TORQUE_I | bits::PAIR_TORQUE_J) {
+        predict::pair_normals_into(&position, &i, &j, sim_box.as_ref(), &mut normals);
+    }
     let point = r.opt_vecs(
         on(bits::PAIR_POINT),
         "pairs.point",
         nc,
-        Some(&|k| predict::pair_point_row(&position, &radius, i[k], j[k], normals()[k])),
+        Some(|k: usize| predict::pair_point_row(&position, &radius, i[k], j[k], normals[k])),
     )?;
     let torque_i = r.opt_vecs(
         on(bits::PAIR_TORQUE_I),
         "pairs.torque_i",
         nc,
-        Some(&|k| predict::lever_row(radius[i[k] as usize], normals()[k].0, force[k])),
+        Some(|k: usize| predict::lever_row(radius[i[k] as usize], normals[k].0, force[k])),
     )?;
     let torque_j = r.opt_vecs(
         on(bits::PAIR_TORQUE_J),
         "pairs.torque_j",
         nc,
-        Some(&|k| predict::lever_row(radius[j[k] as usize], normals()[k].0, force[k])),
+        Some(|k: usize| predict::lever_row(radius[j[k] as usize], normals[k].0, force[k])),
     )?;
     let power_i = r.opt_scalars(
         on(bits::PAIR_POWER_I),
         "pairs.power_i",
         nc,
-        Some(&|k| predict::power_row(1.0, force[k], i[k], &velocity, torque_i.as_ref().map(|t| t[k]), &spin)),
+        Some(|k: usize| predict::power_row(1.0, force[k], i[k], &velocity, torque_i.as_ref().map(|t| t[k]), &spin)),
     )?;
     let power_j = r.opt_scalars(
         on(bits::PAIR_POWER_J),
         "pairs.power_j",
         nc,
-        Some(&|k| predict::power_row(-1.0, force[k], j[k], &velocity, torque_j.as_ref().map(|t| t[k]), &spin)),
+        Some(|k: usize| predict::power_row(-1.0, force[k], j[k], &velocity, torque_j.as_ref().map(|t| t[k]), &spin)),
     )?;
-    let heat_i = r.opt_scalars(on(bits::PAIR_HEAT_I), "pairs.heat_i", nc, None)?;
-    let heat_j = r.opt_scalars(on(bits::PAIR_HEAT_J), "pairs.heat_j", nc, None)?;
+    r.d.normals = normals;
+    let heat_i = r.opt_plain_floats(on(bits::PAIR_HEAT_I), "pairs.heat_i", nc)?;
+    let heat_j = r.opt_plain_floats(on(bits::PAIR_HEAT_J), "pairs.heat_j", nc)?;
 
     let particle = r.indices("walls.particle", nw, np, |_, prev| prev)?;
     let wall = r.ints("walls.wall", nw, |_, prev| prev)?;
@@ -565,24 +594,24 @@ pub(super) fn decode(b: &[u8], d: &mut Decoder) -> Result<Frame, DecodeError> {
         .into_iter()
         .map(|x| u32::try_from(x).map_err(|_| ("walls.wall", wall_at, format!("wall number {x} does not fit 32 bits"))))
         .collect::<Result<Vec<u32>, _>>()?;
-    let wforce = r.vecs("walls.force", nw, None)?;
-    let wpoint = r.vecs("walls.point", nw, None)?;
+    let wforce = r.plain_vecs("walls.force", nw)?;
+    let wpoint = r.plain_vecs("walls.point", nw)?;
     let normal = r.vecs(
         "walls.normal",
         nw,
-        Some(&|k| predict::wall_normal_row(position[particle[k] as usize], wpoint[k])),
+        Some(|k: usize| predict::wall_normal_row(position[particle[k] as usize], wpoint[k])),
     )?;
     let wtorque = r.opt_vecs(
         on(bits::WALL_TORQUE),
         "walls.torque",
         nw,
-        Some(&|k| predict::lever_row(radius[particle[k] as usize], normal[k], wforce[k])),
+        Some(|k: usize| predict::lever_row(radius[particle[k] as usize], normal[k], wforce[k])),
     )?;
     let wpower = r.opt_scalars(
         on(bits::WALL_POWER),
         "walls.power",
         nw,
-        Some(&|k| {
+        Some(|k: usize| {
             predict::power_row(
                 1.0,
                 wforce[k],
@@ -593,7 +622,7 @@ pub(super) fn decode(b: &[u8], d: &mut Decoder) -> Result<Frame, DecodeError> {
             )
         }),
     )?;
-    let wheat = r.opt_scalars(on(bits::WALL_HEAT), "walls.heat", nw, None)?;
+    let wheat = r.opt_plain_floats(on(bits::WALL_HEAT), "walls.heat", nw)?;
     if r.at != b.len() {
         return Err((
             "frame",
