@@ -23,6 +23,7 @@ pub mod kernel;
 pub mod neighbor;
 pub mod probe;
 pub mod quadrature;
+mod simd;
 pub mod time;
 
 pub use averager::{Averager, AveragerOptions, Fluctuation, Traversal};

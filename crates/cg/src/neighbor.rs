@@ -104,8 +104,8 @@ impl CellList {
             return;
         }
         let range = |a: usize| -> Option<(usize, usize)> {
-            let l = ((lo[a] - self.origin[a]) * self.inv_cell).floor();
-            let h = ((hi[a] - self.origin[a]) * self.inv_cell).floor();
+            let l = cell_floor((lo[a] - self.origin[a]) * self.inv_cell);
+            let h = cell_floor((hi[a] - self.origin[a]) * self.inv_cell);
             let top = (self.dims[a] - 1) as f64;
             if h < 0.0 || l > top || l.is_nan() || h.is_nan() {
                 return None;
@@ -147,6 +147,20 @@ impl CellList {
         let end = planes.end.min(self.dims[2]);
         let start = planes.start.min(end);
         self.cell_start[start * plane] as usize..self.cell_start[end * plane] as usize
+    }
+}
+
+/// ⌊v⌋ for the cell ranges of a box query, without a libm call (baseline x86-64 has no
+/// rounding instruction): exact for 0 ≤ v < 2⁶⁴, −1 for every v < 0 (a query only needs to
+/// know that it starts below the first cell or ends before it), NaN for NaN.
+#[inline]
+fn cell_floor(v: f64) -> f64 {
+    if v >= 0.0 {
+        (v as u64) as f64
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        v
     }
 }
 

@@ -663,23 +663,48 @@ fn thread_cpu_seconds() -> f64 {
         .map_or(f64::NAN, |ns| ns as f64 * 1e-9)
 }
 
-/// `GRAINFIELD_BENCH_CPU=N`: N rounds of the two serial Gaussian cases, interleaved, timed by
-/// the thread's CPU time as well as the wall clock, and their medians. On a shared machine the
+/// CPU time of the whole process so far (all threads), in seconds (`/proc/self/stat` utime +
+/// stime, in clock ticks of 10 ms; Linux).
+fn process_cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            // Fields after the command name (which is in parentheses): utime is the 12th.
+            let rest = &s[s.rfind(')')? + 2..];
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            Some((f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?) as f64 / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
+/// `GRAINFIELD_BENCH_CPU=N`: N rounds of the Gaussian cases (those the filters select: the
+/// parallel one and the two serial ones; no guard runs, no criterion), interleaved, timed by
+/// the CPU time (the thread's for the serial cases, the process's for the parallel one) as
+/// well as the wall clock, and their medians. On a shared machine the
 /// CPU time of a serial run moves far less with the load than its wall time, so this is the
 /// way to compare two builds or the two traversals when the machine is busy. Each run prints a
 /// digest of its result's bits, so two builds can also be shown to compute the same numbers.
-fn cpu_rounds(scene: &Scene, gauss: &SpaceKernel, rounds: usize) {
-    let cases: [(&str, Traversal); 2] = [
-        ("gauss_w0.5_serial", Traversal::Auto),
-        ("gauss_w0.5_serial_probe_major", Traversal::ProbeMajor),
-    ];
+fn cpu_rounds(scene: &Scene, gauss: &SpaceKernel, rounds: usize, wants: &dyn Fn(&str) -> bool) {
+    let cases: Vec<(&str, Traversal, bool)> = [
+        ("gauss_w0.5_parallel", Traversal::Auto, true),
+        ("gauss_w0.5_serial", Traversal::Auto, false),
+        ("gauss_w0.5_serial_probe_major", Traversal::ProbeMajor, false),
+    ]
+    .into_iter()
+    .filter(|(name, _, _)| wants(&format!("average_lattice/{name}")))
+    .collect();
     let mut cpu = vec![Vec::new(); cases.len()];
     let mut wall = vec![Vec::new(); cases.len()];
     for round in 0..rounds {
-        for (k, (name, traversal)) in cases.iter().enumerate() {
-            let (c0, t0) = (thread_cpu_seconds(), Instant::now());
-            let table = black_box(average_by(scene, gauss, false, *traversal));
-            let (c, t) = (thread_cpu_seconds() - c0, t0.elapsed().as_secs_f64());
+        for (k, (name, traversal, parallel)) in cases.iter().enumerate() {
+            let cpu_now = if *parallel {
+                process_cpu_seconds
+            } else {
+                thread_cpu_seconds
+            };
+            let (c0, t0) = (cpu_now(), Instant::now());
+            let table = black_box(average_by(scene, gauss, *parallel, *traversal));
+            let (c, t) = (cpu_now() - c0, t0.elapsed().as_secs_f64());
             // FNV-1a over the bits of the table: equal for two builds that compute the same.
             let digest = table.rows.iter().flatten().fold(0xcbf2_9ce4_8422_2325u64, |h, v| {
                 (h ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3)
@@ -692,7 +717,7 @@ fn cpu_rounds(scene: &Scene, gauss: &SpaceKernel, rounds: usize) {
             wall[k].push(t);
         }
     }
-    for (k, (name, _)) in cases.iter().enumerate() {
+    for (k, (name, _, _)) in cases.iter().enumerate() {
         let med = |v: &mut Vec<f64>| {
             v.sort_by(f64::total_cmp);
             (v[v.len() / 2], v[0], v[v.len() - 1])
@@ -706,7 +731,23 @@ fn cpu_rounds(scene: &Scene, gauss: &SpaceKernel, rounds: usize) {
 
 fn main() {
     let (filters, test_mode) = cli();
-    let wants = |name: &str| filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()));
+    // A filter matches a name that contains it; with a trailing `$` (criterion's filters are
+    // regular expressions) a name that ends with it.
+    let wants = |name: &str| {
+        filters.is_empty()
+            || filters.iter().any(|f| match f.strip_suffix('$') {
+                Some(end) => name.ends_with(end),
+                None => name.contains(f.as_str()),
+            })
+    };
+    let cpu_rounds_wanted = std::env::var("GRAINFIELD_BENCH_CPU")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok());
+    if let Some(rounds) = cpu_rounds_wanted {
+        let gauss = SpaceKernel::gaussian(0.5).expect("gaussian");
+        cpu_rounds(&Scene::build(), &gauss, rounds.max(1), &wants);
+        return;
+    }
 
     let t0 = Instant::now();
     let scene = Scene::build();
@@ -820,14 +861,6 @@ fn main() {
         (Reach::default(), 0)
     };
     let sb_evals = sr.particles + gl * sr.contacts;
-
-    if let Some(rounds) = std::env::var("GRAINFIELD_BENCH_CPU")
-        .ok()
-        .and_then(|s| s.parse::<usize>().ok())
-    {
-        cpu_rounds(&scene, &gauss, rounds.max(1));
-        return;
-    }
 
     let mut c = Criterion::default()
         .sample_size(10)

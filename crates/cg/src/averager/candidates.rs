@@ -14,6 +14,7 @@
 //! keep their visiting order). Lanes beyond the margin's edge get their exact zero from the
 //! weight code. AVX2 when the CPU has it, otherwise the same test in scalar code.
 
+use crate::simd::Isa;
 use grainfield_core::Vec3;
 
 /// Relative margin on c² of the distance test.
@@ -73,17 +74,39 @@ impl Candidates {
         self.reset(total);
         assert!(xs.len() <= i32::MAX as usize, "sample slots beyond i32");
         let c2 = c2 * (1.0 + MARGIN);
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 is available (checked above); room for every sample of the runs
-            // plus 4 was made above; every run is sliced (bounds-checked) before use.
-            unsafe { avx2::near_segment(self, start, n, len, c2, runs, xs, ys, zs) };
-            return;
-        }
-        for &(lo, hi) in runs {
-            for s in lo..hi {
-                if distance2(start - Vec3::new(xs[s], ys[s], zs[s]), n, len) < c2 {
-                    self.push(s, xs[s], ys[s], zs[s]);
+        self.near_segment_with(Isa::best(), start, n, len, c2, runs, xs, ys, zs);
+    }
+
+    /// The test of [`Candidates::near_segment`] (margin applied) with the given instruction
+    /// set (one the CPU has), after the buffer was reset for the runs.
+    #[allow(clippy::too_many_arguments)]
+    fn near_segment_with(
+        &mut self,
+        isa: Isa,
+        start: Vec3,
+        n: Vec3,
+        len: f64,
+        c2: f64,
+        runs: &[(usize, usize)],
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+    ) {
+        // SAFETY (both vector paths): the instruction set is one the CPU has (`Isa`); room
+        // for every sample of the runs plus 4 was made by `reset`; every run is sliced
+        // (bounds-checked) before use.
+        match isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { avx512::near_segment(self, start, n, len, c2, runs, xs, ys, zs) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { avx2::near_segment(self, start, n, len, c2, runs, xs, ys, zs) },
+            Isa::Scalar => {
+                for &(lo, hi) in runs {
+                    for s in lo..hi {
+                        if distance2(start - Vec3::new(xs[s], ys[s], zs[s]), n, len) < c2 {
+                            self.push(s, xs[s], ys[s], zs[s]);
+                        }
+                    }
                 }
             }
         }
@@ -228,11 +251,88 @@ mod avx2 {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::Candidates;
+    use grainfield_core::Vec3;
+    use std::arch::x86_64::*;
+
+    #[target_feature(enable = "avx512f,avx512vl")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn near_segment(
+        c: &mut Candidates,
+        start: Vec3,
+        n: Vec3,
+        len: f64,
+        c2: f64,
+        runs: &[(usize, usize)],
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+    ) {
+        let (sx, sy, sz) = (
+            _mm512_set1_pd(start.x),
+            _mm512_set1_pd(start.y),
+            _mm512_set1_pd(start.z),
+        );
+        let (nx, ny, nz) = (_mm512_set1_pd(n.x), _mm512_set1_pd(n.y), _mm512_set1_pd(n.z));
+        let (lenv, c2v, zero) = (_mm512_set1_pd(len), _mm512_set1_pd(c2), _mm512_setzero_pd());
+        let lane_index = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let (cx, cy, cz, cs) = (
+            c.x.as_mut_ptr(),
+            c.y.as_mut_ptr(),
+            c.z.as_mut_ptr(),
+            c.slot.as_mut_ptr(),
+        );
+        let mut k = c.len;
+        for &(lo, hi) in runs {
+            let (xs, ys, zs) = (&xs[lo..hi], &ys[lo..hi], &zs[lo..hi]);
+            let m = hi - lo;
+            let mut i = 0;
+            while i < m {
+                let mask: __mmask8 = if i + 8 <= m {
+                    0xff
+                } else {
+                    ((1u32 << (m - i)) - 1) as __mmask8
+                };
+                let px = _mm512_maskz_loadu_pd(mask, xs.as_ptr().add(i));
+                let py = _mm512_maskz_loadu_pd(mask, ys.as_ptr().add(i));
+                let pz = _mm512_maskz_loadu_pd(mask, zs.as_ptr().add(i));
+                let (ax, ay, az) = (_mm512_sub_pd(sx, px), _mm512_sub_pd(sy, py), _mm512_sub_pd(sz, pz));
+                let p0 = _mm512_add_pd(
+                    _mm512_add_pd(_mm512_mul_pd(ax, nx), _mm512_mul_pd(ay, ny)),
+                    _mm512_mul_pd(az, nz),
+                );
+                let t = _mm512_max_pd(_mm512_min_pd(_mm512_sub_pd(zero, p0), lenv), zero);
+                let (ex, ey, ez) = (
+                    _mm512_add_pd(ax, _mm512_mul_pd(nx, t)),
+                    _mm512_add_pd(ay, _mm512_mul_pd(ny, t)),
+                    _mm512_add_pd(az, _mm512_mul_pd(nz, t)),
+                );
+                let d2 = _mm512_add_pd(
+                    _mm512_add_pd(_mm512_mul_pd(ex, ex), _mm512_mul_pd(ey, ey)),
+                    _mm512_mul_pd(ez, ez),
+                );
+                let keep = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d2, c2v) & mask;
+                // The kept lanes stored contiguously at k (at most the samples of the runs).
+                _mm512_mask_compressstoreu_pd(cx.add(k) as *mut _, keep, px);
+                _mm512_mask_compressstoreu_pd(cy.add(k) as *mut _, keep, py);
+                _mm512_mask_compressstoreu_pd(cz.add(k) as *mut _, keep, pz);
+                let slots = _mm256_add_epi32(_mm256_set1_epi32((lo + i) as i32), lane_index);
+                _mm256_mask_compressstoreu_epi32(cs.add(k) as *mut _, keep, slots);
+                k += keep.count_ones() as usize;
+                i += 8;
+            }
+        }
+        c.len = k;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The vector test keeps exactly the samples the scalar test keeps, in order, for runs of
+    /// Each vector test keeps exactly the samples the scalar test keeps, in order, for runs of
     /// every length 1..=9; and it keeps every sample within c of the segment (brute force on
     /// a dense set of points along it), none beyond c (1 + 1e-6).
     #[test]
@@ -258,18 +358,25 @@ mod tests {
                 pts.iter().map(|p| p.y).collect(),
                 pts.iter().map(|p| p.z).collect(),
             );
-            let mut cand = Candidates::default();
-            // Two runs (the first possibly empty), to test the run bookkeeping.
-            let runs = [(0, m / 3), (m / 3, m)];
-            cand.near_segment(start, n, len, c * c, &runs, &xs, &ys, &zs);
             let want: Vec<usize> = (0..m)
                 .filter(|&i| distance2(start - pts[i], n, len) < c * c * (1.0 + MARGIN))
                 .collect();
-            let got: Vec<usize> = cand.slot[..cand.len].iter().map(|&s| s as usize).collect();
-            assert_eq!(got, want, "case {case}");
-            for (k, &i) in got.iter().enumerate() {
-                assert_eq!((cand.x[k], cand.y[k], cand.z[k]), (xs[i], ys[i], zs[i]));
+            // Two runs (the first possibly empty), to test the run bookkeeping.
+            let runs = [(0, m / 3), (m / 3, m)];
+            let mut got = Vec::new();
+            for isa in Isa::available() {
+                let mut cand = Candidates::default();
+                cand.reset(m);
+                cand.near_segment_with(isa, start, n, len, c * c * (1.0 + MARGIN), &runs, &xs, &ys, &zs);
+                got = cand.slot[..cand.len].iter().map(|&s| s as usize).collect();
+                assert_eq!(got, want, "{isa:?} case {case}");
+                for (k, &i) in got.iter().enumerate() {
+                    assert_eq!((cand.x[k], cand.y[k], cand.z[k]), (xs[i], ys[i], zs[i]));
+                }
             }
+            let mut cand = Candidates::default();
+            cand.near_segment(start, n, len, c * c, &runs, &xs, &ys, &zs);
+            assert_eq!(cand.slot[..cand.len].len(), want.len(), "case {case}: near_segment");
             for (i, p) in pts.iter().enumerate() {
                 let brute = (0..=2000)
                     .map(|s| (start + n * (len * s as f64 / 2000.0) - *p).length())

@@ -309,6 +309,10 @@ pub const WALL_CONTACT_TOLERANCE: f64 = 0.02;
 /// Per-frame weight w_k and its time derivative ẇ_k.
 type Weighted<'a> = (&'a PreparedFrame, f64, f64);
 
+/// Frames a parallel [`Averager::run`] queues ahead of the averaging (read on a thread of
+/// its own; one more may be in the reader's hands).
+pub const READ_AHEAD: usize = 2;
+
 impl Averager {
     /// An averager of the given kernels over the given probes.
     pub fn new(
@@ -346,7 +350,16 @@ impl Averager {
         let samples = match options.traversal {
             Traversal::ProbeMajor => None,
             _ if !probes.footprint().is_point() || probes.is_empty() => None,
-            _ => scatter::SampleIndex::new(&probes, space.support_radius()),
+            _ => {
+                // Enough slabs for the threads to balance; one when serial (fewer slabs visit
+                // each item fewer times; the results do not depend on the count).
+                let slabs = if options.parallel {
+                    4 * rayon::current_num_threads()
+                } else {
+                    1
+                };
+                scatter::SampleIndex::new(&probes, space.support_radius(), slabs)
+            }
         };
         Ok(Averager {
             space,
@@ -762,8 +775,38 @@ impl Averager {
 
     /// Streams `source` through the averager for every output time in `times` (sorted
     /// ascending here) and returns the table. Only the frames inside the current window are
-    /// held in memory.
-    pub fn run<E>(
+    /// held in memory, plus, when the options ask for parallel work, up to [`READ_AHEAD`] + 1
+    /// frames that a reader thread has already taken from `source` (so a parallel run may
+    /// read up to that many frames past the last window; a serial one stops at the first
+    /// frame beyond it).
+    pub fn run<E: Send>(
+        &self,
+        source: impl Iterator<Item = Result<Frame, E>> + Send,
+        times: &[f64],
+        progress: &(dyn Fn(Progress) + Sync),
+    ) -> Result<FieldTable, RunError<E>> {
+        if !self.options.parallel {
+            return self.run_frames(source, times, progress);
+        }
+        // Read ahead: a thread reads (and parses) the next frames while this one prepares
+        // and averages. It stops at the first error it passes on, or when the averaging no
+        // longer listens (the receiver is dropped when `run_frames` returns).
+        std::thread::scope(|scope| {
+            let (tx, rx) = std::sync::mpsc::sync_channel(READ_AHEAD);
+            scope.spawn(move || {
+                for item in source {
+                    let failed = item.is_err();
+                    if tx.send(item).is_err() || failed {
+                        break;
+                    }
+                }
+            });
+            self.run_frames(rx.into_iter(), times, progress)
+        })
+    }
+
+    /// [`Averager::run`] on the calling thread.
+    fn run_frames<E>(
         &self,
         source: impl Iterator<Item = Result<Frame, E>>,
         times: &[f64],

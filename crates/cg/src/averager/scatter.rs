@@ -3,15 +3,17 @@
 //!
 //! The samples of every probe are binned once, when the averager is built, into a cell list
 //! ([`SampleIndex`]) whose slowest axis is the probe set's longest one. Its cell planes are cut
-//! into a fixed number of *slabs* (independent of the thread count); a slab owns the samples of
-//! its planes, which are contiguous in the cell list's slot order. Each slab collects the items
-//! that can reach it from the frame's own cell lists, and for each item walks the rows of
-//! sample cells inside the item's bounding box (the support ball of a particle, the capsule of
-//! a contact segment or a clipped wall ray), applies the exact distance test and adds the
-//! item's terms (`terms.rs`) with the frame's time weight folded in. Slabs write disjoint
-//! slots, so they run in parallel; the arithmetic of a slab does not depend on which thread
-//! runs it, so the serial and parallel paths agree bit for bit. Against the probe-major
-//! traversal only the order of the sums differs (round-off; tested in `tests/walls.rs`).
+//! into *slabs* (one for a serial run, four per thread for a parallel one); a slab owns the
+//! samples of its planes, which are contiguous in the cell list's slot order. Each slab
+//! collects the items that can reach it from the frame's own cell lists, and for each item
+//! walks the rows of sample cells inside the item's bounding box (the support ball of a
+//! particle, the capsule of a contact segment or a clipped wall ray), applies the exact
+//! distance test and adds the item's terms (`terms.rs`) with the frame's time weight folded
+//! in. Slabs write disjoint slots, so they run in parallel. Items are visited in the order of
+//! the frame's cell list whatever the query box, so a sample receives its terms in the same
+//! order whichever slab it falls in: the results do not depend on the slab count, and the
+//! serial and parallel paths agree bit for bit. Against the probe-major traversal only the
+//! order of the sums differs (round-off; tested in `tests/walls.rs`).
 //!
 //! Pass 1 (densities) runs over all slabs, the probes' u and ω follow, then pass 2, and when
 //! asked the balance residuals (the same terms as `Averager::balance_sums`).
@@ -28,9 +30,6 @@ use grainfield_core::math::{rotate_vector, rotate_vector_back};
 use grainfield_core::Vec3;
 use rayon::prelude::*;
 use std::ops::Range;
-
-/// Slabs the sample planes are cut into (fixed, so results do not depend on the thread count).
-const SLABS: usize = 32;
 
 /// One slab: a run of z-cell planes of the sample index and the slots of its samples.
 #[derive(Clone, Debug)]
@@ -59,10 +58,10 @@ pub(super) struct SampleIndex {
 }
 
 impl SampleIndex {
-    /// Bins the samples of `probes` with cells of about a third of the support radius `c`;
-    /// `None` when some sample cannot be binned (a non-finite point: the probe-major path
-    /// then handles it).
-    pub(super) fn new(probes: &ProbeSet, c: f64) -> Option<Self> {
+    /// Bins the samples of `probes` with cells of about a third of the support radius `c`
+    /// into at most `slabs` slabs; `None` when some sample cannot be binned (a non-finite
+    /// point: the probe-major path then handles it).
+    pub(super) fn new(probes: &ProbeSet, c: f64, slabs: usize) -> Option<Self> {
         let points: Vec<Vec3> = (0..probes.len())
             .flat_map(|p| probes.samples(p).iter().map(|s| s.point))
             .collect();
@@ -88,7 +87,7 @@ impl SampleIndex {
         let pick = |a: usize| slots.iter().map(|&s| points[s as usize][a]).collect::<Vec<f64>>();
         let (x, y, z) = (pick(0), pick(1), pick(2));
         let planes = cells.dims()[2];
-        let per_slab = planes.div_ceil(SLABS).max(1);
+        let per_slab = planes.div_ceil(slabs.max(1)).max(1);
         let slabs = (0..planes)
             .step_by(per_slab)
             .map(|start| {
@@ -223,19 +222,27 @@ impl Averager {
             tick();
             f
         });
-        let mut flux = Vec::with_capacity(n);
-        let mut sample = 0;
-        for p in 0..n {
+        let first_sample: Vec<usize> = (0..n)
+            .scan(0, |next, p| {
+                let first = *next;
+                *next += self.probes.samples(p).len();
+                Some(first)
+            })
+            .collect();
+        let probe_flux = |p: usize| {
             let mut f = FluxSums::default();
-            let samples = self.probes.samples(p);
-            for (j, s) in samples.iter().enumerate() {
-                let mut fs = flux_slots[index.slot_of[sample + j] as usize];
+            for (j, s) in self.probes.samples(p).iter().enumerate() {
+                let mut fs = flux_slots[index.slot_of[first_sample[p] + j] as usize];
                 super::rotate_flux(&s.rotation, &mut fs);
                 super::add_flux(&mut f, &fs, s.weight);
             }
-            sample += samples.len();
-            flux.push(f);
-        }
+            f
+        };
+        let flux = if self.options.parallel {
+            (0..n).into_par_iter().map(probe_flux).collect()
+        } else {
+            (0..n).map(probe_flux).collect()
+        };
         (dens, flux)
     }
 
@@ -421,6 +428,7 @@ impl Averager {
         let c = self.space.support_radius();
         let (c2, reach) = (c * c, Vec3::splat(c));
         let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
+        let stress_only = needs.stress && !needs.torques && !needs.sources && pf.powers.is_none();
         let (mut near, mut runs, mut weights) = (Candidates::default(), Vec::new(), Vec::new());
         pf.contact_cells.for_each_in_box(qlo, qhi, |e| {
             let k = pf.contact_source[e] as usize;
@@ -436,6 +444,16 @@ impl Averager {
                     .segment_weights_unit(start, n, len, &near.x[..m], &near.y[..m], &near.z[..m], &mut weights);
             } else {
                 weights.fill(0.0);
+            }
+            if stress_only {
+                // T_c alone: ψ w_k (d ⊗ f) with d ⊗ f formed once per contact.
+                let g = terms::contact_dyad(pf, k);
+                for (&slot, &psi) in near.slot[..m].iter().zip(weights.iter()) {
+                    if psi != 0.0 {
+                        terms::add_dyad(&mut acc[slot as usize - base].stress_contact, wk * psi, &g);
+                    }
+                }
+                return;
             }
             for (&slot, &psi) in near.slot[..m].iter().zip(weights.iter()) {
                 let s = slot as usize;

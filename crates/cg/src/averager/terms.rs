@@ -11,7 +11,7 @@ use super::PreparedFrame;
 use crate::boundary::{ParticleEntries, Treatment};
 use crate::field::sums::{add_outer, BalanceSums, DensitySums, FluxSums};
 use crate::kernel::SpaceKernel;
-use grainfield_core::{Particles, Vec3};
+use grainfield_core::{Particles, Tensor3, Vec3};
 
 /// Pass 1: entry `e` (a particle or a mirror image) with weight `h`.
 #[inline]
@@ -143,6 +143,25 @@ pub(super) fn add_contact(
         if let Some((wi, wj)) = &pf.powers {
             let (qi, qj) = heat_pair(pc, k);
             f.energy_source += 0.5 * hsum * (wi[k] + wj[k] + qi + qj);
+        }
+    }
+}
+
+/// d ⊗ f of pair contact `k` (branch d_ij, force f_ij), for [`add_dyad`]: a contact that adds
+/// to T_c alone adds ψ (d ⊗ f) at every sample (the same sum as [`add_contact`] up to
+/// rounding: (ψ d_a) f_b there, ψ (d_a f_b) here).
+#[inline]
+pub(super) fn contact_dyad(pf: &PreparedFrame, k: usize) -> Tensor3 {
+    let (d, f) = (pf.branches[k], pf.frame.pairs.force[k]);
+    [0, 1, 2].map(|a| [d[a] * f.x, d[a] * f.y, d[a] * f.z])
+}
+
+/// acc += w g, componentwise.
+#[inline(always)]
+pub(super) fn add_dyad(acc: &mut Tensor3, w: f64, g: &Tensor3) {
+    for (row, g) in acc.iter_mut().zip(g) {
+        for (a, g) in row.iter_mut().zip(g) {
+            *a += w * g;
         }
     }
 }

@@ -1,5 +1,5 @@
 //! The truncated Gaussian's point values and segment weights for a run of samples at once,
-//! four lanes at a time with AVX2 when the CPU has it.
+//! eight lanes at a time with AVX-512 or four with AVX2 when the CPU has them (`crate::simd`).
 //!
 //! The item-major traversal (`averager/scatter.rs`) asks, for one particle or contact, for
 //! its weights at the samples of a cell row, whose coordinates lie contiguously in memory.
@@ -15,6 +15,7 @@
 
 use super::gaussian::{GaussianKernel, SERIES_DELTA};
 use super::line;
+use crate::simd::Isa;
 use grainfield_core::Vec3;
 
 impl GaussianKernel {
@@ -31,23 +32,41 @@ impl GaussianKernel {
         zs: &[f64],
         out: &mut [f64],
     ) {
+        self.values_at_runs_with(Isa::best(), centre, runs, xs, ys, zs, out)
+    }
+
+    /// [`GaussianKernel::values_at_runs`] with the given instruction set (one the CPU has).
+    #[allow(clippy::too_many_arguments)]
+    fn values_at_runs_with(
+        &self,
+        isa: Isa,
+        centre: Vec3,
+        runs: &[(usize, usize)],
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        out: &mut [f64],
+    ) {
         assert_eq!(
             out.len(),
             runs.iter().map(|r| r.1 - r.0).sum::<usize>(),
             "output length"
         );
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 is available (checked above); every run is sliced (bounds-checked)
-            // before use and the output length matches the runs.
-            unsafe { avx2::values_at_runs(self, centre, runs, xs, ys, zs, out) };
-            return;
-        }
-        let mut k = 0;
-        for &(lo, hi) in runs {
-            for s in lo..hi {
-                out[k] = self.value_r2((centre - Vec3::new(xs[s], ys[s], zs[s])).length_squared());
-                k += 1;
+        // SAFETY (both vector paths): the instruction set is one the CPU has (`Isa`); every
+        // run is sliced (bounds-checked) before use and the output length matches the runs.
+        match isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { avx512::values_at_runs(self, centre, runs, xs, ys, zs, out) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { avx2::values_at_runs(self, centre, runs, xs, ys, zs, out) },
+            Isa::Scalar => {
+                let mut k = 0;
+                for &(lo, hi) in runs {
+                    for s in lo..hi {
+                        out[k] = self.value_r2((centre - Vec3::new(xs[s], ys[s], zs[s])).length_squared());
+                        k += 1;
+                    }
+                }
             }
         }
     }
@@ -65,16 +84,38 @@ impl GaussianKernel {
         zs: &[f64],
         out: &mut [f64],
     ) {
+        self.segment_weights_unit_with(Isa::best(), start, n, len, xs, ys, zs, out)
+    }
+
+    /// [`GaussianKernel::segment_weights_unit`] with the given instruction set (one the CPU
+    /// has).
+    #[allow(clippy::too_many_arguments)]
+    fn segment_weights_unit_with(
+        &self,
+        isa: Isa,
+        start: Vec3,
+        n: Vec3,
+        len: f64,
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        out: &mut [f64],
+    ) {
         let m = out.len();
         let (xs, ys, zs) = (&xs[..m], &ys[..m], &zs[..m]);
-        #[cfg(target_arch = "x86_64")]
-        if len > 0.0 && std::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 is available (checked above); the slices have equal lengths.
-            unsafe { avx2::segment_weights_unit(self, start, n, len, xs, ys, zs, out) };
-            return;
-        }
-        for i in 0..m {
-            out[i] = line::segment_unit(self, start - Vec3::new(xs[i], ys[i], zs[i]), n, len);
+        let isa = if len > 0.0 { isa } else { Isa::Scalar };
+        // SAFETY (both vector paths): the instruction set is one the CPU has (`Isa`); the
+        // slices have equal lengths.
+        match isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { avx512::segment_weights_unit(self, start, n, len, xs, ys, zs, out) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { avx2::segment_weights_unit(self, start, n, len, xs, ys, zs, out) },
+            Isa::Scalar => {
+                for i in 0..m {
+                    out[i] = line::segment_unit(self, start - Vec3::new(xs[i], ys[i], zs[i]), n, len);
+                }
+            }
         }
     }
 }
@@ -344,10 +385,270 @@ mod avx2 {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::super::taylor_tables::{erfc_parts, exp_parts, TableParts, TABLE_INTERVALS};
+    use super::{GaussianKernel, SERIES_DELTA};
+    use grainfield_core::Vec3;
+    use std::arch::x86_64::*;
+
+    /// Lanes `i..i + 8` of `v` (those inside it; the others 0) and their mask.
+    #[inline(always)]
+    unsafe fn load8(v: &[f64], i: usize, mask: __mmask8) -> __m512d {
+        _mm512_maskz_loadu_pd(mask, v.as_ptr().add(i))
+    }
+
+    /// The mask of the lanes of `i..i + 8` inside a slice of length `m`.
+    #[inline(always)]
+    fn lanes(i: usize, m: usize) -> __mmask8 {
+        if i + 8 <= m {
+            0xff
+        } else {
+            ((1u32 << (m - i)) - 1) as __mmask8
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn idx(v: [i64; 8]) -> __m512i {
+        _mm512_loadu_si512(v.as_ptr() as *const _)
+    }
+
+    /// `TaylorTable::eval` lane by lane (see the AVX2 version): eight coefficient rows loaded
+    /// whole and transposed.
+    #[inline(always)]
+    unsafe fn table(t: &TableParts, x: __m512d) -> __m512d {
+        let lo = _mm512_set1_pd(t.lo);
+        let k = _mm512_cvttpd_epi32(_mm512_mul_pd(_mm512_sub_pd(x, lo), _mm512_set1_pd(t.inv_h)));
+        let k = _mm256_min_epi32(
+            _mm256_max_epi32(k, _mm256_setzero_si256()),
+            _mm256_set1_epi32(TABLE_INTERVALS as i32 - 1),
+        );
+        let mid = _mm512_add_pd(
+            lo,
+            _mm512_mul_pd(
+                _mm512_add_pd(_mm512_cvtepi32_pd(k), _mm512_set1_pd(0.5)),
+                _mm512_set1_pd(t.h),
+            ),
+        );
+        let dt = _mm512_sub_pd(x, mid);
+        let mut ks = [0i32; 8];
+        _mm256_storeu_si256(ks.as_mut_ptr() as *mut __m256i, k);
+        let r = ks.map(|k| t.coef.as_ptr().add(k as usize) as *const f64);
+        // c0..c3: rows j and j + 4 in one register, then 4 × 4 transposes in each half.
+        let pair = |a: usize| {
+            _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(_mm256_loadu_pd(r[a])), _mm256_loadu_pd(r[a + 4]))
+        };
+        let (za, zb, zc, zd) = (pair(0), pair(1), pair(2), pair(3));
+        let (ab_e, ab_o) = (_mm512_unpacklo_pd(za, zb), _mm512_unpackhi_pd(za, zb));
+        let (cd_e, cd_o) = (_mm512_unpacklo_pd(zc, zd), _mm512_unpackhi_pd(zc, zd));
+        let (first, second) = (idx([0, 1, 8, 9, 4, 5, 12, 13]), idx([2, 3, 10, 11, 6, 7, 14, 15]));
+        let c0 = _mm512_permutex2var_pd(ab_e, first, cd_e);
+        let c2 = _mm512_permutex2var_pd(ab_e, second, cd_e);
+        let c1 = _mm512_permutex2var_pd(ab_o, first, cd_o);
+        let c3 = _mm512_permutex2var_pd(ab_o, second, cd_o);
+        // c4, c5: (c4, c5) of rows 0..3 and 4..7 in two registers, then even and odd lanes.
+        let quad = |a: usize| {
+            let x = |j: usize| _mm_loadu_pd(r[j].add(4));
+            let low = _mm256_set_m128d(x(a + 1), x(a));
+            let high = _mm256_set_m128d(x(a + 3), x(a + 2));
+            _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(low), high)
+        };
+        let (q0, q1) = (quad(0), quad(4));
+        let c4 = _mm512_permutex2var_pd(q0, idx([0, 2, 4, 6, 8, 10, 12, 14]), q1);
+        let c5 = _mm512_permutex2var_pd(q0, idx([1, 3, 5, 7, 9, 11, 13, 15]), q1);
+        let t2 = _mm512_mul_pd(dt, dt);
+        let p01 = _mm512_add_pd(c0, _mm512_mul_pd(c1, dt));
+        let p23 = _mm512_add_pd(c2, _mm512_mul_pd(c3, dt));
+        let p45 = _mm512_add_pd(c4, _mm512_mul_pd(c5, dt));
+        _mm512_add_pd(p01, _mm512_mul_pd(t2, _mm512_add_pd(p23, _mm512_mul_pd(t2, p45))))
+    }
+
+    #[inline(always)]
+    unsafe fn splat3(v: Vec3) -> [__m512d; 3] {
+        [_mm512_set1_pd(v.x), _mm512_set1_pd(v.y), _mm512_set1_pd(v.z)]
+    }
+
+    /// (u_x v_x + u_y v_y) + u_z v_z, glam's order.
+    #[inline(always)]
+    unsafe fn dot(u: &[__m512d; 3], v: &[__m512d; 3]) -> __m512d {
+        _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(u[0], v[0]), _mm512_mul_pd(u[1], v[1])),
+            _mm512_mul_pd(u[2], v[2]),
+        )
+    }
+
+    #[target_feature(enable = "avx512f,avx512vl,avx2")]
+    pub(super) unsafe fn values_at_runs(
+        k: &GaussianKernel,
+        centre: Vec3,
+        runs: &[(usize, usize)],
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        out: &mut [f64],
+    ) {
+        let exp_t = exp_parts();
+        let c = splat3(centre);
+        let (r2max, n0, neg) = (
+            _mm512_set1_pd(k.r2max),
+            _mm512_set1_pd(k.n0),
+            _mm512_set1_pd(k.neg_inv_2w2),
+        );
+        let mut at = 0;
+        for &(lo, hi) in runs {
+            let (xs, ys, zs) = (&xs[lo..hi], &ys[lo..hi], &zs[lo..hi]);
+            let m = hi - lo;
+            let out = &mut out[at..at + m];
+            at += m;
+            let mut i = 0;
+            while i < m {
+                let mask = lanes(i, m);
+                let d = [
+                    _mm512_sub_pd(c[0], load8(xs, i, mask)),
+                    _mm512_sub_pd(c[1], load8(ys, i, mask)),
+                    _mm512_sub_pd(c[2], load8(zs, i, mask)),
+                ];
+                let r2 = dot(&d, &d);
+                let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, r2max);
+                let h = _mm512_mul_pd(n0, table(&exp_t, _mm512_mul_pd(r2, neg)));
+                _mm512_mask_storeu_pd(out.as_mut_ptr().add(i), mask, _mm512_maskz_mov_pd(inside, h));
+                i += 8;
+            }
+        }
+    }
+
+    #[target_feature(enable = "avx512f,avx512vl,avx2")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn segment_weights_unit(
+        k: &GaussianKernel,
+        start: Vec3,
+        n: Vec3,
+        len: f64,
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        out: &mut [f64],
+    ) {
+        let (erfc_t, exp_t) = (erfc_parts(), exp_parts());
+        let s = splat3(start);
+        let nv = splat3(n);
+        let lenv = _mm512_set1_pd(len);
+        let zero = _mm512_setzero_pd();
+        let (r2max, neg, inv_s2w) = (
+            _mm512_set1_pd(k.r2max),
+            _mm512_set1_pd(k.neg_inv_2w2),
+            _mm512_set1_pd(k.inv_sqrt2_w),
+        );
+        let (pref, two, series_delta) = (
+            _mm512_set1_pd(k.line_pref),
+            _mm512_set1_pd(2.0),
+            _mm512_set1_pd(SERIES_DELTA),
+        );
+        let m = out.len();
+        let mut i = 0;
+        while i < m {
+            let mask = lanes(i, m);
+            // Line::new: p0 = a·n̂, b = a − n̂ p0, b².
+            let a = [
+                _mm512_sub_pd(s[0], load8(xs, i, mask)),
+                _mm512_sub_pd(s[1], load8(ys, i, mask)),
+                _mm512_sub_pd(s[2], load8(zs, i, mask)),
+            ];
+            let p0 = dot(&a, &nv);
+            let b = [
+                _mm512_sub_pd(a[0], _mm512_mul_pd(nv[0], p0)),
+                _mm512_sub_pd(a[1], _mm512_mul_pd(nv[1], p0)),
+                _mm512_sub_pd(a[2], _mm512_mul_pd(nv[2], p0)),
+            ];
+            let b2 = dot(&b, &b);
+            // chord_of and Chord::segment.
+            let h2 = _mm512_sub_pd(r2max, b2);
+            let meets = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(h2, zero);
+            let pe = _mm512_add_pd(p0, lenv);
+            let lo_clip = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(p0, zero)
+                & _mm512_cmp_pd_mask::<_CMP_GE_OQ>(_mm512_mul_pd(p0, p0), h2);
+            let hi_clip = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(pe, zero)
+                & _mm512_cmp_pd_mask::<_CMP_GE_OQ>(_mm512_mul_pd(pe, pe), h2);
+            let h = _mm512_sqrt_pd(h2);
+            let lo = _mm512_mask_blend_pd(lo_clip, p0, _mm512_sub_pd(zero, h));
+            let hi = _mm512_mask_blend_pd(hi_clip, pe, h);
+            let valid = meets & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(hi, lo);
+            let clen = _mm512_mask_blend_pd(lo_clip | hi_clip, lenv, _mm512_sub_pd(hi, lo));
+            // GaussianKernel::chord_integral: short chords take the series.
+            let series = valid & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_mul_pd(clen, inv_s2w), series_delta) & mask;
+            // erf_diff(y1, y0) with erfc of |y| on each side.
+            let y1 = _mm512_mul_pd(hi, inv_s2w);
+            let y0 = _mm512_mul_pd(lo, inv_s2w);
+            let e1 = table(&erfc_t, _mm512_abs_pd(y1));
+            let e0 = table(&erfc_t, _mm512_abs_pd(y0));
+            let across = _mm512_sub_pd(_mm512_sub_pd(two, e1), e0);
+            let below = _mm512_sub_pd(e1, e0);
+            let above = _mm512_sub_pd(e0, e1);
+            let diff = _mm512_mask_blend_pd(
+                _mm512_cmp_pd_mask::<_CMP_GE_OQ>(y0, zero),
+                _mm512_mask_blend_pd(_mm512_cmp_pd_mask::<_CMP_LE_OQ>(y1, zero), across, below),
+                above,
+            );
+            // erf_integral, then / len.
+            let e = table(&exp_t, _mm512_mul_pd(b2, neg));
+            let mut integral = _mm512_mul_pd(_mm512_mul_pd(pref, e), diff);
+            if series != 0 {
+                let by_series = series_integral(k, &exp_t, b2, lo, hi, clen);
+                integral = _mm512_mask_blend_pd(series, integral, by_series);
+            }
+            let psi = _mm512_div_pd(integral, lenv);
+            _mm512_mask_storeu_pd(out.as_mut_ptr().add(i), mask, _mm512_maskz_mov_pd(valid, psi));
+            i += 8;
+        }
+    }
+
+    /// `GaussianKernel::series_integral` lane by lane.
+    #[inline(always)]
+    unsafe fn series_integral(
+        k: &GaussianKernel,
+        exp_t: &TableParts,
+        b2: __m512d,
+        lo: __m512d,
+        hi: __m512d,
+        clen: __m512d,
+    ) -> __m512d {
+        let c = |v: f64| _mm512_set1_pd(v);
+        let (add, sub, mul, div) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_div_pd);
+        let inv = c(k.inv_sqrt2_w);
+        let delta = mul(clen, inv);
+        let pm = mul(c(0.5), add(lo, hi));
+        let y = mul(pm, inv);
+        let y2 = mul(y, y);
+        let h2 = sub(mul(c(4.0), y2), c(2.0));
+        let h4 = add(mul(sub(mul(c(16.0), y2), c(48.0)), y2), c(12.0));
+        let h6 = sub(
+            mul(add(mul(sub(mul(c(64.0), y2), c(480.0)), y2), c(720.0)), y2),
+            c(120.0),
+        );
+        let h8 = add(
+            mul(
+                sub(
+                    mul(add(mul(sub(mul(c(256.0), y2), c(3584.0)), y2), c(13440.0)), y2),
+                    c(13440.0),
+                ),
+                y2,
+            ),
+            c(1680.0),
+        );
+        let d2 = mul(delta, delta);
+        let inner = add(div(h6, c(322_560.0)), div(mul(d2, h8), c(92_897_280.0)));
+        let inner = add(div(h4, c(1920.0)), mul(d2, inner));
+        let series = add(c(1.0), mul(d2, add(div(h2, c(24.0)), mul(d2, inner))));
+        let e = table(exp_t, mul(add(b2, mul(pm, pm)), c(k.neg_inv_2w2)));
+        mul(mul(mul(c(k.n0), e), clen), series)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::line;
     use super::GaussianKernel;
+    use crate::simd::Isa;
     use grainfield_core::Vec3;
 
     /// A small deterministic generator (no rand crate).
@@ -368,7 +669,8 @@ mod tests {
     /// Sample rows of every length 1..=11 (full chunks and tails) scattered over and beyond the
     /// support of segments of every kind: inside the ball, clipped at one or both ends, missing
     /// it, short enough for the series, axis-aligned with samples on the line itself; and
-    /// points at exactly the cut radius. Each weight must equal the scalar code's bit for bit.
+    /// points at exactly the cut radius. Each weight must equal the scalar code's bit for bit,
+    /// on every instruction set the machine has.
     #[test]
     fn batches_equal_the_scalar_weights_bit_for_bit() {
         let mut rng = Lcg(0x5eed);
@@ -403,28 +705,30 @@ mod tests {
                 let xs: Vec<f64> = pts.iter().map(|p| p.x).collect();
                 let ys: Vec<f64> = pts.iter().map(|p| p.y).collect();
                 let zs: Vec<f64> = pts.iter().map(|p| p.z).collect();
-                let mut psi = vec![f64::NAN; m];
-                k.segment_weights_unit(start, n, len, &xs, &ys, &zs, &mut psi);
-                let mut h = vec![f64::NAN; m];
-                // As two runs (the second possibly empty), to test the run bookkeeping.
-                let runs = [(0, m / 2), (m / 2, m)];
-                k.values_at_runs(start, &runs, &xs, &ys, &zs, &mut h);
-                for (j, p) in pts.iter().enumerate() {
-                    let want = line::segment_unit(&k, start - *p, n, len);
-                    assert_eq!(
-                        psi[j].to_bits(),
-                        want.to_bits(),
-                        "w {w} case {case} lane {j}: {} vs {want}",
-                        psi[j]
-                    );
-                    let want_h = k.value_r2((start - *p).length_squared());
-                    assert_eq!(h[j].to_bits(), want_h.to_bits(), "w {w} case {case} lane {j}");
-                    checked[0] += 1;
-                    if want != 0.0 {
-                        checked[1] += 1;
-                    }
-                    if want != 0.0 && len * k.inv_sqrt2_w < 0.1 {
-                        checked[2] += 1;
+                for isa in Isa::available() {
+                    let mut psi = vec![f64::NAN; m];
+                    k.segment_weights_unit_with(isa, start, n, len, &xs, &ys, &zs, &mut psi);
+                    let mut h = vec![f64::NAN; m];
+                    // As two runs (the second possibly empty), to test the run bookkeeping.
+                    let runs = [(0, m / 2), (m / 2, m)];
+                    k.values_at_runs_with(isa, start, &runs, &xs, &ys, &zs, &mut h);
+                    for (j, p) in pts.iter().enumerate() {
+                        let want = line::segment_unit(&k, start - *p, n, len);
+                        assert_eq!(
+                            psi[j].to_bits(),
+                            want.to_bits(),
+                            "{isa:?} w {w} case {case} lane {j}: {} vs {want}",
+                            psi[j]
+                        );
+                        let want_h = k.value_r2((start - *p).length_squared());
+                        assert_eq!(h[j].to_bits(), want_h.to_bits(), "{isa:?} w {w} case {case} lane {j}");
+                        checked[0] += 1;
+                        if want != 0.0 {
+                            checked[1] += 1;
+                        }
+                        if want != 0.0 && len * k.inv_sqrt2_w < 0.1 {
+                            checked[2] += 1;
+                        }
                     }
                 }
             }
