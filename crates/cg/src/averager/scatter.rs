@@ -186,10 +186,9 @@ impl Averager {
             progress(n * k / total.max(1));
         };
         // Pass 1, by slot (Cartesian).
-        let dens_slots: Vec<DensitySums> = self.per_slab(index, |slab| {
-            let d = self.density_slab(index, slab, window);
+        let dens_slots: Vec<DensitySums> = self.per_slab(index, |slab, acc| {
+            self.density_slab(index, slab, window, acc);
             tick();
-            d
         });
         // Probe densities in the probe basis; then each sample's means back in Cartesian.
         let mut dens = Vec::with_capacity(n);
@@ -217,10 +216,9 @@ impl Averager {
         }
 
         // Pass 2, by slot (Cartesian), then rotated and summed per probe.
-        let flux_slots: Vec<FluxSums> = self.per_slab(index, |slab| {
-            let f = self.flux_slab(index, slab, window, &means, at_particle);
+        let flux_slots: Vec<FluxSums> = self.per_slab(index, |slab, acc| {
+            self.flux_slab(index, slab, window, &means, at_particle, acc);
             tick();
-            f
         });
         let first_sample: Vec<usize> = (0..n)
             .scan(0, |next, p| {
@@ -249,7 +247,7 @@ impl Averager {
     /// The balance residual sums of every probe, item-major (in the probe's basis, summed over
     /// its samples with their weights).
     pub(super) fn scatter_balance(&self, index: &SampleIndex, window: &[Weighted]) -> Vec<BalanceSums> {
-        let slots: Vec<BalanceSums> = self.per_slab(index, |slab| self.balance_slab(index, slab, window));
+        let slots: Vec<BalanceSums> = self.per_slab(index, |slab, acc| self.balance_slab(index, slab, window, acc));
         let mut out = Vec::with_capacity(self.probes.len());
         let mut sample = 0;
         for p in 0..self.probes.len() {
@@ -268,9 +266,8 @@ impl Averager {
     }
 
     /// The balance residual sums for the samples of one slab (Cartesian).
-    fn balance_slab(&self, index: &SampleIndex, slab: &Slab, window: &[Weighted]) -> Vec<BalanceSums> {
+    fn balance_slab(&self, index: &SampleIndex, slab: &Slab, window: &[Weighted], acc: &mut [BalanceSums]) {
         let base = slab.slots.start;
-        let mut acc = vec![BalanceSums::default(); slab.slots.len()];
         let treatment = self.options.boundary.treatment;
         let c2 = self.space.support_radius().powi(2);
         for (pf, wk, rk) in window {
@@ -307,17 +304,35 @@ impl Averager {
                 }
             });
         }
-        acc
     }
 
-    /// `f` on every slab (in parallel when the options say so), results in slot order.
-    fn per_slab<T: Send>(&self, index: &SampleIndex, f: impl Fn(&Slab) -> Vec<T> + Sync + Send) -> Vec<T> {
-        let parts: Vec<Vec<T>> = if self.options.parallel {
-            index.slabs.par_iter().map(&f).collect()
+    /// Sums by slot: `f(slab, acc)` adds each slab's terms into its part `acc` of the slots
+    /// (zeroed first; slabs in parallel when the options say so, the zeroing too).
+    fn per_slab<T: Send + Sync + Default + Clone>(
+        &self,
+        index: &SampleIndex,
+        f: impl Fn(&Slab, &mut [T]) + Sync + Send,
+    ) -> Vec<T> {
+        let total = index.x.len();
+        let mut out: Vec<T> = if self.options.parallel {
+            (0..total).into_par_iter().map(|_| T::default()).collect()
         } else {
-            index.slabs.iter().map(&f).collect()
+            vec![T::default(); total]
         };
-        parts.into_iter().flatten().collect()
+        let mut parts = Vec::with_capacity(index.slabs.len());
+        let (mut rest, mut at): (&mut [T], usize) = (&mut out, 0);
+        for slab in &index.slabs {
+            let (_, tail) = rest.split_at_mut(slab.slots.start - at);
+            let (mine, tail) = tail.split_at_mut(slab.slots.len());
+            parts.push((slab, mine));
+            (rest, at) = (tail, slab.slots.end);
+        }
+        if self.options.parallel {
+            parts.into_par_iter().for_each(|(slab, acc)| f(slab, acc));
+        } else {
+            parts.into_iter().for_each(|(slab, acc)| f(slab, acc));
+        }
+        out
     }
 
     /// Calls `f(slot, entry, h)` for every sample of `slab` and entry within the support.
@@ -350,9 +365,8 @@ impl Averager {
     }
 
     /// Pass 1 for the samples of one slab.
-    fn density_slab(&self, index: &SampleIndex, slab: &Slab, window: &[Weighted]) -> Vec<DensitySums> {
+    fn density_slab(&self, index: &SampleIndex, slab: &Slab, window: &[Weighted], acc: &mut [DensitySums]) {
         let base = slab.slots.start;
-        let mut acc = vec![DensitySums::default(); slab.slots.len()];
         for (pf, wk, _) in window {
             if *wk == 0.0 {
                 continue;
@@ -366,7 +380,6 @@ impl Averager {
                 terms::add_density(&mut acc[s - base], ps, entries, e, wk * h)
             });
         }
-        acc
     }
 
     /// Pass 2 for the samples of one slab; `means` holds each slot's (u, ω), Cartesian.
@@ -377,9 +390,9 @@ impl Averager {
         window: &[Weighted],
         means: &[(Vec3, Vec3)],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
-    ) -> Vec<FluxSums> {
+        acc: &mut [FluxSums],
+    ) {
         let base = slab.slots.start;
-        let mut acc = vec![FluxSums::default(); slab.slots.len()];
         for (k, (pf, wk, _)) in window.iter().enumerate() {
             let wk = *wk;
             if wk == 0.0 {
@@ -402,13 +415,12 @@ impl Averager {
                 });
             }
             if self.needs.contact_stress || self.needs.contact_sources {
-                self.scatter_contacts(index, slab, pf, wk, means, &mut acc);
+                self.scatter_contacts(index, slab, pf, wk, means, acc);
             }
             if self.needs.walls {
-                self.scatter_walls(index, slab, pf, wk, means, &mut acc);
+                self.scatter_walls(index, slab, pf, wk, means, acc);
             }
         }
-        acc
     }
 
     /// Pair-contact part of pass 2 for one slab and frame (time weight `wk`): per contact, the
