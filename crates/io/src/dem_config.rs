@@ -54,6 +54,7 @@
 //! [output]
 //! dir = "out"
 //! formats = ["lammps"]               # and/or "binary" (frames.gfb)
+//! precision = "double"               # floats in frames.gfb: "double" (lossless) or "single"
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -389,6 +390,17 @@ pub enum OutputFormat {
     Binary,
 }
 
+/// Float precision of the binary frames (`[output] precision`).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum OutputPrecision {
+    /// f64 with their exact bits: lossless (the default).
+    #[default]
+    Double,
+    /// The nearest f32: lossy, about half the size ([`crate::binary::Precision::Single`]).
+    Single,
+}
+
 /// `[output]`.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -401,6 +413,8 @@ pub struct OutputConfig {
     pub contacts: bool,
     /// Write wall contacts (default true).
     pub walls: bool,
+    /// Float precision of `frames.gfb` (default `"double"`, lossless; `"single"` is lossy).
+    pub precision: OutputPrecision,
 }
 
 impl Default for OutputConfig {
@@ -410,6 +424,21 @@ impl Default for OutputConfig {
             formats: vec![OutputFormat::Lammps],
             contacts: true,
             walls: true,
+            precision: OutputPrecision::Double,
+        }
+    }
+}
+
+impl OutputConfig {
+    /// The options of the binary frame writer for this output (the default version, deflate
+    /// level and predictors; the precision of `precision`).
+    pub fn binary_options(&self) -> crate::binary::BinaryOptions {
+        crate::binary::BinaryOptions {
+            precision: match self.precision {
+                OutputPrecision::Double => crate::binary::Precision::Double,
+                OutputPrecision::Single => crate::binary::Precision::Single,
+            },
+            ..Default::default()
         }
     }
 }
@@ -892,6 +921,33 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("unknown field `colour`"), "{e}");
+    }
+
+    /// Proves: `[output] precision` chooses the binary writer's precision (double by default),
+    /// and an unknown value is refused naming the file, the key and the value.
+    #[test]
+    fn output_precision_chooses_the_binary_precision() {
+        use crate::binary::Precision;
+        let text = doc_example();
+        let c = LoadedSimulateConfig::from_str(&text, Path::new("sim.toml")).unwrap();
+        assert_eq!(c.config.output.precision, OutputPrecision::Double);
+        assert_eq!(
+            c.config.output.binary_options(),
+            crate::binary::BinaryOptions::default()
+        );
+        let single = text.replace("precision = \"double\"", "precision = \"single\"");
+        let c = LoadedSimulateConfig::from_str(&single, Path::new("sim.toml")).unwrap();
+        assert_eq!(c.config.output.binary_options().precision, Precision::Single);
+        let none = text.replace("precision = \"double\"", "");
+        let c = LoadedSimulateConfig::from_str(&none, Path::new("sim.toml")).unwrap();
+        assert_eq!(c.config.output.precision, OutputPrecision::Double);
+        let bad = text.replace("precision = \"double\"", "precision = \"half\"");
+        let e = LoadedSimulateConfig::from_str(&bad, Path::new("sim.toml"))
+            .unwrap_err()
+            .to_string();
+        for part in ["sim.toml", "precision", "unknown variant `half`", "double", "single"] {
+            assert!(e.contains(part), "expected '{part}' in: {e}");
+        }
     }
 
     /// Proves: `[domain]` gives the engine its periodic box, and bad domains are refused with

@@ -183,7 +183,7 @@ pub fn decode(data: &[u8], n: usize, table: &mut Table, out: &mut Vec<u8>) -> Re
             format!("rANS plane with {k} symbols and frequencies summing to {cum}, expected at least 2 and 4096"),
         ));
     }
-    if data.len() - at < 4 * WAYS || (data.len() - at) % 2 != 0 {
+    if data.len() - at < 4 * WAYS || !(data.len() - at).is_multiple_of(2) {
         return Err((
             at,
             format!(
@@ -279,7 +279,7 @@ mod tests {
         let mut v = Vec::new();
         for n in (0..41).chain([63, 64, 65, 1000, 4095, 4096, 4097, 30_001]) {
             v.push((0..n).map(|k| (k % 2) as u8).collect());
-            v.push((0..n).map(|_| if r() % 1000 == 0 { 7 } else { 200 }).collect());
+            v.push((0..n).map(|_| if r().is_multiple_of(1000) { 7 } else { 200 }).collect());
             v.push((0..n).map(|_| (r() % 256) as u8).collect());
             v.push((0..n).map(|_| (r() % 5) as u8 * 50).collect());
             // Geometric: symbol s with probability 2^-(s+1).
