@@ -414,6 +414,7 @@ pub struct OutputConfig {
     /// Write wall contacts (default true).
     pub walls: bool,
     /// Float precision of `frames.gfb` (default `"double"`, lossless; `"single"` is lossy).
+    /// It takes effect where the writer is created with [`OutputConfig::binary_options`].
     pub precision: OutputPrecision,
 }
 

@@ -15,9 +15,9 @@
 //! prediction from the arrays already decoded (`predict.rs`: contact points from the two
 //! centres and radii, torques from the lever arm and the force, powers from force, velocity,
 //! torque and spin, wall normals from centre and contact point, deltas of ids and indices);
-//! version 3 (written by default) is version 2 with two more plane codecs: constant planes and
-//! order-0 rANS (`rans.rs`), smaller than deflate on the sign/exponent planes and several
-//! times faster to decode.
+//! version 3 (written by default) is version 2 with three more plane codecs: constant planes,
+//! sparse planes and order-0 rANS (`rans.rs`), smaller than deflate on the sign/exponent
+//! planes and about twice as fast to decode.
 //!
 //! Lossless by default: every number comes back with its exact bits. [`Precision::Single`]
 //! stores floats as f32 (lossy, opt-in). Corrupt or truncated data gives [`IoError::Binary`]

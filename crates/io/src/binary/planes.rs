@@ -1,10 +1,11 @@
-//! Byte planes (version 2): an array of W-byte words is stored as W planes, plane b holding
-//! byte b (b = 0 least significant) of every word in word order, each plane either as it is
-//! or as a raw deflate stream (RFC 1951, no zlib header). Sign, exponent and the high
-//! mantissa bytes of similar floats sit together in the high planes and compress; the low
-//! mantissa bytes are close to random and are usually stored as they are. Version 3 adds two
-//! codecs: constant planes (one byte value repeated) and order-0 rANS ([`super::rans`]), which
-//! codes the skewed sign/exponent planes smaller than deflate and decodes several times faster.
+//! Byte planes (versions 2 and 3): an array of W-byte words is stored as W planes, plane b
+//! holding byte b (b = 0 least significant) of every word in word order, each plane stored as
+//! it is, zero, packed or as a raw deflate stream (RFC 1951, no zlib header). Sign, exponent
+//! and the high mantissa bytes of similar floats sit together in the high planes and compress;
+//! the low mantissa bytes are close to random and are usually stored as they are. Version 3
+//! adds three codecs: constant planes (one byte value repeated), sparse planes (one value but
+//! at a few rows) and order-0 rANS ([`super::rans`]), which codes the skewed sign/exponent
+//! planes smaller than deflate and decodes them about twice as fast.
 
 use super::rans;
 use miniz_oxide::inflate::core::{decompress, inflate_flags, DecompressorOxide};

@@ -1,10 +1,10 @@
-//! The predictors of version 2: values a reader computes from arrays it has already decoded,
-//! so that only the (usually small) difference to the real value is stored. Each is written
-//! out in scalar f64 arithmetic in a fixed order, with no fused multiply-add, because the
+//! The predictors of versions 2 and 3: values a reader computes from arrays it has already
+//! decoded, so that only the (usually small) difference to the real value is stored. Each is
+//! written out in scalar f64 arithmetic in a fixed order, with no fused multiply-add, because the
 //! reader must reproduce the writer's prediction bit for bit; `docs/formats.md` states the
 //! same formulas. A prediction that is far off costs bytes, never exactness.
 //!
-//! Never change these formulas for version 2: files already written depend on them.
+//! Never change these formulas for versions 2 and 3: files already written depend on them.
 
 use grainfield_core::{SimBox, Vec3};
 
