@@ -6,8 +6,8 @@
 //! Output folder: `discharge.csv` (t, particles left, removed), `particles.<step>.dump`,
 //! `contacts.<step>.dump`, `wall<k>.<step>.dump`, `average-input.toml` (the `[input]` table
 //! that reads them), with `output.formats` containing `"binary"` also `frames.gfb` (every
-//! frame in one binary file, `grainfield_io::binary`) and, with `time.checkpoint_interval`,
-//! `checkpoint.bin`.
+//! frame in one binary file, `grainfield_io::binary`; lossless unless `output.precision =
+//! "single"`) and, with `time.checkpoint_interval`, `checkpoint.bin`.
 //!
 //! Output times are the multiples of the output interval (and the end time); a checkpoint is
 //! written at every multiple of the checkpoint interval, after the outputs of that step, so it
@@ -125,7 +125,7 @@ pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, resta
     let binary_path = out_dir.join("frames.gfb");
     let mut stale_binary = None;
     let mut binary = if cfg.config.output.formats.contains(&OutputFormat::Binary) {
-        let mut w = BinaryFrameWriter::create(&binary_path)?;
+        let mut w = BinaryFrameWriter::create_with(&binary_path, cfg.config.output.binary_options())?;
         if restart.is_some() {
             stale_binary = carry_binary_frames(&binary_path, &mut w, first_step)?;
         }
