@@ -732,13 +732,16 @@ fn cpu_rounds(scene: &Scene, gauss: &SpaceKernel, rounds: usize, wants: &dyn Fn(
 fn main() {
     let (filters, test_mode) = cli();
     // A filter matches a name that contains it; with a trailing `$` (criterion's filters are
-    // regular expressions) a name that ends with it.
+    // regular expressions) a name that ends with it; `a|b` matches what a or b matches.
     let wants = |name: &str| {
         filters.is_empty()
-            || filters.iter().any(|f| match f.strip_suffix('$') {
-                Some(end) => name.ends_with(end),
-                None => name.contains(f.as_str()),
-            })
+            || filters
+                .iter()
+                .flat_map(|f| f.split('|'))
+                .any(|f| match f.strip_suffix('$') {
+                    Some(end) => name.ends_with(end),
+                    None => name.contains(f),
+                })
     };
     let cpu_rounds_wanted = std::env::var("GRAINFIELD_BENCH_CPU")
         .ok()
