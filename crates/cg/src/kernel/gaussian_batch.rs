@@ -120,12 +120,203 @@ impl GaussianKernel {
     }
 }
 
+/// The lane arithmetic of the vector paths, written once: each path's module defines the
+/// vector type `V`, its mask type `M`, and the operations (`splat`, `add`, `sub`, `mul`,
+/// `div`, `sqrt`, `abs`, `neg`, the ordered comparisons `lt`/`gt`/`ge`/`le` giving masks,
+/// `and`/`or` of masks, `select(m, a, b)` = b where m else a, `keep(v, m)` = v where m else
+/// 0, `any(m)`, and `table` for the Taylor tables); this macro then defines, in that module,
+/// the scalar code's formulas lane by lane in the scalar code's order.
+macro_rules! lane_math {
+    () => {
+        #[inline(always)]
+        unsafe fn splat3(v: Vec3) -> [V; 3] {
+            [splat(v.x), splat(v.y), splat(v.z)]
+        }
+
+        /// (u_x v_x + u_y v_y) + u_z v_z, glam's order.
+        #[inline(always)]
+        unsafe fn dot(u: &[V; 3], v: &[V; 3]) -> V {
+            add(add(mul(u[0], v[0]), mul(u[1], v[1])), mul(u[2], v[2]))
+        }
+
+        /// `GaussianKernel::value_r2` of |c − p|² at the lanes' points p.
+        #[inline(always)]
+        unsafe fn value_lanes(k: &GaussianKernel, exp_t: &TableParts, c: &[V; 3], p: [V; 3]) -> V {
+            let d = [sub(c[0], p[0]), sub(c[1], p[1]), sub(c[2], p[2])];
+            let r2 = dot(&d, &d);
+            let h = mul(splat(k.n0), table(exp_t, mul(r2, splat(k.neg_inv_2w2))));
+            keep(h, lt(r2, splat(k.r2max)))
+        }
+
+        /// `line::segment_unit` of a = s − p at the lanes' points p, for the unit direction n
+        /// and the length `len` (> 0).
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn segment_lanes(
+            k: &GaussianKernel,
+            erfc_t: &TableParts,
+            exp_t: &TableParts,
+            s: &[V; 3],
+            n: &[V; 3],
+            len: V,
+            p: [V; 3],
+        ) -> V {
+            let zero = splat(0.0);
+            // Line::new: p0 = a·n̂, b = a − n̂ p0, b².
+            let a = [sub(s[0], p[0]), sub(s[1], p[1]), sub(s[2], p[2])];
+            let p0 = dot(&a, n);
+            let b = [
+                sub(a[0], mul(n[0], p0)),
+                sub(a[1], mul(n[1], p0)),
+                sub(a[2], mul(n[2], p0)),
+            ];
+            let b2 = dot(&b, &b);
+            // chord_of and Chord::segment.
+            let h2 = sub(splat(k.r2max), b2);
+            let meets = gt(h2, zero);
+            let pe = add(p0, len);
+            let lo_clip = and(lt(p0, zero), ge(mul(p0, p0), h2));
+            let hi_clip = and(gt(pe, zero), ge(mul(pe, pe), h2));
+            let h = sqrt(h2);
+            let lo = select(lo_clip, p0, neg(h));
+            let hi = select(hi_clip, pe, h);
+            let valid = and(meets, gt(hi, lo));
+            let clen = select(or(lo_clip, hi_clip), len, sub(hi, lo));
+            // GaussianKernel::chord_integral: short chords take the series.
+            let inv = splat(k.inv_sqrt2_w);
+            let series = and(valid, lt(mul(clen, inv), splat(SERIES_DELTA)));
+            // erf_diff(y1, y0) with erfc of |y| on each side.
+            let (y1, y0) = (mul(hi, inv), mul(lo, inv));
+            let (e1, e0) = (table(erfc_t, abs(y1)), table(erfc_t, abs(y0)));
+            let across = sub(sub(splat(2.0), e1), e0);
+            let (below, above) = (sub(e1, e0), sub(e0, e1));
+            let diff = select(ge(y0, zero), select(le(y1, zero), across, below), above);
+            // erf_integral, then / len.
+            let e = table(exp_t, mul(b2, splat(k.neg_inv_2w2)));
+            let mut integral = mul(mul(splat(k.line_pref), e), diff);
+            if any(series) {
+                integral = select(series, integral, series_integral(k, exp_t, b2, lo, hi, clen));
+            }
+            keep(div(integral, len), valid)
+        }
+
+        /// `GaussianKernel::series_integral` lane by lane (the divisions by the series'
+        /// constants are divisions there too, so they stay divisions here).
+        #[inline(always)]
+        unsafe fn series_integral(k: &GaussianKernel, exp_t: &TableParts, b2: V, lo: V, hi: V, clen: V) -> V {
+            let c = |v: f64| splat(v);
+            let inv = c(k.inv_sqrt2_w);
+            let delta = mul(clen, inv);
+            let pm = mul(c(0.5), add(lo, hi));
+            let y = mul(pm, inv);
+            let y2 = mul(y, y);
+            let h2 = sub(mul(c(4.0), y2), c(2.0));
+            let h4 = add(mul(sub(mul(c(16.0), y2), c(48.0)), y2), c(12.0));
+            let h6 = sub(
+                mul(add(mul(sub(mul(c(64.0), y2), c(480.0)), y2), c(720.0)), y2),
+                c(120.0),
+            );
+            let h8 = add(
+                mul(
+                    sub(
+                        mul(add(mul(sub(mul(c(256.0), y2), c(3584.0)), y2), c(13440.0)), y2),
+                        c(13440.0),
+                    ),
+                    y2,
+                ),
+                c(1680.0),
+            );
+            let d2 = mul(delta, delta);
+            let inner = add(div(h6, c(322_560.0)), div(mul(d2, h8), c(92_897_280.0)));
+            let inner = add(div(h4, c(1920.0)), mul(d2, inner));
+            let series = add(c(1.0), mul(d2, add(div(h2, c(24.0)), mul(d2, inner))));
+            let e = table(exp_t, mul(add(b2, mul(pm, pm)), c(k.neg_inv_2w2)));
+            mul(mul(mul(c(k.n0), e), clen), series)
+        }
+    };
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::super::taylor_tables::{erfc_parts, exp_parts, TableParts, TABLE_INTERVALS};
     use super::{GaussianKernel, SERIES_DELTA};
     use grainfield_core::Vec3;
     use std::arch::x86_64::*;
+
+    type V = __m256d;
+    /// A lane mask: all bits set in the lanes where it holds.
+    type M = __m256d;
+
+    #[inline(always)]
+    unsafe fn splat(v: f64) -> V {
+        _mm256_set1_pd(v)
+    }
+    #[inline(always)]
+    unsafe fn add(a: V, b: V) -> V {
+        _mm256_add_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sub(a: V, b: V) -> V {
+        _mm256_sub_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn mul(a: V, b: V) -> V {
+        _mm256_mul_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn div(a: V, b: V) -> V {
+        _mm256_div_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sqrt(a: V) -> V {
+        _mm256_sqrt_pd(a)
+    }
+    /// |a| (the sign bit cleared).
+    #[inline(always)]
+    unsafe fn abs(a: V) -> V {
+        _mm256_andnot_pd(_mm256_set1_pd(-0.0), a)
+    }
+    /// −a (the sign bit flipped, as the scalar `-a`).
+    #[inline(always)]
+    unsafe fn neg(a: V) -> V {
+        _mm256_xor_pd(a, _mm256_set1_pd(-0.0))
+    }
+    #[inline(always)]
+    unsafe fn lt(a: V, b: V) -> M {
+        _mm256_cmp_pd::<_CMP_LT_OQ>(a, b)
+    }
+    #[inline(always)]
+    unsafe fn gt(a: V, b: V) -> M {
+        _mm256_cmp_pd::<_CMP_GT_OQ>(a, b)
+    }
+    #[inline(always)]
+    unsafe fn ge(a: V, b: V) -> M {
+        _mm256_cmp_pd::<_CMP_GE_OQ>(a, b)
+    }
+    #[inline(always)]
+    unsafe fn le(a: V, b: V) -> M {
+        _mm256_cmp_pd::<_CMP_LE_OQ>(a, b)
+    }
+    #[inline(always)]
+    unsafe fn and(a: M, b: M) -> M {
+        _mm256_and_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn or(a: M, b: M) -> M {
+        _mm256_or_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn select(m: M, a: V, b: V) -> V {
+        _mm256_blendv_pd(a, b, m)
+    }
+    #[inline(always)]
+    unsafe fn keep(v: V, m: M) -> V {
+        _mm256_and_pd(v, m)
+    }
+    #[inline(always)]
+    unsafe fn any(m: M) -> bool {
+        _mm256_movemask_pd(m) != 0
+    }
 
     /// Four coordinates from `v[i..]`, the last one repeated past the end of `v`.
     #[inline(always)]
@@ -203,19 +394,7 @@ mod avx2 {
         _mm256_add_pd(p01, _mm256_mul_pd(t2, _mm256_add_pd(p23, _mm256_mul_pd(t2, p45))))
     }
 
-    #[inline(always)]
-    unsafe fn splat3(v: Vec3) -> [__m256d; 3] {
-        [_mm256_set1_pd(v.x), _mm256_set1_pd(v.y), _mm256_set1_pd(v.z)]
-    }
-
-    /// (u_x v_x + u_y v_y) + u_z v_z, glam's order.
-    #[inline(always)]
-    unsafe fn dot(u: &[__m256d; 3], v: &[__m256d; 3]) -> __m256d {
-        _mm256_add_pd(
-            _mm256_add_pd(_mm256_mul_pd(u[0], v[0]), _mm256_mul_pd(u[1], v[1])),
-            _mm256_mul_pd(u[2], v[2]),
-        )
-    }
+    lane_math!();
 
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn values_at_runs(
@@ -229,26 +408,14 @@ mod avx2 {
     ) {
         let exp_t = exp_parts();
         let c = splat3(centre);
-        let (r2max, n0, neg) = (
-            _mm256_set1_pd(k.r2max),
-            _mm256_set1_pd(k.n0),
-            _mm256_set1_pd(k.neg_inv_2w2),
-        );
         let mut at = 0;
         for &(lo, hi) in runs {
             let (xs, ys, zs) = (&xs[lo..hi], &ys[lo..hi], &zs[lo..hi]);
             let out = &mut out[at..at + (hi - lo)];
             at += hi - lo;
             for i in (0..out.len()).step_by(4) {
-                let d = [
-                    _mm256_sub_pd(c[0], load4(xs, i)),
-                    _mm256_sub_pd(c[1], load4(ys, i)),
-                    _mm256_sub_pd(c[2], load4(zs, i)),
-                ];
-                let r2 = dot(&d, &d);
-                let inside = _mm256_cmp_pd::<_CMP_LT_OQ>(r2, r2max);
-                let h = _mm256_mul_pd(n0, table(&exp_t, _mm256_mul_pd(r2, neg)));
-                store4(out, i, _mm256_and_pd(h, inside));
+                let p = [load4(xs, i), load4(ys, i), load4(zs, i)];
+                store4(out, i, value_lanes(k, &exp_t, &c, p));
             }
         }
     }
@@ -266,122 +433,11 @@ mod avx2 {
         out: &mut [f64],
     ) {
         let (erfc_t, exp_t) = (erfc_parts(), exp_parts());
-        let s = splat3(start);
-        let nv = splat3(n);
-        let lenv = _mm256_set1_pd(len);
-        let zero = _mm256_setzero_pd();
-        let sign = _mm256_set1_pd(-0.0);
-        let (r2max, neg, inv_s2w) = (
-            _mm256_set1_pd(k.r2max),
-            _mm256_set1_pd(k.neg_inv_2w2),
-            _mm256_set1_pd(k.inv_sqrt2_w),
-        );
-        let (pref, two, series_delta) = (
-            _mm256_set1_pd(k.line_pref),
-            _mm256_set1_pd(2.0),
-            _mm256_set1_pd(SERIES_DELTA),
-        );
+        let (s, nv, lenv) = (splat3(start), splat3(n), splat(len));
         for i in (0..out.len()).step_by(4) {
-            // Line::new: p0 = a·n̂, b = a − n̂ p0, b².
-            let a = [
-                _mm256_sub_pd(s[0], load4(xs, i)),
-                _mm256_sub_pd(s[1], load4(ys, i)),
-                _mm256_sub_pd(s[2], load4(zs, i)),
-            ];
-            let p0 = dot(&a, &nv);
-            let b = [
-                _mm256_sub_pd(a[0], _mm256_mul_pd(nv[0], p0)),
-                _mm256_sub_pd(a[1], _mm256_mul_pd(nv[1], p0)),
-                _mm256_sub_pd(a[2], _mm256_mul_pd(nv[2], p0)),
-            ];
-            let b2 = dot(&b, &b);
-            // chord_of and Chord::segment.
-            let h2 = _mm256_sub_pd(r2max, b2);
-            let meets = _mm256_cmp_pd::<_CMP_GT_OQ>(h2, zero);
-            let pe = _mm256_add_pd(p0, lenv);
-            let lo_clip = _mm256_and_pd(
-                _mm256_cmp_pd::<_CMP_LT_OQ>(p0, zero),
-                _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_mul_pd(p0, p0), h2),
-            );
-            let hi_clip = _mm256_and_pd(
-                _mm256_cmp_pd::<_CMP_GT_OQ>(pe, zero),
-                _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_mul_pd(pe, pe), h2),
-            );
-            let h = _mm256_sqrt_pd(h2);
-            let lo = _mm256_blendv_pd(p0, _mm256_xor_pd(h, sign), lo_clip);
-            let hi = _mm256_blendv_pd(pe, h, hi_clip);
-            let valid = _mm256_and_pd(meets, _mm256_cmp_pd::<_CMP_GT_OQ>(hi, lo));
-            let clen = _mm256_blendv_pd(lenv, _mm256_sub_pd(hi, lo), _mm256_or_pd(lo_clip, hi_clip));
-            // GaussianKernel::chord_integral: short chords take the series (scalar, below).
-            let series = _mm256_and_pd(
-                valid,
-                _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_mul_pd(clen, inv_s2w), series_delta),
-            );
-            // erf_diff(y1, y0) with erfc of |y| on each side.
-            let y1 = _mm256_mul_pd(hi, inv_s2w);
-            let y0 = _mm256_mul_pd(lo, inv_s2w);
-            let e1 = table(&erfc_t, _mm256_andnot_pd(sign, y1));
-            let e0 = table(&erfc_t, _mm256_andnot_pd(sign, y0));
-            let across = _mm256_sub_pd(_mm256_sub_pd(two, e1), e0);
-            let below = _mm256_sub_pd(e1, e0);
-            let above = _mm256_sub_pd(e0, e1);
-            let diff = _mm256_blendv_pd(
-                _mm256_blendv_pd(across, below, _mm256_cmp_pd::<_CMP_LE_OQ>(y1, zero)),
-                above,
-                _mm256_cmp_pd::<_CMP_GE_OQ>(y0, zero),
-            );
-            // erf_integral, then / len.
-            let e = table(&exp_t, _mm256_mul_pd(b2, neg));
-            let mut integral = _mm256_mul_pd(_mm256_mul_pd(pref, e), diff);
-            if _mm256_movemask_pd(series) != 0 {
-                let by_series = series_integral(k, &exp_t, b2, lo, hi, clen);
-                integral = _mm256_blendv_pd(integral, by_series, series);
-            }
-            let psi = _mm256_div_pd(integral, lenv);
-            store4(out, i, _mm256_and_pd(psi, valid));
+            let p = [load4(xs, i), load4(ys, i), load4(zs, i)];
+            store4(out, i, segment_lanes(k, &erfc_t, &exp_t, &s, &nv, lenv, p));
         }
-    }
-
-    /// `GaussianKernel::series_integral` lane by lane (the divisions by the series' constants
-    /// are divisions there too, so they stay divisions here).
-    #[inline(always)]
-    unsafe fn series_integral(
-        k: &GaussianKernel,
-        exp_t: &TableParts,
-        b2: __m256d,
-        lo: __m256d,
-        hi: __m256d,
-        clen: __m256d,
-    ) -> __m256d {
-        let c = |v: f64| _mm256_set1_pd(v);
-        let (add, sub, mul, div) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd);
-        let inv = c(k.inv_sqrt2_w);
-        let delta = mul(clen, inv);
-        let pm = mul(c(0.5), add(lo, hi));
-        let y = mul(pm, inv);
-        let y2 = mul(y, y);
-        let h2 = sub(mul(c(4.0), y2), c(2.0));
-        let h4 = add(mul(sub(mul(c(16.0), y2), c(48.0)), y2), c(12.0));
-        let h6 = sub(
-            mul(add(mul(sub(mul(c(64.0), y2), c(480.0)), y2), c(720.0)), y2),
-            c(120.0),
-        );
-        let h8 = add(
-            mul(
-                sub(
-                    mul(add(mul(sub(mul(c(256.0), y2), c(3584.0)), y2), c(13440.0)), y2),
-                    c(13440.0),
-                ),
-                y2,
-            ),
-            c(1680.0),
-        );
-        let d2 = mul(delta, delta);
-        let inner = add(div(h6, c(322_560.0)), div(mul(d2, h8), c(92_897_280.0)));
-        let inner = add(div(h4, c(1920.0)), mul(d2, inner));
-        let series = add(c(1.0), mul(d2, add(div(h2, c(24.0)), mul(d2, inner))));
-        let e = table(exp_t, mul(add(b2, mul(pm, pm)), c(k.neg_inv_2w2)));
-        mul(mul(mul(c(k.n0), e), clen), series)
     }
 }
 
@@ -391,6 +447,79 @@ mod avx512 {
     use super::{GaussianKernel, SERIES_DELTA};
     use grainfield_core::Vec3;
     use std::arch::x86_64::*;
+
+    type V = __m512d;
+    type M = __mmask8;
+
+    #[inline(always)]
+    unsafe fn splat(v: f64) -> V {
+        _mm512_set1_pd(v)
+    }
+    #[inline(always)]
+    unsafe fn add(a: V, b: V) -> V {
+        _mm512_add_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sub(a: V, b: V) -> V {
+        _mm512_sub_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn mul(a: V, b: V) -> V {
+        _mm512_mul_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn div(a: V, b: V) -> V {
+        _mm512_div_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sqrt(a: V) -> V {
+        _mm512_sqrt_pd(a)
+    }
+    #[inline(always)]
+    unsafe fn abs(a: V) -> V {
+        _mm512_abs_pd(a)
+    }
+    /// −a as 0 − a: the scalar `-a` except for a = ±0 (only ever applied to h > 0).
+    #[inline(always)]
+    unsafe fn neg(a: V) -> V {
+        _mm512_sub_pd(_mm512_setzero_pd(), a)
+    }
+    #[inline(always)]
+    unsafe fn lt(a: V, b: V) -> M {
+        _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b)
+    }
+    #[inline(always)]
+    unsafe fn gt(a: V, b: V) -> M {
+        _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, b)
+    }
+    #[inline(always)]
+    unsafe fn ge(a: V, b: V) -> M {
+        _mm512_cmp_pd_mask::<_CMP_GE_OQ>(a, b)
+    }
+    #[inline(always)]
+    unsafe fn le(a: V, b: V) -> M {
+        _mm512_cmp_pd_mask::<_CMP_LE_OQ>(a, b)
+    }
+    #[inline(always)]
+    unsafe fn and(a: M, b: M) -> M {
+        a & b
+    }
+    #[inline(always)]
+    unsafe fn or(a: M, b: M) -> M {
+        a | b
+    }
+    #[inline(always)]
+    unsafe fn select(m: M, a: V, b: V) -> V {
+        _mm512_mask_blend_pd(m, a, b)
+    }
+    #[inline(always)]
+    unsafe fn keep(v: V, m: M) -> V {
+        _mm512_maskz_mov_pd(m, v)
+    }
+    #[inline(always)]
+    unsafe fn any(m: M) -> bool {
+        m != 0
+    }
 
     /// Lanes `i..i + 8` of `v` (those inside it; the others 0) and their mask.
     #[inline(always)]
@@ -463,19 +592,7 @@ mod avx512 {
         _mm512_add_pd(p01, _mm512_mul_pd(t2, _mm512_add_pd(p23, _mm512_mul_pd(t2, p45))))
     }
 
-    #[inline(always)]
-    unsafe fn splat3(v: Vec3) -> [__m512d; 3] {
-        [_mm512_set1_pd(v.x), _mm512_set1_pd(v.y), _mm512_set1_pd(v.z)]
-    }
-
-    /// (u_x v_x + u_y v_y) + u_z v_z, glam's order.
-    #[inline(always)]
-    unsafe fn dot(u: &[__m512d; 3], v: &[__m512d; 3]) -> __m512d {
-        _mm512_add_pd(
-            _mm512_add_pd(_mm512_mul_pd(u[0], v[0]), _mm512_mul_pd(u[1], v[1])),
-            _mm512_mul_pd(u[2], v[2]),
-        )
-    }
+    lane_math!();
 
     #[target_feature(enable = "avx512f,avx512vl,avx2")]
     pub(super) unsafe fn values_at_runs(
@@ -489,11 +606,6 @@ mod avx512 {
     ) {
         let exp_t = exp_parts();
         let c = splat3(centre);
-        let (r2max, n0, neg) = (
-            _mm512_set1_pd(k.r2max),
-            _mm512_set1_pd(k.n0),
-            _mm512_set1_pd(k.neg_inv_2w2),
-        );
         let mut at = 0;
         for &(lo, hi) in runs {
             let (xs, ys, zs) = (&xs[lo..hi], &ys[lo..hi], &zs[lo..hi]);
@@ -503,15 +615,8 @@ mod avx512 {
             let mut i = 0;
             while i < m {
                 let mask = lanes(i, m);
-                let d = [
-                    _mm512_sub_pd(c[0], load8(xs, i, mask)),
-                    _mm512_sub_pd(c[1], load8(ys, i, mask)),
-                    _mm512_sub_pd(c[2], load8(zs, i, mask)),
-                ];
-                let r2 = dot(&d, &d);
-                let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, r2max);
-                let h = _mm512_mul_pd(n0, table(&exp_t, _mm512_mul_pd(r2, neg)));
-                _mm512_mask_storeu_pd(out.as_mut_ptr().add(i), mask, _mm512_maskz_mov_pd(inside, h));
+                let p = [load8(xs, i, mask), load8(ys, i, mask), load8(zs, i, mask)];
+                _mm512_mask_storeu_pd(out.as_mut_ptr().add(i), mask, value_lanes(k, &exp_t, &c, p));
                 i += 8;
             }
         }
@@ -530,117 +635,16 @@ mod avx512 {
         out: &mut [f64],
     ) {
         let (erfc_t, exp_t) = (erfc_parts(), exp_parts());
-        let s = splat3(start);
-        let nv = splat3(n);
-        let lenv = _mm512_set1_pd(len);
-        let zero = _mm512_setzero_pd();
-        let (r2max, neg, inv_s2w) = (
-            _mm512_set1_pd(k.r2max),
-            _mm512_set1_pd(k.neg_inv_2w2),
-            _mm512_set1_pd(k.inv_sqrt2_w),
-        );
-        let (pref, two, series_delta) = (
-            _mm512_set1_pd(k.line_pref),
-            _mm512_set1_pd(2.0),
-            _mm512_set1_pd(SERIES_DELTA),
-        );
+        let (s, nv, lenv) = (splat3(start), splat3(n), splat(len));
         let m = out.len();
         let mut i = 0;
         while i < m {
             let mask = lanes(i, m);
-            // Line::new: p0 = a·n̂, b = a − n̂ p0, b².
-            let a = [
-                _mm512_sub_pd(s[0], load8(xs, i, mask)),
-                _mm512_sub_pd(s[1], load8(ys, i, mask)),
-                _mm512_sub_pd(s[2], load8(zs, i, mask)),
-            ];
-            let p0 = dot(&a, &nv);
-            let b = [
-                _mm512_sub_pd(a[0], _mm512_mul_pd(nv[0], p0)),
-                _mm512_sub_pd(a[1], _mm512_mul_pd(nv[1], p0)),
-                _mm512_sub_pd(a[2], _mm512_mul_pd(nv[2], p0)),
-            ];
-            let b2 = dot(&b, &b);
-            // chord_of and Chord::segment.
-            let h2 = _mm512_sub_pd(r2max, b2);
-            let meets = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(h2, zero);
-            let pe = _mm512_add_pd(p0, lenv);
-            let lo_clip = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(p0, zero)
-                & _mm512_cmp_pd_mask::<_CMP_GE_OQ>(_mm512_mul_pd(p0, p0), h2);
-            let hi_clip = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(pe, zero)
-                & _mm512_cmp_pd_mask::<_CMP_GE_OQ>(_mm512_mul_pd(pe, pe), h2);
-            let h = _mm512_sqrt_pd(h2);
-            let lo = _mm512_mask_blend_pd(lo_clip, p0, _mm512_sub_pd(zero, h));
-            let hi = _mm512_mask_blend_pd(hi_clip, pe, h);
-            let valid = meets & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(hi, lo);
-            let clen = _mm512_mask_blend_pd(lo_clip | hi_clip, lenv, _mm512_sub_pd(hi, lo));
-            // GaussianKernel::chord_integral: short chords take the series.
-            let series = valid & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_mul_pd(clen, inv_s2w), series_delta) & mask;
-            // erf_diff(y1, y0) with erfc of |y| on each side.
-            let y1 = _mm512_mul_pd(hi, inv_s2w);
-            let y0 = _mm512_mul_pd(lo, inv_s2w);
-            let e1 = table(&erfc_t, _mm512_abs_pd(y1));
-            let e0 = table(&erfc_t, _mm512_abs_pd(y0));
-            let across = _mm512_sub_pd(_mm512_sub_pd(two, e1), e0);
-            let below = _mm512_sub_pd(e1, e0);
-            let above = _mm512_sub_pd(e0, e1);
-            let diff = _mm512_mask_blend_pd(
-                _mm512_cmp_pd_mask::<_CMP_GE_OQ>(y0, zero),
-                _mm512_mask_blend_pd(_mm512_cmp_pd_mask::<_CMP_LE_OQ>(y1, zero), across, below),
-                above,
-            );
-            // erf_integral, then / len.
-            let e = table(&exp_t, _mm512_mul_pd(b2, neg));
-            let mut integral = _mm512_mul_pd(_mm512_mul_pd(pref, e), diff);
-            if series != 0 {
-                let by_series = series_integral(k, &exp_t, b2, lo, hi, clen);
-                integral = _mm512_mask_blend_pd(series, integral, by_series);
-            }
-            let psi = _mm512_div_pd(integral, lenv);
-            _mm512_mask_storeu_pd(out.as_mut_ptr().add(i), mask, _mm512_maskz_mov_pd(valid, psi));
+            let p = [load8(xs, i, mask), load8(ys, i, mask), load8(zs, i, mask)];
+            let psi = segment_lanes(k, &erfc_t, &exp_t, &s, &nv, lenv, p);
+            _mm512_mask_storeu_pd(out.as_mut_ptr().add(i), mask, psi);
             i += 8;
         }
-    }
-
-    /// `GaussianKernel::series_integral` lane by lane.
-    #[inline(always)]
-    unsafe fn series_integral(
-        k: &GaussianKernel,
-        exp_t: &TableParts,
-        b2: __m512d,
-        lo: __m512d,
-        hi: __m512d,
-        clen: __m512d,
-    ) -> __m512d {
-        let c = |v: f64| _mm512_set1_pd(v);
-        let (add, sub, mul, div) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_div_pd);
-        let inv = c(k.inv_sqrt2_w);
-        let delta = mul(clen, inv);
-        let pm = mul(c(0.5), add(lo, hi));
-        let y = mul(pm, inv);
-        let y2 = mul(y, y);
-        let h2 = sub(mul(c(4.0), y2), c(2.0));
-        let h4 = add(mul(sub(mul(c(16.0), y2), c(48.0)), y2), c(12.0));
-        let h6 = sub(
-            mul(add(mul(sub(mul(c(64.0), y2), c(480.0)), y2), c(720.0)), y2),
-            c(120.0),
-        );
-        let h8 = add(
-            mul(
-                sub(
-                    mul(add(mul(sub(mul(c(256.0), y2), c(3584.0)), y2), c(13440.0)), y2),
-                    c(13440.0),
-                ),
-                y2,
-            ),
-            c(1680.0),
-        );
-        let d2 = mul(delta, delta);
-        let inner = add(div(h6, c(322_560.0)), div(mul(d2, h8), c(92_897_280.0)));
-        let inner = add(div(h4, c(1920.0)), mul(d2, inner));
-        let series = add(c(1.0), mul(d2, add(div(h2, c(24.0)), mul(d2, inner))));
-        let e = table(exp_t, mul(add(b2, mul(pm, pm)), c(k.neg_inv_2w2)));
-        mul(mul(mul(c(k.n0), e), clen), series)
     }
 }
 
