@@ -690,6 +690,19 @@ impl Averager {
         t: f64,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<Vec<f64>>, CgError> {
+        self.average_window_with(frames, t, None, progress)
+    }
+
+    /// [`Averager::average_window`], with pass 1 possibly done already frame by frame
+    /// (`pass1`, used only when its frames and their f_k are exactly those the window's
+    /// weights count, else pass 1 is done here).
+    fn average_window_with(
+        &self,
+        frames: &[&PreparedFrame],
+        t: f64,
+        pass1: Option<&scatter::Pass1>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<Vec<f64>>, CgError> {
         let mut order: Vec<&PreparedFrame> = frames.to_vec();
         order.sort_by(|a, b| a.frame.time.total_cmp(&b.frame.time));
         let times: Vec<f64> = order.iter().map(|f| f.frame.time).collect();
@@ -708,7 +721,19 @@ impl Averager {
         };
         let n = self.probes.len();
         if let Some(index) = &self.samples {
-            let (dens, flux) = self.scatter_sums(index, &window, at_particle.as_deref(), progress);
+            let counted: Vec<(f64, f64)> = (times.iter().zip(&weights))
+                .filter(|(_, w)| **w > 0.0)
+                .map(|(s, _)| (*s, self.time.value(*s - t)))
+                .collect();
+            let pass1 = pass1.filter(|p| {
+                p.t.to_bits() == t.to_bits()
+                    && p.added.len() == counted.len()
+                    && p.added
+                        .iter()
+                        .zip(&counted)
+                        .all(|(a, b)| (a.0.to_bits(), a.1.to_bits()) == (b.0.to_bits(), b.1.to_bits()))
+            });
+            let (dens, flux) = self.scatter_sums(index, &window, at_particle.as_deref(), pass1, progress);
             let bal = if self.needs.balance {
                 self.scatter_balance(index, &window)
             } else {
@@ -820,7 +845,25 @@ impl Averager {
         let mut source = source;
         let half = self.time.half_width();
         for (ti, &t) in times.iter().enumerate() {
-            let mut prepare = |f: Frame| self.prepare(f);
+            // Item-major pass 1 frame by frame as frames arrive (a parallel run reads the next
+            // ones meanwhile); the frames already held first, in time order.
+            let mut pass1 = self
+                .samples
+                .as_ref()
+                .filter(|_| !matches!(self.time, TimeKernel::None))
+                .map(|index| scatter::Pass1::new(index, t));
+            if let (Some(index), Some(acc)) = (&self.samples, pass1.as_mut()) {
+                for pf in window.frames() {
+                    self.pass1_add_frame(index, acc, pf);
+                }
+            }
+            let mut prepare = |f: Frame| {
+                let pf = self.prepare(f)?;
+                if let (Some(index), Some(acc)) = (&self.samples, pass1.as_mut()) {
+                    self.pass1_add_frame(index, acc, &pf);
+                }
+                Ok(pf)
+            };
             window
                 .advance(t, half, &mut source, &mut prepare, |p| p.frame.time)
                 .map_err(|e| match e {
@@ -835,7 +878,9 @@ impl Averager {
             });
             let n = self.probes.len();
             let values = self
-                .average_window(&frames, t, &|done| progress(Progress::Probes { done, total: n }))
+                .average_window_with(&frames, t, pass1.as_ref(), &|done| {
+                    progress(Progress::Probes { done, total: n })
+                })
                 .map_err(RunError::Average)?;
             for (p, v) in values.into_iter().enumerate() {
                 let mut row = Vec::with_capacity(columns.len());

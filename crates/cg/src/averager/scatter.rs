@@ -16,7 +16,9 @@
 //! order of the sums differs (round-off; tested in `tests/walls.rs`).
 //!
 //! Pass 1 (densities) runs over all slabs, the probes' u and ω follow, then pass 2, and when
-//! asked the balance residuals (the same terms as `Averager::balance_sums`).
+//! asked the balance residuals (the same terms as `Averager::balance_sums`). Within
+//! `Averager::run`, pass 1 is done frame by frame as the frames arrive ([`Pass1`]), so that it
+//! overlaps the reading of the next ones.
 
 use super::candidates::Candidates;
 use super::{terms, Averager, PreparedFrame, Weighted};
@@ -168,28 +170,81 @@ fn segment_distance2(a: Vec3, n: Vec3, len: f64) -> f64 {
     (a + t * n).length_squared()
 }
 
+/// Pass 1 done frame by frame as the frames arrive (`Averager::run`), so that it overlaps the
+/// reading of the next frames: per slot Σ_k f_k (the frame's terms), with f_k = f(s_k − t)
+/// the time kernel's value, not yet divided by F = Σ_k f_k. The renormalised weights are
+/// w_k = f_k / F, so pass 1 with these sums and a factor 1/F is the window's pass 1; it is
+/// used only when the frames it holds, with their f_k, are exactly those the window's weights
+/// give a weight to (checked in `Averager::average_window_with`).
+pub(super) struct Pass1 {
+    /// Output time.
+    pub t: f64,
+    /// Unnormalised pass-1 sums by slot.
+    pub sums: Vec<DensitySums>,
+    /// (frame time, f_k) of the frames added, in order (f_k ≠ 0).
+    pub added: Vec<(f64, f64)>,
+    /// Σ f_k in that order.
+    pub total: f64,
+}
+
+impl Pass1 {
+    pub fn new(index: &SampleIndex, t: f64) -> Self {
+        Pass1 {
+            t,
+            sums: vec![DensitySums::default(); index.x.len()],
+            added: Vec::new(),
+            total: 0.0,
+        }
+    }
+}
+
 impl Averager {
+    /// Adds frame `pf` to the frame-by-frame pass 1 `acc` (nothing when its time weight at
+    /// `acc.t` is 0).
+    pub(super) fn pass1_add_frame(&self, index: &SampleIndex, acc: &mut Pass1, pf: &PreparedFrame) {
+        let f = self.time.value(pf.frame.time - acc.t);
+        if f == 0.0 {
+            return;
+        }
+        let one: [Weighted; 1] = [(pf, f, 0.0)];
+        self.per_slab_into(index, &mut acc.sums, |slab, part| {
+            self.density_slab(index, slab, &one, part)
+        });
+        acc.added.push((pf.frame.time, f));
+        acc.total += f;
+    }
+
     /// Both passes for every probe, item-major: per probe the pass-1 and pass-2 sums in the
-    /// probe's basis, summed over its samples with their weights.
+    /// probe's basis, summed over its samples with their weights. `pass1`: pass 1 already
+    /// done frame by frame (its frames checked by the caller).
     pub(super) fn scatter_sums(
         &self,
         index: &SampleIndex,
         window: &[Weighted],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
+        pass1: Option<&Pass1>,
         progress: &(dyn Fn(usize) + Sync),
     ) -> (Vec<DensitySums>, Vec<FluxSums>) {
         let n = self.probes.len();
-        let total = index.slabs.len() * if self.needs.fluxes { 2 } else { 1 };
+        let passes = usize::from(pass1.is_none()) + usize::from(self.needs.fluxes);
+        let total = index.slabs.len() * passes;
         let done = std::sync::atomic::AtomicUsize::new(0);
         let tick = || {
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(n * k / total.max(1));
         };
-        // Pass 1, by slot (Cartesian).
-        let dens_slots: Vec<DensitySums> = self.per_slab(index, |slab, acc| {
-            self.density_slab(index, slab, window, acc);
-            tick();
-        });
+        // Pass 1, by slot (Cartesian); done frame by frame, its sums are divided by Σ f_k.
+        let computed;
+        let (dens_slots, scale): (&[DensitySums], f64) = match pass1 {
+            Some(p) => (&p.sums, 1.0 / p.total),
+            None => {
+                computed = self.per_slab(index, |slab, acc| {
+                    self.density_slab(index, slab, window, acc);
+                    tick();
+                });
+                (&computed, 1.0)
+            }
+        };
         // Probe densities in the probe basis; then each sample's means back in Cartesian.
         let mut dens = Vec::with_capacity(n);
         let mut means = vec![(Vec3::ZERO, Vec3::ZERO); dens_slots.len()];
@@ -201,7 +256,7 @@ impl Averager {
                 let mut ds = dens_slots[index.slot_of[sample + j] as usize];
                 ds.momentum = rotate_vector(&s.rotation, ds.momentum);
                 ds.spin = rotate_vector(&s.rotation, ds.spin);
-                d.add_scaled(&ds, s.weight);
+                d.add_scaled(&ds, s.weight * scale);
             }
             let (u, w) = (d.velocity(), d.spin_velocity());
             for (j, s) in samples.iter().enumerate() {
@@ -319,8 +374,15 @@ impl Averager {
         } else {
             vec![T::default(); total]
         };
+        self.per_slab_into(index, &mut out, f);
+        out
+    }
+
+    /// `f(slab, acc)` on every slab's part `acc` of the slot array `out` (in parallel when the
+    /// options say so).
+    fn per_slab_into<T: Send>(&self, index: &SampleIndex, out: &mut [T], f: impl Fn(&Slab, &mut [T]) + Sync + Send) {
         let mut parts = Vec::with_capacity(index.slabs.len());
-        let (mut rest, mut at): (&mut [T], usize) = (&mut out, 0);
+        let (mut rest, mut at): (&mut [T], usize) = (out, 0);
         for slab in &index.slabs {
             let (_, tail) = rest.split_at_mut(slab.slots.start - at);
             let (mine, tail) = tail.split_at_mut(slab.slots.len());
@@ -332,7 +394,6 @@ impl Averager {
         } else {
             parts.into_iter().for_each(|(slab, acc)| f(slab, acc));
         }
-        out
     }
 
     /// Calls `f(slot, entry, h)` for every sample of `slab` and entry within the support.
