@@ -856,15 +856,7 @@ mod tests {
     /// refused with the key named.
     #[test]
     fn documented_example_parses_and_bad_values_are_named() {
-        let doc = include_str!("dem_config.rs");
-        let start = doc.find("//! ```toml").unwrap();
-        let end = start + doc[start..].find("//! ```\n").unwrap();
-        let text: String = doc[start..end]
-            .lines()
-            .skip(1)
-            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
-            .collect::<Vec<_>>()
-            .join("\n");
+        let text = doc_example();
         let c = LoadedSimulateConfig::from_str(&text, Path::new("sim.toml")).unwrap();
         assert_eq!(c.config.particles.count, 24000);
         assert_eq!(c.walls().unwrap().len(), 1);
@@ -1028,15 +1020,7 @@ mod tests {
     /// switching time, the insertion seed, Δt).
     #[test]
     fn physics_fingerprint_follows_the_physics_only() {
-        let doc = include_str!("dem_config.rs");
-        let start = doc.find("//! ```toml").unwrap();
-        let end = start + doc[start..].find("//! ```\n").unwrap();
-        let text: String = doc[start..end]
-            .lines()
-            .skip(1)
-            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
-            .collect::<Vec<_>>()
-            .join("\n");
+        let text = doc_example();
         let fp = |t: &str| {
             LoadedSimulateConfig::from_str(t, Path::new("sim.toml"))
                 .unwrap()
