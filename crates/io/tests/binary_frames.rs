@@ -864,17 +864,21 @@ fn any_byte_flip_in_a_v2_file_gives_frames_or_an_error() {
     assert!(refused > bytes.len(), "most flips are caught: {refused}");
 }
 
+/// The optional arrays the DEM writes: contact points, both torques, both powers, wall torques
+/// and powers.
+const DEM_ARRAYS: u32 = binary::bits::PAIR_POINT
+    | binary::bits::PAIR_TORQUE_I
+    | binary::bits::PAIR_TORQUE_J
+    | binary::bits::PAIR_POWER_I
+    | binary::bits::PAIR_POWER_J
+    | binary::bits::WALL_TORQUE
+    | binary::bits::WALL_POWER;
+
 /// A frame whose derived arrays follow the DEM's formulas: contact points in the middle of the
 /// overlap along the branch, torques R n × F (no rolling friction), powers F·v + m·ω, wall
 /// normals from centre to contact point.
 fn dem_like_frame(rng: &mut Rng, np: usize, nc: usize, nw: usize) -> Frame {
-    let b = binary::bits::PAIR_POINT
-        | binary::bits::PAIR_TORQUE_I
-        | binary::bits::PAIR_TORQUE_J
-        | binary::bits::PAIR_POWER_I
-        | binary::bits::PAIR_POWER_J
-        | binary::bits::WALL_TORQUE
-        | binary::bits::WALL_POWER;
+    let b = DEM_ARRAYS;
     let mut f = random_frame(rng, np, nc, nw, b, false);
     let (p, c, w) = (&f.particles, &mut f.pairs, &mut f.walls);
     for k in 0..c.len() {
@@ -952,13 +956,7 @@ fn writer_refuses_inconsistent_frames() {
 /// A frame as the LAMMPS writer can hold it: every column it writes, walls sorted by wall,
 /// axis-aligned wall normals (the LAMMPS reader renormalises normals).
 fn lammps_frame(rng: &mut Rng, np: usize, nc: usize, nw: usize, step: i64) -> Frame {
-    let b = binary::bits::PAIR_POINT
-        | binary::bits::PAIR_TORQUE_I
-        | binary::bits::PAIR_TORQUE_J
-        | binary::bits::PAIR_POWER_I
-        | binary::bits::PAIR_POWER_J
-        | binary::bits::WALL_TORQUE
-        | binary::bits::WALL_POWER;
+    let b = DEM_ARRAYS;
     let mut f = random_frame(rng, np, nc, nw, b, true);
     f.step = step;
     f.time = step as f64 * 1e-3;
