@@ -9,13 +9,15 @@
 //! - [`neighbor`]: cell lists that find the particles and contacts near a probe;
 //! - [`field`]: which fields exist, the per-probe sums of the two passes, the output table;
 //! - [`averager`]: the compute object that ties them together: parameters in the
-//!   constructor, frames stream through, a [`field::FieldTable`] comes out.
+//!   constructor, frames stream through, a [`field::FieldTable`] comes out;
+//! - [`balance`]: the run's balance residuals summarised (bulk and near the walls).
 //!
 //! Conventions are those of `grainfield_core::frame` (f_ij on i from j, d_ij = r_j − r_i) and
 //! METHOD.md §1: T is the Cauchy stress, tension positive, first index the plane normal.
 #![warn(missing_docs)]
 
 pub mod averager;
+pub mod balance;
 pub mod boundary;
 pub mod error;
 pub mod field;
@@ -28,6 +30,6 @@ pub mod time;
 
 pub use averager::{Averager, AveragerOptions, Fluctuation, Traversal};
 pub use error::CgError;
-pub use field::{Field, FieldTable};
+pub use field::{Field, FieldTable, FieldTableExt};
 pub use kernel::{SpaceKernel, TimeKernel};
 pub use probe::ProbeSet;

@@ -10,7 +10,7 @@
 //! It writes docs/examples/walls/boundary-treatments.{png,svg} and profiles.csv.
 
 use grainfield_cg::{Averager, FieldTable};
-use grainfield_io::config::LoadedConfig;
+use grainfield_config::average::LoadedConfig;
 use grainfield_plot::{Figure, LinePlot, Series};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -25,7 +25,7 @@ fn run(config: &Path) -> Result<FieldTable, Box<dyn std::error::Error>> {
         cfg.probe_set()?,
         cfg.averager_options()?,
     )?;
-    let frames = grainfield_io::lammps::open_frames(&cfg.config.input, &cfg.base_dir)?;
+    let frames = grainfield_formats::open_frames(&cfg.config.input, &cfg.base_dir)?;
     Ok(avg.run(frames, cfg.times(), &|_| {}).map_err(|e| e.to_string())?)
 }
 
@@ -108,7 +108,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     fig.write_png(dir.join("boundary-treatments.png"), 1600, 1200)?;
     fig.write_svg(dir.join("boundary-treatments.svg"), 1600, 1200)?;
-    grainfield_io::csv::write_atomically(&dir.join("profiles.csv"), |w| w.write_all(csv.as_bytes()))?;
+    grainfield_formats::csv::write_atomically(&dir.join("profiles.csv"), |w| w.write_all(csv.as_bytes()))?;
     println!("wrote {}", dir.join("boundary-treatments.png").display());
     Ok(())
 }

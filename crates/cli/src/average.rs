@@ -1,10 +1,13 @@
-//! `grainfield average CONFIG.toml [--out DIR]`: stream frames through the averager and
-//! write `fields.csv`.
+//! `grainfield average CONFIG.toml [--out DIR]`: stream frames (any input format of the
+//! formats registry) through the averager and write the field files `[output] formats` names
+//! (`fields.csv` by default, VTK, MercuryCG `.stat`).
 
 use anyhow::{Context, Result};
 use grainfield_cg::averager::Progress;
 use grainfield_cg::Averager;
-use grainfield_io::config::{InputUnits, LoadedConfig, OutputUnits};
+use grainfield_cg::FieldTableExt;
+use grainfield_config::average::{LoadedConfig, OutputUnits};
+use grainfield_formats::field_output::write_field_outputs;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 use std::time::Instant;
@@ -25,7 +28,7 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
     }
     let averager = Averager::new(cfg.space_kernel()?, cfg.time_kernel()?, cfg.probe_set()?, options)
         .with_context(|| format!("{}: building the averager", config_path.display()))?;
-    let frames = grainfield_io::lammps::open_frames(&cfg.config.input, &cfg.base_dir)?;
+    let frames = grainfield_formats::open_frames(&cfg.config.input, &cfg.base_dir)?;
 
     let times = cfg.times();
     let n_probes = averager.probes().len();
@@ -52,30 +55,21 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
         .run(frames, times, &progress)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     bar.finish_and_clear();
-    let balance = cfg.config.output.balance.then(|| balance_summary(&table, &averager));
+    let balance = cfg
+        .config
+        .output
+        .balance
+        .then(|| grainfield_cg::balance::balance_summary(&table, &averager));
 
-    // Units: the averaging is unit-agnostic (fields come out in the input's units); convert here.
-    let units = &cfg.config.units;
-    let scales = units.scales();
-    let to_si = match (units.input, cfg.config.output.units) {
-        (InputUnits::Reduced, OutputUnits::Si) => Some(true),
-        (InputUnits::Si, OutputUnits::Reduced | OutputUnits::Paper) => Some(false),
-        _ => None,
-    };
-    if let (Some(to_si), Some(s)) = (to_si, scales) {
-        let f = |d| if to_si { s.si_factor(d) } else { 1.0 / s.si_factor(d) };
-        table.scale_units(
-            |field| f(field.dimension()),
-            f(grainfield_core::units::Dimension::TIME),
-            f(grainfield_core::units::Dimension::LENGTH),
-        );
+    // The averaging is unit-agnostic (fields come out in the input's units); convert here.
+    if let Some((scales, to_si)) = cfg.unit_conversion() {
+        table.convert_units(&scales, to_si);
     }
     if cfg.config.output.compression_positive {
         table.add_compression_positive(averager.probes().components());
     }
 
     let out_dir = cfg.output_dir(out);
-    let path = out_dir.join("fields.csv");
     let mut comments = header_comments(&cfg, &averager);
     if let Some(lines) = &balance {
         comments.extend(lines.iter().map(|l| format!("balance: {l}")));
@@ -83,72 +77,17 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
             println!("{l}");
         }
     }
-    grainfield_io::csv::write_fields_csv(&path, &table, &comments)?;
+    let layout = cfg.field_layout(averager.space_kernel());
+    let files = write_field_outputs(&out_dir, &cfg.config.output.formats, &table, &comments, &layout)?;
     tracing::info!(
-        "wrote {} rows x {} columns to {} in {:.2} s",
+        "wrote {} rows x {} columns to {} file(s) in {} in {:.2} s",
         table.rows.len(),
         table.columns.len(),
-        path.display(),
+        files.len(),
+        out_dir.display(),
         started.elapsed().as_secs_f64()
     );
     Ok(())
-}
-
-/// Maximum and RMS of the momentum residual relative to |ρg|, and of the mass residual relative
-/// to ρ (per reduced time unit), in the bulk and within one kernel radius of a configured wall.
-fn balance_summary(table: &grainfield_cg::FieldTable, averager: &Averager) -> Vec<String> {
-    let col = |name: &str| table.column(name);
-    let (Some(rho), Some(mass), Some(mx)) = (
-        col("rho"),
-        col("res_mass"),
-        table
-            .fields
-            .iter()
-            .find(|f| f.0 == grainfield_cg::Field::ResMom)
-            .map(|f| f.1),
-    ) else {
-        return vec!["balance residuals need the field rho in output.fields".into()];
-    };
-    let g = averager.options().gravity.length();
-    let c = averager.space_kernel().support_radius();
-    let probes = averager.probes();
-    let n = probes.len().max(1);
-    // [bulk, near wall] × (sum of squares, max, count) for momentum and mass.
-    let mut stats = [[(0.0f64, 0.0f64, 0usize); 2]; 2];
-    for (r, row) in table.rows.iter().enumerate() {
-        let p = probes.samples(r % n)[0].point;
-        let near = usize::from(averager.options().boundary.wall_distance(p) < c);
-        if row[rho].is_nan() || row[rho] <= 0.0 {
-            continue;
-        }
-        let mom = (row[mx].powi(2) + row[mx + 1].powi(2) + row[mx + 2].powi(2)).sqrt() / (row[rho] * g);
-        let ms = row[mass].abs() / row[rho];
-        for (k, v) in [mom, ms].into_iter().enumerate() {
-            let s = &mut stats[k][near];
-            s.0 += v * v;
-            s.1 = s.1.max(v);
-            s.2 += 1;
-        }
-    }
-    let mut out = Vec::new();
-    for (k, what) in ["momentum residual / |rho g|", "mass residual / rho"]
-        .iter()
-        .enumerate()
-    {
-        for (w, region) in ["bulk", "within one kernel radius of a wall"].iter().enumerate() {
-            let (ss, max, count) = stats[k][w];
-            if count > 0 {
-                out.push(format!(
-                    "{what}, {region} ({count} probe-times): max {max:.3e}, rms {:.3e}",
-                    (ss / count as f64).sqrt()
-                ));
-            }
-        }
-    }
-    if matches!(averager.time_kernel(), grainfield_cg::TimeKernel::None) {
-        out.push("time kernel 'none': the d/dt terms are omitted (static balance)".into());
-    }
-    out
 }
 
 fn header_comments(cfg: &LoadedConfig, averager: &Averager) -> Vec<String> {
@@ -197,8 +136,8 @@ fn header_comments(cfg: &LoadedConfig, averager: &Averager) -> Vec<String> {
     c
 }
 
-fn probe_description(p: &grainfield_io::config::ProbeConfig) -> String {
-    use grainfield_io::config::ProbeConfig;
+fn probe_description(p: &grainfield_config::average::ProbeConfig) -> String {
+    use grainfield_config::average::ProbeConfig;
     match p {
         ProbeConfig::Grid { min, max, n, .. } => {
             format!("grid min {min:?} max {max:?} n {n:?} (n = 1: averaged over the extent)")

@@ -1,27 +1,31 @@
-//! `grainfield convert IN OUT [--from FMT] [--to FMT]`: convert DEM frames between LAMMPS text
-//! dumps, MercuryDPM `.data`/`.fstat`, CSV frames and VTU (output only). The formats come from
-//! the file names unless given; see `grainfield_io::convert` for the file sets.
+//! `grainfield convert IN OUT [--from FMT] [--to FMT]`: convert DEM frames between the formats
+//! of `grainfield_formats::registry` (LAMMPS, LIGGGHTS (input), MercuryDPM, CSV, binary `.gfb`,
+//! VTU (output)). The formats come from the file names unless given; the flags fill the same
+//! `[input]` table that `grainfield average` reads.
 
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
-use grainfield_io::convert::{convert, detect_format, FrameFormat, ReadOptions, WriteOptions};
-use grainfield_io::lammps::{ContactLayout, WallLayout};
-use grainfield_io::mercury::ParticleShape;
+use grainfield_formats::convert::convert;
+use grainfield_formats::lammps::{ContactLayout, WallLayout};
+use grainfield_formats::mercury::ParticleShape;
+use grainfield_formats::{detect_format, FrameFormat, ReadOptions, WriteOptions};
 
 /// Arguments of `grainfield convert`.
 #[derive(clap::Args, Debug)]
 pub struct ConvertArgs {
-    /// Input: a LAMMPS particle dump or dump folder, `RUN.data` (MercuryDPM, with `RUN.fstat`
-    /// when present), `RUN.particles.csv` (with `RUN.contacts.csv`, `RUN.walls.csv`).
+    /// Input: a LAMMPS (or LIGGGHTS) particle dump or dump folder, `RUN.data` (MercuryDPM, with
+    /// `RUN.fstat` when present), `RUN.particles.csv` (with `RUN.contacts.csv`,
+    /// `RUN.walls.csv`), `RUN.gfb` (binary frames).
     pub input: PathBuf,
     /// Output: a folder (LAMMPS), `RUN.data` (writes `.data` + `.fstat`), `RUN.csv` (writes
-    /// `RUN.{particles,contacts,walls}.csv`), `RUN.vtu` (VTU series + `.pvd`).
+    /// `RUN.{particles,contacts,walls}.csv`), `RUN.gfb` (binary frames), `RUN.vtu` (VTU series
+    /// + `.pvd`).
     pub output: PathBuf,
-    /// Input format (lammps, mercury, csv); default: from the input name.
+    /// Input format (lammps, liggghts, mercury, csv, binary); default: from the input name.
     #[arg(long)]
     pub from: Option<String>,
-    /// Output format (lammps, mercury, csv, vtu); default: from the output name.
+    /// Output format (lammps, mercury, csv, binary, vtu); default: from the output name.
     #[arg(long)]
     pub to: Option<String>,
     /// Time per step, for inputs without times (LAMMPS dumps without ITEM: TIME, CSV without
@@ -35,12 +39,20 @@ pub struct ConvertArgs {
     /// MercuryDPM input particles are discs (m = rho pi R^2), not spheres.
     #[arg(long)]
     pub disc: bool,
-    /// LAMMPS pair-contact dump (with a single particle dump as input).
+    /// LAMMPS pair-contact dump (with a single particle dump as input); for LIGGGHTS the
+    /// `compute pair/gran/local` dump.
     #[arg(long)]
     pub contacts: Option<PathBuf>,
-    /// LAMMPS wall dump, one per wall, in wall order (repeatable).
+    /// LAMMPS wall dump, one per wall, in wall order (repeatable); for LIGGGHTS the one
+    /// `compute wall/gran/local` dump.
     #[arg(long = "wall")]
     pub walls: Vec<PathBuf>,
+    /// LIGGGHTS: the keywords of `compute pair/gran/local` (default "pos vel id force torque").
+    #[arg(long)]
+    pub pair_keywords: Option<String>,
+    /// LIGGGHTS: the keywords of `compute wall/gran/local`.
+    #[arg(long)]
+    pub wall_keywords: Option<String>,
     /// Layout of the LAMMPS contact dump: vector or lammps-pair-local.
     #[arg(long, default_value = "vector")]
     pub contact_layout: String,
@@ -84,9 +96,12 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
         walls: args.walls.clone(),
         contact_layout,
         wall_layout,
+        pair_keywords: args.pair_keywords.clone(),
+        wall_keywords: args.wall_keywords.clone(),
     };
     let write = WriteOptions {
         mercury_2d: args.mercury_2d,
+        walls: 0,
     };
     let s = convert(&args.input, from, &args.output, to, &read, &write)?;
     tracing::info!(

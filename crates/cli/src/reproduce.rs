@@ -245,7 +245,7 @@ fn set(t: &mut toml::Table, path: &[&str], value: toml::Value) {
 }
 
 fn write_text(path: &Path, text: &str) -> Result<()> {
-    grainfield_io::csv::write_atomically(path, |w| w.write_all(text.as_bytes()))?;
+    grainfield_formats::csv::write_atomically(path, |w| w.write_all(text.as_bytes()))?;
     Ok(())
 }
 
@@ -465,7 +465,7 @@ fn map_figures(dir: &Path, map: &Table, caption: &str) -> Result<()> {
 /// walls when `full`), read from that step's files only.
 fn frame_at(sim_dir: &Path, t: f64, full: bool) -> Result<grainfield_core::Frame> {
     let cfg: toml::Table = toml::from_str(&std::fs::read_to_string(sim_dir.join("average-input.toml"))?)?;
-    let input: grainfield_io::lammps::InputConfig = cfg["input"].clone().try_into()?;
+    let input: grainfield_formats::InputConfig = cfg["input"].clone().try_into()?;
     // The dumps are named NAME.<step>.dump; the step nearest t among the particle files.
     let mut steps: Vec<i64> = std::fs::read_dir(sim_dir)?
         .filter_map(|e| {
@@ -474,7 +474,7 @@ fn frame_at(sim_dir: &Path, t: f64, full: bool) -> Result<grainfield_core::Frame
         })
         .collect();
     steps.sort();
-    let probe = grainfield_io::lammps::InputConfig {
+    let probe = grainfield_formats::InputConfig {
         particles: format!(
             "particles.{}.dump",
             steps.first().context("no particle frames were written")?
@@ -483,7 +483,7 @@ fn frame_at(sim_dir: &Path, t: f64, full: bool) -> Result<grainfield_core::Frame
         walls: Vec::new(),
         ..input.clone()
     };
-    let first = grainfield_io::lammps::open_frames(&probe, sim_dir)?
+    let first = grainfield_formats::open_frames(&probe, sim_dir)?
         .next()
         .context("empty particle dump")??;
     let dt = if first.step != 0 {
@@ -496,7 +496,7 @@ fn frame_at(sim_dir: &Path, t: f64, full: bool) -> Result<grainfield_core::Frame
         .min_by(|a, b| ((**a as f64) * dt - t).abs().total_cmp(&((**b as f64) * dt - t).abs()))
         .expect("non-empty");
     let at = |pattern: &str| pattern.replace('*', &step.to_string());
-    let input = grainfield_io::lammps::InputConfig {
+    let input = grainfield_formats::InputConfig {
         particles: at(&input.particles),
         contacts: if full { input.contacts.as_deref().map(at) } else { None },
         walls: if full {
@@ -506,7 +506,7 @@ fn frame_at(sim_dir: &Path, t: f64, full: bool) -> Result<grainfield_core::Frame
         },
         ..input
     };
-    let frame = grainfield_io::lammps::open_frames(&input, sim_dir)?
+    let frame = grainfield_formats::open_frames(&input, sim_dir)?
         .next()
         .context("empty dump")??;
     Ok(frame)

@@ -6,7 +6,7 @@
 //! Output folder: `discharge.csv` (t, particles left, removed), `particles.<step>.dump`,
 //! `contacts.<step>.dump`, `wall<k>.<step>.dump`, `average-input.toml` (the `[input]` table
 //! that reads them), with `output.formats` containing `"binary"` also `frames.gfb` (every
-//! frame in one binary file, `grainfield_io::binary`; lossless unless `output.precision =
+//! frame in one binary file, `grainfield_formats::binary`; lossless unless `output.precision =
 //! "single"`) and, with `time.checkpoint_interval`, `checkpoint.bin`.
 //!
 //! Output times are the multiples of the output interval (and the end time); a checkpoint is
@@ -40,10 +40,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use grainfield_config::simulate::{LoadedSimulateConfig, OutputFormat};
 use grainfield_dem::prelude::*;
-use grainfield_io::binary::{BinaryFrameWriter, BinaryFrames};
-use grainfield_io::dem_config::{LoadedSimulateConfig, OutputFormat};
-use grainfield_io::lammps_writer::{input_globs, write_frame, DumpSelection};
+use grainfield_formats::binary::{BinaryFrameWriter, BinaryFrames};
+use grainfield_formats::lammps_writer::{input_globs, write_frame, DumpSelection};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// A fresh run of `config`.
@@ -348,7 +348,7 @@ fn keep_discharge_rows(path: &Path, t_max: f64) -> Result<()> {
         kept += line;
         kept.push('\n');
     }
-    grainfield_io::csv::write_atomically(path, |f| f.write_all(kept.as_bytes()))?;
+    grainfield_formats::csv::write_atomically(path, |f| f.write_all(kept.as_bytes()))?;
     Ok(())
 }
 
@@ -371,6 +371,6 @@ fn write_input_snippet(out_dir: &Path, sim: &Simulation, what: DumpSelection) ->
         text += "]\n";
     }
     let path = out_dir.join("average-input.toml");
-    grainfield_io::csv::write_atomically(&path, |f| f.write_all(text.as_bytes()))?;
+    grainfield_formats::csv::write_atomically(&path, |f| f.write_all(text.as_bytes()))?;
     Ok(())
 }

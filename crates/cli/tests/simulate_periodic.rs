@@ -2,7 +2,7 @@
 //! (`ITEM: BOX BOUNDS pp pp ff`, with the box's bounds), the binary frames carry the same
 //! box, and a checkpoint is refused by a config with another box (the checkpoint holds the
 //! box and names both; the box is also part of the physics fingerprint, tested in
-//! `grainfield_io::dem_config`).
+//! `grainfield_config::simulate`).
 //!
 //! The scene: 60 spheres dropped onto a floor in a 5 × 5 box periodic in x and y (no side
 //! walls), Δt = 0.001, to t = 0.3, frames every 0.1, a checkpoint at 0.3.
@@ -11,7 +11,7 @@ mod common;
 
 use common::simulate;
 
-use grainfield_io::binary::BinaryFrames;
+use grainfield_formats::binary::BinaryFrames;
 
 fn config(hi_x: f64) -> String {
     format!(

@@ -6,7 +6,7 @@
 mod common;
 
 use common::simulate;
-use grainfield_io::binary::BinaryFrames;
+use grainfield_formats::binary::BinaryFrames;
 
 fn config(precision: &str) -> String {
     format!(

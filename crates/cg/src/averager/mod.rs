@@ -890,7 +890,7 @@ impl Averager {
                 rows.push(row);
             }
         }
-        Ok(FieldTable { columns, rows, fields })
+        Ok(crate::field::table(columns, rows, fields))
     }
 
     /// Column names and the first column of each field.

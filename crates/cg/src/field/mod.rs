@@ -38,7 +38,7 @@ pub mod sums;
 
 use crate::error::CgError;
 use crate::probe::Components;
-use grainfield_core::units::Dimension;
+use grainfield_core::units::{Dimension, UnitScales};
 
 /// Whether a field is a scalar, a vector or a second-order tensor.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -226,43 +226,72 @@ impl Field {
     }
 }
 
-/// The averager's output: one row per (time, probe), named columns.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FieldTable {
-    /// Column names: `t`, the probe coordinates, then the field components.
-    pub columns: Vec<String>,
-    /// Rows of values, each as long as `columns`.
-    pub rows: Vec<Vec<f64>>,
-    /// The fields in the table, in column order, with their first column index.
-    pub fields: Vec<(Field, usize)>,
+/// The averager's output table; the type lives in `grainfield_core` so that the field
+/// writers need not depend on this crate.
+pub use grainfield_core::{FieldColumns, FieldTable};
+
+/// Builds the table from its columns, rows and the fields with their first column index.
+pub(crate) fn table(columns: Vec<String>, rows: Vec<Vec<f64>>, fields: Vec<(Field, usize)>) -> FieldTable {
+    let fields = fields
+        .into_iter()
+        .map(|(f, start)| FieldColumns {
+            name: f.name().to_string(),
+            start,
+            width: f.width(),
+        })
+        .collect();
+    FieldTable { columns, rows, fields }
 }
 
-impl FieldTable {
-    /// Index of a column by name.
-    pub fn column(&self, name: &str) -> Option<usize> {
-        self.columns.iter().position(|c| c == name)
-    }
+/// What the averaging engine knows about a [`FieldTable`]'s fields: typed access, unit
+/// scaling and the compression-positive stress columns.
+pub trait FieldTableExt {
+    /// The fields of the table with their first column index, in column order (names the
+    /// engine does not know are skipped).
+    fn typed_fields(&self) -> Vec<(Field, usize)>;
 
-    /// The values of one column.
-    pub fn values(&self, name: &str) -> Option<Vec<f64>> {
-        let k = self.column(name)?;
-        Some(self.rows.iter().map(|r| r[k]).collect())
-    }
+    /// The values of `field` at `row`: 1, 3 or 9 numbers (tensors row-major); `None` when the
+    /// table does not hold the field.
+    fn field_at(&self, row: usize, field: Field) -> Option<&[f64]>;
 
-    /// Value at a row by column name (panics on an unknown name: for tests and examples).
-    pub fn get(&self, row: usize, name: &str) -> f64 {
-        let k = self
-            .column(name)
-            .unwrap_or_else(|| panic!("no column '{name}' in {:?}", self.columns));
-        self.rows[row][k]
-    }
-}
-
-impl FieldTable {
     /// Multiplies every field column by `factor(field)`, the time column by `time_factor`
     /// and the coordinate columns by `length_factor` (θ is left alone): a unit conversion.
-    pub fn scale_units(&mut self, factor: impl Fn(Field) -> f64, time_factor: f64, length_factor: f64) {
-        let first_field = self.fields.first().map_or(self.columns.len(), |f| f.1);
+    fn scale_units(&mut self, factor: impl Fn(Field) -> f64, time_factor: f64, length_factor: f64);
+
+    /// Converts the table from the input's units to SI (`to_si`) or from SI to reduced units,
+    /// with the scales of the run: every field by its dimension, times and lengths likewise.
+    fn convert_units(&mut self, scales: &UnitScales, to_si: bool) {
+        let f = |d| {
+            if to_si {
+                scales.si_factor(d)
+            } else {
+                1.0 / scales.si_factor(d)
+            }
+        };
+        self.scale_units(|field| f(field.dimension()), f(Dimension::TIME), f(Dimension::LENGTH));
+    }
+
+    /// Appends, for each stress field (T, T_kin, T_c, T_b), its compression-positive form
+    /// S = −Tᵀ as columns `S_ab`, `S_kin_ab`, `S_c_ab`, `S_b_ab` (the geomechanics and
+    /// MercuryDPM convention; Goldhirsch's σ is Tᵀ).
+    fn add_compression_positive(&mut self, components: Components);
+}
+
+impl FieldTableExt for FieldTable {
+    fn typed_fields(&self) -> Vec<(Field, usize)> {
+        self.fields
+            .iter()
+            .filter_map(|c| Field::parse(&c.name).ok().map(|f| (f, c.start)))
+            .collect()
+    }
+
+    fn field_at(&self, row: usize, field: Field) -> Option<&[f64]> {
+        let c = self.field(field.name())?;
+        self.rows.get(row).map(|r| &r[c.start..c.start + c.width])
+    }
+
+    fn scale_units(&mut self, factor: impl Fn(Field) -> f64, time_factor: f64, length_factor: f64) {
+        let first_field = self.first_field_column();
         let mut col_factor = vec![1.0; self.columns.len()];
         col_factor[0] = time_factor;
         for (k, name) in self.columns.iter().enumerate().take(first_field).skip(1) {
@@ -270,9 +299,9 @@ impl FieldTable {
                 col_factor[k] = length_factor;
             }
         }
-        for (f, start) in &self.fields {
-            let s = factor(*f);
-            col_factor[*start..*start + f.width()].iter_mut().for_each(|c| *c = s);
+        for (f, start) in self.typed_fields() {
+            let s = factor(f);
+            col_factor[start..start + f.width()].iter_mut().for_each(|c| *c = s);
         }
         for row in &mut self.rows {
             for (v, s) in row.iter_mut().zip(&col_factor) {
@@ -281,14 +310,10 @@ impl FieldTable {
         }
     }
 
-    /// Appends, for each stress field (T, T_kin, T_c, T_b), its compression-positive form
-    /// S = −Tᵀ as columns `S_ab`, `S_kin_ab`, `S_c_ab`, `S_b_ab` (the geomechanics and MercuryDPM
-    /// convention; Goldhirsch's σ is Tᵀ).
-    pub fn add_compression_positive(&mut self, components: crate::probe::Components) {
+    fn add_compression_positive(&mut self, components: Components) {
         let stresses: Vec<(Field, usize)> = self
-            .fields
-            .iter()
-            .copied()
+            .typed_fields()
+            .into_iter()
             .filter(|(f, _)| matches!(f, Field::T | Field::TKin | Field::TC | Field::TB))
             .collect();
         let c = components.names();

@@ -1,0 +1,1061 @@
+//! The `grainfield simulate` config: TOML, `version = 1`, unknown keys rejected. It produces
+//! the DEM engine's own parameter types (`grainfield_dem`).
+//!
+//! Everything is in reduced units (d = m = g = 1, METHOD.md §1): lengths in particle
+//! diameters, times in √(d/g), moduli in mg/d², densities in m/d³ (6/π gives m = 1 for d = 1).
+//!
+//! ```toml
+//! version = 1
+//! threads = 2                        # optional; default all cores (the CLI's --threads wins)
+//!
+//! [particles]
+//! count = 24000
+//! diameter = 1.0                     # or { min = 0.9, max = 1.1 } (uniform)
+//! density = 1.9098593171027443       # 6/π (default)
+//!
+//! [contact]                          # METHOD.md §10; Table II values shown
+//! youngs_modulus = 5e4
+//! poisson_ratio = 0.3
+//! friction = 0.6                     # μ_s particle–particle
+//! wall_friction = 0.3                # μ_s particle–wall
+//! rolling_friction = 0.001           # μ_r, a length (wall_rolling_friction defaults to it)
+//! normal_damping = 0.1               # c_n, fraction of critical
+//! tangential_damping = 0.3           # c_t
+//! rolling_mode = "own"               # or "relative"
+//! clamp_normal = true
+//!
+//! [[walls]]                          # the shared `[[walls]]` tables (`walls.rs`)
+//! type = "plane"
+//! point = [0.0, 0.0, 0.0]
+//! normal = [0.0, 0.0, 1.0]
+//! active_until = 80.0
+//!
+//! [insertion]
+//! region = { type = "cylinder", center = [0.0, 0.0], radius = 14.5, z = [0.5, 70.0] }
+//! seed = 2002
+//!
+//! [domain]                           # optional; default: no periodic axis
+//! periodic = []                      # axes among "x", "y", "z", e.g. ["x", "y"]
+//! lo = [-15.0, -15.0, 0.0]           # the box along the periodic axes (others unused)
+//! hi = [15.0, 15.0, 70.0]
+//!
+//! [gravity]
+//! acceleration = [0.0, 0.0, -1.0]
+//!
+//! [time]
+//! dt = 0.001
+//! end = 244.0
+//! output_interval = 0.1
+//! output_windows = [[236.0, 244.0]]  # optional: frames only there
+//!
+//! [sink]
+//! z = -2.0
+//!
+//! [output]
+//! dir = "out"
+//! formats = ["lammps"]               # and/or "binary" (frames.gfb)
+//! precision = "double"               # floats in frames.gfb: "double" (lossless) or "single"
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use grainfield_core::Vec3;
+use grainfield_dem::contact::{ContactModel, ContactOptions, Interaction, Material, RollingMode};
+use grainfield_dem::insert::{Insertion, InsertionRegion, RadiusDistribution};
+use grainfield_dem::periodic::PeriodicBox;
+use grainfield_dem::pipeline::SimulationParams;
+use grainfield_dem::wall::{Sink, Wall};
+use serde::Deserialize;
+
+use crate::walls::WallConfig;
+use grainfield_formats::IoError;
+
+/// The whole `simulate` config.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateConfig {
+    /// Config format version; must be 1.
+    pub version: u32,
+    /// Worker threads (default: all cores). The command line's `--threads` wins.
+    #[serde(default)]
+    pub threads: Option<usize>,
+    /// The particles to insert.
+    pub particles: ParticlesConfig,
+    /// The contact model.
+    pub contact: ContactConfig,
+    /// The vessel.
+    #[serde(default)]
+    pub walls: Vec<WallConfig>,
+    /// Where and how particles are inserted.
+    pub insertion: InsertionConfig,
+    /// The periodic box (default: no periodic axis).
+    #[serde(default)]
+    pub domain: Option<DomainConfig>,
+    /// Gravity (default (0, 0, −1)).
+    #[serde(default)]
+    pub gravity: GravityConfig,
+    /// Time step, end and output times.
+    pub time: TimeConfig,
+    /// Neighbour search.
+    #[serde(default)]
+    pub neighbor: NeighborConfig,
+    /// The sink below which particles are removed (default: none).
+    #[serde(default)]
+    pub sink: Option<SinkConfig>,
+    /// What is written where.
+    #[serde(default)]
+    pub output: OutputConfig,
+}
+
+/// `[particles]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticlesConfig {
+    /// Number of particles (typical 10²–10⁵).
+    pub count: usize,
+    /// Diameter: a number (monodisperse, default 1) or `{ min, max }` (uniform).
+    #[serde(default)]
+    pub diameter: DiameterConfig,
+    /// Particle density (default 6/π: mass 1 for diameter 1).
+    #[serde(default = "default_density")]
+    pub density: f64,
+}
+
+fn default_density() -> f64 {
+    6.0 / std::f64::consts::PI
+}
+
+/// A diameter or a uniform range of diameters.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum DiameterConfig {
+    /// One diameter.
+    Fixed(f64),
+    /// Uniform in [min, max].
+    Range {
+        /// Smallest diameter.
+        min: f64,
+        /// Largest diameter.
+        max: f64,
+    },
+}
+
+impl Default for DiameterConfig {
+    fn default() -> Self {
+        DiameterConfig::Fixed(1.0)
+    }
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `[contact]`: METHOD.md §10 with per-kind coefficients (particle–particle and particle–wall).
+/// Every prefactor has the METHOD default.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactConfig {
+    /// Young's modulus E of the particles (mg/d²; the paper 5e4; 1e4–1e7).
+    pub youngs_modulus: f64,
+    /// Poisson's ratio ν of the particles (the paper 0.3).
+    pub poisson_ratio: f64,
+    /// Young's modulus of the walls (default: the particles').
+    #[serde(default)]
+    pub wall_youngs_modulus: Option<f64>,
+    /// Poisson's ratio of the walls (default: the particles').
+    #[serde(default)]
+    pub wall_poisson_ratio: Option<f64>,
+    /// μ_s particle–particle (the paper 0.6).
+    pub friction: f64,
+    /// μ_s particle–wall (the paper 0.3; default: `friction`).
+    #[serde(default)]
+    pub wall_friction: Option<f64>,
+    /// μ_r particle–particle, a length in d (the paper 0.001; default 0).
+    #[serde(default)]
+    pub rolling_friction: f64,
+    /// μ_r particle–wall (default: `rolling_friction`).
+    #[serde(default)]
+    pub wall_rolling_friction: Option<f64>,
+    /// c_n, fraction of critical damping (the paper 0.1; 0–1).
+    pub normal_damping: f64,
+    /// c_n particle–wall (default: `normal_damping`).
+    #[serde(default)]
+    pub wall_normal_damping: Option<f64>,
+    /// c_t, fraction of critical damping (the paper 0.3; 0–1).
+    pub tangential_damping: f64,
+    /// c_t particle–wall (default: `tangential_damping`).
+    #[serde(default)]
+    pub wall_tangential_damping: Option<f64>,
+    /// `"own"` (default, the paper: −μ_r|F_n|ω̂_i) or `"relative"` (ω_i − ω_j).
+    #[serde(default)]
+    pub rolling_mode: RollingModeConfig,
+    /// Clamp the normal force at ≥ 0 (default true).
+    #[serde(default = "yes")]
+    pub clamp_normal: bool,
+    /// Cap the tangential force at μ_s|F_cn| (default true).
+    #[serde(default = "yes")]
+    pub coulomb_cap: bool,
+    /// Hertz prefactor (default 4/3).
+    #[serde(default)]
+    pub hertz_prefactor: Option<f64>,
+    /// Normal damping prefactor under the root (default 8).
+    #[serde(default)]
+    pub normal_damping_prefactor: Option<f64>,
+    /// Tangential damping prefactor under the root (default 6).
+    #[serde(default)]
+    pub tangential_damping_prefactor: Option<f64>,
+    /// δ_t,max/(μ_s δ_n) (default (2 − ν)/(2(1 − ν))).
+    #[serde(default)]
+    pub slip_factor: Option<f64>,
+    /// Rolling regularisation: contacts per particle for the no-reversal bound (default 16).
+    #[serde(default)]
+    pub rolling_max_contacts: Option<f64>,
+    /// Lever arm of the tangential force: `"radius"` (default) or `"contact-point"`.
+    #[serde(default)]
+    pub lever_arm: LeverArmConfig,
+}
+
+/// Rolling-friction mode.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RollingModeConfig {
+    /// The particle's own spin.
+    #[default]
+    Own,
+    /// The relative spin.
+    Relative,
+}
+
+/// Lever arm of the tangential force.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum LeverArmConfig {
+    /// R_i.
+    #[default]
+    Radius,
+    /// R_i − δ_n/2.
+    ContactPoint,
+}
+
+/// `[insertion]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InsertionConfig {
+    /// The region for the centres.
+    pub region: RegionConfig,
+    /// Seed of the random stream (default 1).
+    #[serde(default = "one")]
+    pub seed: u64,
+    /// Initial velocity (default 0).
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Attempts per particle before giving up (default 10 000).
+    #[serde(default)]
+    pub max_attempts: Option<u64>,
+}
+
+fn one() -> u64 {
+    1
+}
+
+/// An insertion region.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum RegionConfig {
+    /// Axis-aligned box.
+    Box {
+        /// Lower corner.
+        lo: [f64; 3],
+        /// Upper corner.
+        hi: [f64; 3],
+    },
+    /// Vertical cylinder.
+    Cylinder {
+        /// Axis (x, y).
+        center: [f64; 2],
+        /// Radius.
+        radius: f64,
+        /// z range [from, to].
+        z: [f64; 2],
+    },
+}
+
+/// An axis name in `domain.periodic`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum AxisConfig {
+    /// x.
+    X,
+    /// y.
+    Y,
+    /// z.
+    Z,
+}
+
+impl AxisConfig {
+    fn index(self) -> usize {
+        match self {
+            AxisConfig::X => 0,
+            AxisConfig::Y => 1,
+            AxisConfig::Z => 2,
+        }
+    }
+}
+
+/// `[domain]`: the periodic box. Along each axis in `periodic` the particles' centres are
+/// wrapped into [lo, hi) and pairs interact through the minimum image (walls are not
+/// wrapped). Each periodic length hi − lo must be at least 2 (d_max + skin), twice the
+/// neighbour cutoff.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainConfig {
+    /// The periodic axes, each once: `"x"`, `"y"`, `"z"` (default none; z cannot be combined
+    /// with a `[sink]`).
+    #[serde(default)]
+    pub periodic: Vec<AxisConfig>,
+    /// Lower corner of the box, in d (the components of axes that are not periodic are not
+    /// used).
+    pub lo: [f64; 3],
+    /// Upper corner of the box, in d.
+    pub hi: [f64; 3],
+}
+
+/// `[gravity]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GravityConfig {
+    /// Gravitational acceleration (reduced units: magnitude 1).
+    pub acceleration: [f64; 3],
+}
+
+impl Default for GravityConfig {
+    fn default() -> Self {
+        GravityConfig {
+            acceleration: [0.0, 0.0, -1.0],
+        }
+    }
+}
+
+/// `[time]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeConfig {
+    /// Time step Δt (the paper 0.001; keep ≤ 0.2 T_R and ≤ t_c/20).
+    pub dt: f64,
+    /// End time.
+    pub end: f64,
+    /// Output interval Δs (frames and discharge rows; 0.1 for quantitative averaging).
+    pub output_interval: f64,
+    /// Windows [from, to] outside which no frames are written (default: everywhere). The
+    /// discharge curve is written at every output time regardless.
+    #[serde(default)]
+    pub output_windows: Vec<[f64; 2]>,
+    /// Impact speed for the contact-time check (default 1).
+    #[serde(default)]
+    pub impact_speed: Option<f64>,
+    /// Interval between checkpoints (default: none).
+    #[serde(default)]
+    pub checkpoint_interval: Option<f64>,
+}
+
+/// `[neighbor]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NeighborConfig {
+    /// Verlet skin (default 0.2 d).
+    pub skin: f64,
+}
+
+impl Default for NeighborConfig {
+    fn default() -> Self {
+        NeighborConfig { skin: 0.2 }
+    }
+}
+
+/// `[sink]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SinkConfig {
+    /// Particles whose centre falls below this z are removed and counted.
+    pub z: f64,
+}
+
+/// Output formats.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum OutputFormat {
+    /// LAMMPS-style text dumps (`lammps_writer`).
+    Lammps,
+    /// Every frame appended to one binary file `frames.gfb` ([`grainfield_formats::binary`]).
+    Binary,
+}
+
+/// Float precision of the binary frames (`[output] precision`).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum OutputPrecision {
+    /// f64 with their exact bits: lossless (the default).
+    #[default]
+    Double,
+    /// The nearest f32: lossy, about half the size ([`grainfield_formats::binary::Precision::Single`]).
+    Single,
+}
+
+/// `[output]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutputConfig {
+    /// Output folder, relative to the config file (default `out`).
+    pub dir: PathBuf,
+    /// Frame formats (default `["lammps"]`; empty: only the discharge curve).
+    pub formats: Vec<OutputFormat>,
+    /// Write pair contacts (default true).
+    pub contacts: bool,
+    /// Write wall contacts (default true).
+    pub walls: bool,
+    /// Float precision of `frames.gfb` (default `"double"`, lossless; `"single"` is lossy).
+    /// It takes effect where the writer is created with [`OutputConfig::binary_options`].
+    pub precision: OutputPrecision,
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        OutputConfig {
+            dir: PathBuf::from("out"),
+            formats: vec![OutputFormat::Lammps],
+            contacts: true,
+            walls: true,
+            precision: OutputPrecision::Double,
+        }
+    }
+}
+
+impl OutputConfig {
+    /// The options of the binary frame writer for this output (the default version, deflate
+    /// level and predictors; the precision of `precision`).
+    pub fn binary_options(&self) -> grainfield_formats::binary::BinaryOptions {
+        grainfield_formats::binary::BinaryOptions {
+            precision: match self.precision {
+                OutputPrecision::Double => grainfield_formats::binary::Precision::Double,
+                OutputPrecision::Single => grainfield_formats::binary::Precision::Single,
+            },
+            ..Default::default()
+        }
+    }
+}
+
+/// A loaded and validated config with the file it came from.
+#[derive(Clone, Debug)]
+pub struct LoadedSimulateConfig {
+    /// The parsed config.
+    pub config: SimulateConfig,
+    /// The config file.
+    pub path: PathBuf,
+    /// Its folder.
+    pub base_dir: PathBuf,
+}
+
+fn config_error(path: &Path, key: &str, message: String) -> IoError {
+    IoError::Config {
+        file: path.to_path_buf(),
+        key: key.to_string(),
+        message,
+    }
+}
+
+impl LoadedSimulateConfig {
+    /// Reads and validates a config file.
+    pub fn load(path: &Path) -> Result<Self, IoError> {
+        let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, None, e))?;
+        Self::from_str(&text, path)
+    }
+
+    /// Parses config text as if read from `path`.
+    pub fn from_str(text: &str, path: &Path) -> Result<Self, IoError> {
+        let config: SimulateConfig = toml::from_str(text).map_err(|e| {
+            let key = e.message().split('`').nth(1).unwrap_or("").to_string();
+            config_error(path, &key, e.to_string().trim_end().to_string())
+        })?;
+        let loaded = LoadedSimulateConfig {
+            config,
+            path: path.to_path_buf(),
+            base_dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        };
+        loaded.validate()?;
+        Ok(loaded)
+    }
+
+    fn err(&self, key: &str, message: impl Into<String>) -> IoError {
+        config_error(&self.path, key, message.into())
+    }
+
+    fn validate(&self) -> Result<(), IoError> {
+        let c = &self.config;
+        if c.version != 1 {
+            return Err(self.err(
+                "version",
+                format!(
+                    "version {} is not supported (this grainfield reads version 1)",
+                    c.version
+                ),
+            ));
+        }
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(self.err(key, format!("expected a positive number, found {v}")))
+            }
+        };
+        let fraction = |key: &str, v: f64| {
+            if (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(self.err(key, format!("expected a value in [0, 1], found {v}")))
+            }
+        };
+        let non_negative = |key: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(self.err(key, format!("expected a number >= 0, found {v}")))
+            }
+        };
+        positive("particles.density", c.particles.density)?;
+        match c.particles.diameter {
+            DiameterConfig::Fixed(d) => positive("particles.diameter", d)?,
+            DiameterConfig::Range { min, max } => {
+                positive("particles.diameter.min", min)?;
+                positive("particles.diameter.max", max)?;
+                if max < min {
+                    return Err(self.err("particles.diameter", format!("max {max} is below min {min}")));
+                }
+            }
+        }
+        let k = &c.contact;
+        positive("contact.youngs_modulus", k.youngs_modulus)?;
+        positive(
+            "contact.wall_youngs_modulus",
+            k.wall_youngs_modulus.unwrap_or(k.youngs_modulus),
+        )?;
+        for (key, nu) in [
+            ("contact.poisson_ratio", k.poisson_ratio),
+            (
+                "contact.wall_poisson_ratio",
+                k.wall_poisson_ratio.unwrap_or(k.poisson_ratio),
+            ),
+        ] {
+            if nu.is_nan() || nu <= -1.0 || nu >= 0.5 {
+                return Err(self.err(key, format!("expected a value in (-1, 0.5), found {nu}")));
+            }
+        }
+        non_negative("contact.friction", k.friction)?;
+        non_negative("contact.wall_friction", k.wall_friction.unwrap_or(k.friction))?;
+        non_negative("contact.rolling_friction", k.rolling_friction)?;
+        non_negative(
+            "contact.wall_rolling_friction",
+            k.wall_rolling_friction.unwrap_or(k.rolling_friction),
+        )?;
+        fraction("contact.normal_damping", k.normal_damping)?;
+        fraction(
+            "contact.wall_normal_damping",
+            k.wall_normal_damping.unwrap_or(k.normal_damping),
+        )?;
+        fraction("contact.tangential_damping", k.tangential_damping)?;
+        fraction(
+            "contact.wall_tangential_damping",
+            k.wall_tangential_damping.unwrap_or(k.tangential_damping),
+        )?;
+        for (key, v) in [
+            ("contact.hertz_prefactor", k.hertz_prefactor),
+            ("contact.normal_damping_prefactor", k.normal_damping_prefactor),
+            ("contact.tangential_damping_prefactor", k.tangential_damping_prefactor),
+            ("contact.slip_factor", k.slip_factor),
+            ("contact.rolling_max_contacts", k.rolling_max_contacts),
+        ] {
+            if let Some(v) = v {
+                positive(key, v)?;
+            }
+        }
+        for (n, w) in c.walls.iter().enumerate() {
+            w.shape().map_err(|m| self.err(&format!("walls[{n}]"), m))?;
+            if let (Some(a), Some(b)) = (w.active_from, w.active_until) {
+                if b <= a {
+                    return Err(self.err(
+                        &format!("walls[{n}].active_until"),
+                        format!("{b} is not after active_from {a}"),
+                    ));
+                }
+            }
+        }
+        match &c.insertion.region {
+            RegionConfig::Box { lo, hi } => {
+                if (0..3).any(|a| hi[a] <= lo[a]) {
+                    return Err(self.err(
+                        "insertion.region",
+                        format!("box hi {hi:?} must exceed lo {lo:?} on every axis"),
+                    ));
+                }
+            }
+            RegionConfig::Cylinder { radius, z, .. } => {
+                positive("insertion.region.radius", *radius)?;
+                if z[1] <= z[0] {
+                    return Err(self.err(
+                        "insertion.region.z",
+                        format!("expected [from, to] with to > from, found {z:?}"),
+                    ));
+                }
+            }
+        }
+        if !c.gravity.acceleration.iter().all(|g| g.is_finite()) {
+            return Err(self.err("gravity.acceleration", "expected finite components"));
+        }
+        let t = &c.time;
+        positive("time.dt", t.dt)?;
+        positive("time.end", t.end)?;
+        positive("time.output_interval", t.output_interval)?;
+        if t.output_interval < t.dt {
+            return Err(self.err(
+                "time.output_interval",
+                format!("{} is shorter than the time step {}", t.output_interval, t.dt),
+            ));
+        }
+        for (n, [a, b]) in t.output_windows.iter().enumerate() {
+            if a.is_nan() || b.is_nan() || b < a {
+                return Err(self.err(
+                    &format!("time.output_windows[{n}]"),
+                    format!("expected [from, to] with to >= from, found [{a}, {b}]"),
+                ));
+            }
+        }
+        if let Some(v) = t.impact_speed {
+            positive("time.impact_speed", v)?;
+        }
+        if let Some(v) = t.checkpoint_interval {
+            positive("time.checkpoint_interval", v)?;
+        }
+        positive("neighbor.skin", c.neighbor.skin)?;
+        if let Some(d) = &c.domain {
+            let mut seen = [false; 3];
+            for &axis in &d.periodic {
+                let a = axis.index();
+                let name = ["x", "y", "z"][a];
+                if seen[a] {
+                    return Err(self.err("domain.periodic", format!("axis \"{name}\" is listed twice")));
+                }
+                seen[a] = true;
+                let (lo, hi) = (d.lo[a], d.hi[a]);
+                if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+                    return Err(self.err(
+                        "domain.hi",
+                        format!("periodic axis {name}: expected hi > lo, found lo = {lo}, hi = {hi}"),
+                    ));
+                }
+                let d_max = match c.particles.diameter {
+                    DiameterConfig::Fixed(d) => d,
+                    DiameterConfig::Range { max, .. } => max,
+                };
+                let min = 2.0 * (d_max + c.neighbor.skin);
+                if hi - lo < min {
+                    return Err(self.err(
+                        "domain.hi",
+                        format!(
+                            "periodic axis {name}: the length {} is below {min} = 2 (largest diameter + neighbor.skin), twice the neighbour cutoff",
+                            hi - lo
+                        ),
+                    ));
+                }
+            }
+            if seen[2] && c.sink.is_some() {
+                return Err(self.err(
+                    "domain.periodic",
+                    "a periodic z axis cannot be combined with a [sink] (removal below a height)",
+                ));
+            }
+        }
+        if let Some(n) = c.threads {
+            if n == 0 {
+                return Err(self.err("threads", "expected at least 1"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The contact model: material 0 for particles, material 1 for walls.
+    pub fn contact_model(&self) -> ContactModel {
+        let k = &self.config.contact;
+        let particle = Material {
+            youngs_modulus: k.youngs_modulus,
+            poisson_ratio: k.poisson_ratio,
+        };
+        let wall = Material {
+            youngs_modulus: k.wall_youngs_modulus.unwrap_or(k.youngs_modulus),
+            poisson_ratio: k.wall_poisson_ratio.unwrap_or(k.poisson_ratio),
+        };
+        let pp = Interaction {
+            friction: k.friction,
+            rolling_friction: k.rolling_friction,
+            normal_damping: k.normal_damping,
+            tangential_damping: k.tangential_damping,
+        };
+        let pw = Interaction {
+            friction: k.wall_friction.unwrap_or(k.friction),
+            rolling_friction: k.wall_rolling_friction.unwrap_or(k.rolling_friction),
+            normal_damping: k.wall_normal_damping.unwrap_or(k.normal_damping),
+            tangential_damping: k.wall_tangential_damping.unwrap_or(k.tangential_damping),
+        };
+        let d = ContactOptions::default();
+        let options = ContactOptions {
+            clamp_normal: k.clamp_normal,
+            rolling: match k.rolling_mode {
+                RollingModeConfig::Own => RollingMode::Own,
+                RollingModeConfig::Relative => RollingMode::Relative,
+            },
+            hertz_prefactor: k.hertz_prefactor.unwrap_or(d.hertz_prefactor),
+            normal_damping_prefactor: k.normal_damping_prefactor.unwrap_or(d.normal_damping_prefactor),
+            tangential_damping_prefactor: k.tangential_damping_prefactor.unwrap_or(d.tangential_damping_prefactor),
+            slip_factor: k.slip_factor,
+            coulomb_cap: k.coulomb_cap,
+            rolling_max_contacts: k.rolling_max_contacts.unwrap_or(d.rolling_max_contacts),
+            lever_to_contact_point: k.lever_arm == LeverArmConfig::ContactPoint,
+            ..d
+        };
+        ContactModel::new(vec![particle, wall], pp, pw, options)
+    }
+
+    /// The walls (material 1), with their switching times.
+    pub fn walls(&self) -> Result<Vec<Wall>, IoError> {
+        self.config
+            .walls
+            .iter()
+            .enumerate()
+            .map(|(n, w)| {
+                let shape = w.shape().map_err(|m| self.err(&format!("walls[{n}]"), m))?;
+                let mut wall = Wall::new(shape).with_material(1).active(w.active_from, w.active_until);
+                wall.name = w.name.clone();
+                Ok(wall)
+            })
+            .collect()
+    }
+
+    /// The insertion (particles of material 0, ids from 1).
+    pub fn insertion(&self) -> Insertion {
+        let c = &self.config;
+        let region = match c.insertion.region {
+            RegionConfig::Box { lo, hi } => InsertionRegion::Box {
+                lo: Vec3::from_array(lo),
+                hi: Vec3::from_array(hi),
+            },
+            RegionConfig::Cylinder { center, radius, z } => InsertionRegion::Cylinder {
+                center,
+                radius,
+                z_min: z[0],
+                z_max: z[1],
+            },
+        };
+        let radius = match c.particles.diameter {
+            DiameterConfig::Fixed(d) => RadiusDistribution::Monodisperse(0.5 * d),
+            DiameterConfig::Range { min, max } => RadiusDistribution::Uniform {
+                min: 0.5 * min,
+                max: 0.5 * max,
+            },
+        };
+        let mut ins = Insertion::new(region, c.particles.count, radius, c.particles.density, c.insertion.seed);
+        ins.velocity = Vec3::from_array(c.insertion.velocity);
+        if let Some(m) = c.insertion.max_attempts {
+            ins.max_attempts = m;
+        }
+        ins
+    }
+
+    /// The integration parameters (with the periodic box of `[domain]`, when it has a
+    /// periodic axis).
+    pub fn params(&self, parallel: bool) -> SimulationParams {
+        SimulationParams {
+            dt: self.config.time.dt,
+            gravity: Vec3::from_array(self.config.gravity.acceleration),
+            skin: self.config.neighbor.skin,
+            parallel,
+            start_time: 0.0,
+            periodic: self.periodic_box(),
+        }
+    }
+
+    /// The periodic box of `[domain]`, if it has a periodic axis.
+    pub fn periodic_box(&self) -> Option<PeriodicBox> {
+        let d = self.config.domain.as_ref()?;
+        let mut flags = [false; 3];
+        for a in &d.periodic {
+            flags[a.index()] = true;
+        }
+        let b = PeriodicBox::new(Vec3::from_array(d.lo), Vec3::from_array(d.hi), flags);
+        b.any_periodic().then_some(b)
+    }
+
+    /// The sink, if any.
+    pub fn sink(&self) -> Option<Sink> {
+        self.config.sink.as_ref().map(|s| Sink { z: s.z })
+    }
+
+    /// A fingerprint (64-bit FNV-1a) of everything that determines the simulated trajectory:
+    /// the particles and their insertion, the contact model, the walls (shapes, materials,
+    /// switching times; not their names), gravity, `time.dt`, the neighbour skin, the sink and
+    /// the periodic box (`[domain]` with a periodic axis; without one the fingerprint is the
+    /// one earlier versions computed, so their checkpoints still restart).
+    /// Not included, so that a restart may change them: `threads`, `time.end`, the output
+    /// interval and windows, `time.impact_speed`, `time.checkpoint_interval` and `[output]`.
+    /// `grainfield simulate` saves it in its checkpoints and refuses to restart from a
+    /// checkpoint with another one.
+    pub fn physics_fingerprint(&self) -> Result<u64, IoError> {
+        let walls: Vec<_> = self
+            .walls()?
+            .into_iter()
+            .map(|w| (w.shape, w.material, w.active_from, w.active_until))
+            .collect();
+        // Without a periodic box the parameters print as they did before it existed.
+        let params = format!("{:?}", self.params(false)).replace(", periodic: None", "");
+        let text = format!(
+            "grainfield simulate physics v1\n{:?}\n{:?}\n{:?}\n{}\n{:?}",
+            self.insertion(),
+            self.contact_model(),
+            walls,
+            params,
+            self.sink()
+        );
+        Ok(fnv1a(text.as_bytes()))
+    }
+
+    /// True when frames are wanted at time `t` (inside a window, or no windows given).
+    pub fn frames_wanted(&self, t: f64) -> bool {
+        let w = &self.config.time.output_windows;
+        let eps = 1e-9 * self.config.time.output_interval;
+        w.is_empty() || w.iter().any(|[a, b]| t >= a - eps && t <= b + eps)
+    }
+
+    /// The output folder: `--out` when given, else `output.dir` relative to the config.
+    pub fn output_dir(&self, cli_out: Option<&Path>) -> PathBuf {
+        match cli_out {
+            Some(p) => p.to_path_buf(),
+            None => self.base_dir.join(&self.config.output.dir),
+        }
+    }
+}
+
+/// 64-bit FNV-1a.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Proves: the documented example parses, builds every engine type, and bad values are
+    /// refused with the key named.
+    #[test]
+    fn documented_example_parses_and_bad_values_are_named() {
+        let text = doc_example();
+        let c = LoadedSimulateConfig::from_str(&text, Path::new("sim.toml")).unwrap();
+        assert_eq!(c.config.particles.count, 24000);
+        assert_eq!(c.walls().unwrap().len(), 1);
+        let m = c.contact_model();
+        assert_eq!(m.pair_interaction(0, 0).friction, 0.6);
+        assert_eq!(m.wall_interaction(0, 1).friction, 0.3);
+        assert!(c.frames_wanted(240.0) && !c.frames_wanted(100.0));
+        let bad = text.replace("dt = 0.001", "dt = -1.0");
+        let e = LoadedSimulateConfig::from_str(&bad, Path::new("sim.toml"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "sim.toml: time.dt: expected a positive number, found -1");
+        // Bad inputs, each with the message it must give.
+        let cases = [
+            (
+                "version = 1",
+                "version = 2",
+                "sim.toml: version: version 2 is not supported (this grainfield reads version 1)",
+            ),
+            (
+                "poisson_ratio = 0.3",
+                "poisson_ratio = 0.7",
+                "sim.toml: contact.poisson_ratio: expected a value in (-1, 0.5), found 0.7",
+            ),
+            (
+                "normal_damping = 0.1",
+                "normal_damping = 1.5",
+                "sim.toml: contact.normal_damping: expected a value in [0, 1], found 1.5",
+            ),
+            (
+                "normal = [0.0, 0.0, 1.0]",
+                "normal = [0.0, 0.0, 0.0]",
+                "sim.toml: walls[0]: plane: normal must be non-zero",
+            ),
+            (
+                "output_interval = 0.1",
+                "output_interval = 0.0001",
+                "sim.toml: time.output_interval: 0.0001 is shorter than the time step 0.001",
+            ),
+            (
+                "z = [0.5, 70.0]",
+                "z = [70.0, 0.5]",
+                "sim.toml: insertion.region.z: expected [from, to] with to > from, found [70.0, 0.5]",
+            ),
+        ];
+        for (from, to, expected) in cases {
+            assert!(text.contains(from), "{from}");
+            let e = LoadedSimulateConfig::from_str(&text.replacen(from, to, 1), Path::new("sim.toml"))
+                .unwrap_err()
+                .to_string();
+            assert_eq!(e, expected);
+        }
+        let bad = text.replace("seed = 2002", "seed = 2002\ncolour = 3");
+        let e = LoadedSimulateConfig::from_str(&bad, Path::new("sim.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown field `colour`"), "{e}");
+    }
+
+    /// Proves: `[output] precision` chooses the binary writer's precision (double by default),
+    /// and an unknown value is refused naming the file, the key and the value.
+    #[test]
+    fn output_precision_chooses_the_binary_precision() {
+        use grainfield_formats::binary::Precision;
+        let text = doc_example();
+        let c = LoadedSimulateConfig::from_str(&text, Path::new("sim.toml")).unwrap();
+        assert_eq!(c.config.output.precision, OutputPrecision::Double);
+        assert_eq!(
+            c.config.output.binary_options(),
+            grainfield_formats::binary::BinaryOptions::default()
+        );
+        let single = text.replace("precision = \"double\"", "precision = \"single\"");
+        let c = LoadedSimulateConfig::from_str(&single, Path::new("sim.toml")).unwrap();
+        assert_eq!(c.config.output.binary_options().precision, Precision::Single);
+        let none = text.replace("precision = \"double\"", "");
+        let c = LoadedSimulateConfig::from_str(&none, Path::new("sim.toml")).unwrap();
+        assert_eq!(c.config.output.precision, OutputPrecision::Double);
+        let bad = text.replace("precision = \"double\"", "precision = \"half\"");
+        let e = LoadedSimulateConfig::from_str(&bad, Path::new("sim.toml"))
+            .unwrap_err()
+            .to_string();
+        for part in ["sim.toml", "precision", "unknown variant `half`", "double", "single"] {
+            assert!(e.contains(part), "expected '{part}' in: {e}");
+        }
+    }
+
+    /// Proves: `[domain]` gives the engine its periodic box, and bad domains are refused with
+    /// the key named.
+    #[test]
+    fn domain_gives_the_periodic_box() {
+        let text = doc_example();
+        let c = LoadedSimulateConfig::from_str(&text, Path::new("sim.toml")).unwrap();
+        assert_eq!(c.params(false).periodic, None);
+        let xy = text.replace("periodic = []", "periodic = [\"y\", \"x\"]");
+        let c = LoadedSimulateConfig::from_str(&xy, Path::new("sim.toml")).unwrap();
+        assert_eq!(
+            c.params(true).periodic,
+            Some(PeriodicBox::new(
+                Vec3::new(-15.0, -15.0, 0.0),
+                Vec3::new(15.0, 15.0, 70.0),
+                [true, true, false]
+            ))
+        );
+        let small = xy.replace("hi = [15.0, 15.0, 70.0]", "hi = [-13.0, 15.0, 70.0]");
+        let inverted = xy.replace("hi = [15.0, 15.0, 70.0]", "hi = [15.0, -16.0, 70.0]");
+        let cases = [
+            (
+                text.replace("periodic = []", "periodic = [\"x\", \"x\"]"),
+                "sim.toml: domain.periodic: axis \"x\" is listed twice".to_string(),
+            ),
+            (
+                text.replace("periodic = []", "periodic = [\"z\"]"),
+                "sim.toml: domain.periodic: a periodic z axis cannot be combined with a [sink] (removal below a height)".to_string(),
+            ),
+            (
+                small,
+                "sim.toml: domain.hi: periodic axis x: the length 2 is below 2.4 = 2 (largest diameter + neighbor.skin), twice the neighbour cutoff".to_string(),
+            ),
+            (
+                inverted,
+                "sim.toml: domain.hi: periodic axis y: expected hi > lo, found lo = -15, hi = -16".to_string(),
+            ),
+        ];
+        for (t, expected) in cases {
+            let e = LoadedSimulateConfig::from_str(&t, Path::new("sim.toml"))
+                .unwrap_err()
+                .to_string();
+            assert_eq!(e, expected);
+        }
+        let e = LoadedSimulateConfig::from_str(
+            &text.replace("periodic = []", "periodic = [\"w\"]"),
+            Path::new("sim.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("unknown variant `w`"), "{e}");
+        let e = LoadedSimulateConfig::from_str(
+            &text.replace("periodic = []", "periodic = []\nwrap = true"),
+            Path::new("sim.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("unknown field `wrap`"), "{e}");
+    }
+
+    /// The documented example config (the module head's TOML block).
+    fn doc_example() -> String {
+        let doc = include_str!("simulate.rs");
+        let start = doc.find("//! ```toml").unwrap();
+        let end = start + doc[start..].find("//! ```\n").unwrap();
+        doc[start..end]
+            .lines()
+            .skip(1)
+            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    /// Proves: the physics fingerprint ignores what a restart may change (end time, outputs,
+    /// checkpoints, threads, wall names) and changes with the physics (friction, a wall's
+    /// switching time, the insertion seed, Δt).
+    #[test]
+    fn physics_fingerprint_follows_the_physics_only() {
+        let text = doc_example();
+        let fp = |t: &str| {
+            LoadedSimulateConfig::from_str(t, Path::new("sim.toml"))
+                .unwrap()
+                .physics_fingerprint()
+                .unwrap()
+        };
+        let base = fp(&text);
+        // Regression: without a periodic axis the fingerprint is the one grainfield computed
+        // before `[domain]` existed (for this very example), so older checkpoints restart.
+        assert_eq!(base, 0x4917_55b0_c59f_c0a8);
+        let start = text.find("[domain]").unwrap();
+        let end = start + text[start..].find("\n\n").unwrap();
+        assert_eq!(fp(&format!("{}{}", &text[..start], &text[end..])), base);
+        for (a, b) in [
+            ("end = 244.0", "end = 100.0"),
+            (
+                "output_interval = 0.1",
+                "output_interval = 0.5\ncheckpoint_interval = 10.0",
+            ),
+            ("threads = 2", "threads = 1"),
+            ("dir = \"out\"", "dir = \"elsewhere\""),
+            ("active_until = 80.0", "active_until = 80.0\nname = \"plug\""),
+        ] {
+            assert!(text.contains(a), "{a}");
+            assert_eq!(fp(&text.replace(a, b)), base, "{a} -> {b}");
+        }
+        for (a, b) in [
+            ("friction = 0.6", "friction = 0.5"),
+            ("active_until = 80.0", "active_until = 81.0"),
+            ("seed = 2002", "seed = 2003"),
+            ("dt = 0.001", "dt = 0.0005"),
+            ("periodic = []", "periodic = [\"x\"]"),
+        ] {
+            assert!(text.contains(a), "{a}");
+            assert_ne!(fp(&text.replace(a, b)), base, "{a} -> {b}");
+        }
+    }
+}

@@ -1,0 +1,88 @@
+//! The field writers, by name: what `[output] formats` of the averaging config selects.
+//!
+//! | name | files in the output folder | probes |
+//! |---|---|---|
+//! | `csv` | `fields.csv` ([`crate::csv`]) | any |
+//! | `vtk` | `fields.NNNNNN.vti` / `.vts` / `.vtu` per output time and `fields.pvd` ([`crate::vtk`]) | any |
+//! | `mercury-stat` | `fields.stat` ([`crate::mercury::stat`], MercuryCG's layout) | Cartesian grids |
+
+use std::path::{Path, PathBuf};
+
+use grainfield_core::FieldTable;
+use serde::Deserialize;
+
+use crate::error::IoError;
+use crate::mercury::StatGrid;
+use crate::vtk::FieldGrid;
+
+/// A field file format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FieldFormat {
+    /// `fields.csv`.
+    Csv,
+    /// A VTK series with its `.pvd`, for ParaView.
+    Vtk,
+    /// MercuryCG's `.stat`.
+    MercuryStat,
+}
+
+impl FieldFormat {
+    /// The name used in configs.
+    pub fn name(self) -> &'static str {
+        match self {
+            FieldFormat::Csv => "csv",
+            FieldFormat::Vtk => "vtk",
+            FieldFormat::MercuryStat => "mercury-stat",
+        }
+    }
+}
+
+/// Where the probes of a table are, as each writer needs it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldLayout {
+    /// For VTK.
+    pub grid: FieldGrid,
+    /// For `.stat`: `None` when the probes are not a Cartesian grid.
+    pub stat: Option<StatGrid>,
+}
+
+/// Writes `table` into `dir` in each of `formats` (the `#` comment lines go into
+/// `fields.csv`); returns the files written. Each file is written atomically.
+pub fn write_field_outputs(
+    dir: &Path,
+    formats: &[FieldFormat],
+    table: &FieldTable,
+    comments: &[String],
+    layout: &FieldLayout,
+) -> Result<Vec<PathBuf>, IoError> {
+    let mut files = Vec::new();
+    for f in formats {
+        match f {
+            FieldFormat::Csv => {
+                let path = dir.join("fields.csv");
+                crate::csv::write_fields_csv(&path, table, comments)?;
+                files.push(path);
+            }
+            FieldFormat::Vtk => {
+                std::fs::create_dir_all(dir).map_err(|e| IoError::io(dir, None, e))?;
+                files.extend(crate::vtk::write_field_series(dir, "fields", table, &layout.grid)?);
+            }
+            FieldFormat::MercuryStat => {
+                let path = dir.join("fields.stat");
+                let Some(grid) = &layout.stat else {
+                    return Err(IoError::Config {
+                        file: path,
+                        key: "output.formats".into(),
+                        message:
+                            "mercury-stat needs probes of type = \"grid\" (MercuryCG's .stat holds a Cartesian grid)"
+                                .into(),
+                    });
+                };
+                crate::mercury::write_stat(&path, table, grid)?;
+                files.push(path);
+            }
+        }
+    }
+    Ok(files)
+}

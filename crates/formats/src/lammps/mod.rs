@@ -1,0 +1,20 @@
+//! LAMMPS text dumps: a generic frame parser, column mappings with presets, and frames matched
+//! by step across the particle, contact and wall dumps.
+//!
+//! - [`dump`]: the `ITEM:` block parser ([`DumpReader`]), streaming one frame at a time with
+//!   line numbers.
+//! - [`columns`]: internal quantity → dump column ([`ColumnMap`]), layouts `vector`,
+//!   `lammps-pair-local` (contacts) and `vector`, `lammps-wall-gran` (walls).
+//! - [`frames`]: [`FrameStream`], the [`grainfield_core::Frame`] iterator, and its builder.
+//!
+//! Sign conventions (METHOD.md §1–§2): pair force f_ij on i (`id1`) from j (`id2`); torques
+//! m_ij about the centre of i, m_ji about the centre of j; wall normals from the particle centre
+//! into the wall.
+
+pub mod columns;
+pub mod dump;
+pub mod frames;
+
+pub use columns::{ColumnKeyError, ColumnMap, ColumnTable, ContactLayout, WallLayout};
+pub use dump::{BoxBounds, DumpHeader, DumpKind, DumpReader, Row, RowSelection, ValueKind};
+pub use frames::{expand_paths, natural_cmp, FrameStream, FrameStreamBuilder};
