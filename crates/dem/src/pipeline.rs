@@ -24,7 +24,8 @@ use std::time::Instant;
 
 use grainfield_core::{Real, Vec3};
 
-use crate::contact::sphere_sphere::{pair_forces, RollingState};
+use crate::contact::rolling::RollingState;
+use crate::contact::sphere_sphere::pair_forces;
 use crate::contact::sphere_wall::wall_forces;
 use crate::contact::{ContactModel, PairRecord, StepConstants, WallRecord};
 use crate::counters::StepCounters;

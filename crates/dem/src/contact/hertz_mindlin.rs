@@ -1,4 +1,4 @@
-//! The contact law of METHOD.md §10 (the paper's "modified DEM").
+//! The contact law of docs/method.md §10 (the paper's "modified DEM").
 //!
 //! With n from i to j, overlap δ_n > 0, 1/m* = 1/m_i + 1/m_j, 1/R* = 1/R_i + 1/R_j, E* of the
 //! material pair, v_c the relative velocity of i w.r.t. j at the contact, v_n = v_c·n and
@@ -16,12 +16,11 @@
 //!   tangential stiffness), the sum capped at μ_s |F_cn| (Coulomb);
 //! - sliding, |δ_t| ≥ δ_t,max: F_t = −μ_s |F_cn| δ̂_t and δ_t is cut back to δ_t,max;
 //! - torque of the tangential force on i: R_i n × F_t; on j: R_j n × F_t;
-//! - rolling friction on i: M_r = −μ_r |F_n| ω̂ (own or relative ω, see
-//!   [`super::RollingMode`]), with ω̂ = ω/max(|ω|, ω₀), ω₀ = max(ω_min, n_max μ_r |F_n| Δt/I):
-//!   linear in ω near rest, so the torque never reverses the spin within a step.
+//! - rolling friction on i: M_r = −μ_r |F_n| ω̂, in [`super::rolling`] (re-exported here).
 
 use grainfield_core::{Real, Vec3};
 
+pub use super::rolling::{rolling_factor_own, rolling_torque, rolling_torque_own};
 use super::LawConstants;
 
 /// Kinematics of one contact.
@@ -153,70 +152,6 @@ impl ContactForces {
             tangential,
             ..self
         }
-    }
-}
-
-/// Rolling-friction torque −μ_r |F_n| ω̂ for the angular velocity `omega` (own or relative) of
-/// a body of inertia `inertia` (for relative spin the reduced inertia), regularised as in the
-/// module head.
-#[inline(always)]
-pub fn rolling_torque(
-    mu_r: Real,
-    normal: Real,
-    omega: Vec3,
-    inertia: Real,
-    dt: Real,
-    omega_min: Real,
-    max_contacts: Real,
-) -> Vec3 {
-    let m = mu_r * normal.abs();
-    if m == 0.0 {
-        return Vec3::ZERO;
-    }
-    let w0 = (max_contacts * m * dt / inertia).max(omega_min);
-    let w = omega.length().max(w0);
-    omega * (-m / w)
-}
-
-/// The own-spin rolling torque −μ_r |F_n| ω̂ with |ω| and 1/|ω| precomputed (`norm`,
-/// `inv_norm`; 1/|ω| = 0 for ω = 0): the same regularisation as [`rolling_torque`], without a
-/// division. `k = n_max Δt / I`, `lin = I/(n_max Δt)`.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub fn rolling_torque_own(
-    mu_r: Real,
-    normal: Real,
-    omega: Vec3,
-    norm: Real,
-    inv_norm: Real,
-    k: Real,
-    lin: Real,
-    omega_min: Real,
-) -> Vec3 {
-    let m = mu_r * normal.abs();
-    omega * (-rolling_factor_own(m, norm, inv_norm, k, lin, omega_min, 1.0 / omega_min))
-}
-
-/// The factor f ≥ 0 of the own-spin rolling torque −f ω for m = μ_r |F_n|:
-/// f = m / max(|ω|, k m, ω_min), evaluated without a division as m/|ω| (`inv_norm`), `lin`
-/// (= 1/k, the linear regime) or m/ω_min (`inv_omega_min` = 1/ω_min). Branch-free (it runs in
-/// the vectorised pair loop).
-#[inline(always)]
-pub fn rolling_factor_own(
-    m: Real,
-    norm: Real,
-    inv_norm: Real,
-    k: Real,
-    lin: Real,
-    omega_min: Real,
-    inv_omega_min: Real,
-) -> Real {
-    let km = k * m;
-    let slow = if km >= omega_min { lin } else { m * inv_omega_min };
-    if norm >= km && norm >= omega_min {
-        m * inv_norm
-    } else {
-        slow
     }
 }
 

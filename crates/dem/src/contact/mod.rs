@@ -1,20 +1,35 @@
-//! Contacts: the model's parameters, the force law and the two kinds of contact loop.
+//! Contacts: the model's parameters (this file), the force law and the two contact loops.
 //!
-//! - [`hertz_mindlin`]: the law of METHOD.md §10 (Hertz normal force with critical-fraction
-//!   damping, simplified Mindlin–Deresiewicz tangential force with damping and the Coulomb
-//!   limit, rolling friction), shared by pair and wall contacts.
+//! The law, shared by pair and wall contacts:
+//! - [`hertz_mindlin`]: the law of docs/method.md §10 (Hertz normal force with
+//!   critical-fraction damping, simplified Mindlin–Deresiewicz tangential force with damping
+//!   and the Coulomb limit);
+//! - [`rolling`]: the rolling-friction torque and the per-particle spin data it reads;
 //! - [`tangential`]: the tangential displacement history δ_t (rotation into the current
 //!   tangent plane, transfer across neighbour-list rebuilds).
-//! - [`sphere_sphere`]: the pair loop over the half neighbour list (chunks in two colours,
-//!   batches of contacts through a vectorised law; serial and parallel bit-identical).
-//! - [`sphere_wall`]: the particle–wall loop over the wall candidate lists.
 //!
-//! Conventions (METHOD.md §1, §10): for a pair (i, j) the normal n = (r_j − r_i)/|r_j − r_i|
+//! The machinery both loops run on (internal):
+//! - `schedule`: which rows each parallel task walks and where it writes (two colours of
+//!   chunks for pairs, plain chunks of particles for walls; serial and parallel bit-identical);
+//! - `batch`: the structure-of-arrays batch of touching contacts that a loop gathers, runs
+//!   the law over and flushes back in order;
+//! - `lanes`: the vectorised lane loop of the law and its run-time AVX2/scalar dispatch.
+//!
+//! The loops, each with only what is specific to its kind:
+//! - [`sphere_sphere`]: pairs over the half neighbour list, run first;
+//! - [`sphere_wall`]: particle–wall contacts over the wall candidate lists, run second (it
+//!   also adds the pairs' own-spin rolling torques).
+//!
+//! Conventions (docs/method.md §1, §10): for a pair (i, j) the normal n = (r_j − r_i)/|r_j − r_i|
 //! points from i to j; for a wall contact n points from the particle centre into the wall (the
 //! wall plays j, at rest, with R_j = 0). Forces and torques are those **on i**; the relative
 //! velocity at the contact is v_c = v_i − v_j + (R_i ω_i + R_j ω_j) × n. Overlap δ_n > 0.
 
+pub(crate) mod batch;
 pub mod hertz_mindlin;
+pub(crate) mod lanes;
+pub mod rolling;
+pub(crate) mod schedule;
 pub mod sphere_sphere;
 pub mod sphere_wall;
 pub mod tangential;
@@ -55,7 +70,7 @@ pub enum RollingMode {
     Relative,
 }
 
-/// Options and prefactors of the contact law; [`Default`] is METHOD.md §10 exactly.
+/// Options and prefactors of the contact law; [`Default`] is docs/method.md §10 exactly.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactOptions {
     /// Clamp the total normal force at ≥ 0 (no attraction during unloading). Default true
@@ -82,7 +97,7 @@ pub struct ContactOptions {
     /// reverse the spin within one step while a particle has at most n rolling contacts.
     /// Default n = 16 (a monodisperse sphere has at most 12 neighbours).
     pub rolling_max_contacts: Real,
-    /// Lever arm of the tangential force: `false` (default) the radius R_i (METHOD.md §10:
+    /// Lever arm of the tangential force: `false` (default) the radius R_i (docs/method.md §10:
     /// torque R_i n × F_t); `true` the distance to the contact point R_i − δ_n/2.
     pub lever_to_contact_point: bool,
 }
