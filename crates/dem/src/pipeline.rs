@@ -1,24 +1,25 @@
 //! The simulation and its time step.
 //!
-//! [`Simulation::step`] runs the stages of one velocity-Verlet step in order, each timed in
-//! [`StepCounters`]:
+//! [`Simulation::step`] runs one velocity-Verlet step as the folders follow it, each stage
+//! timed in [`StepCounters`]:
 //!
-//! 1. integrate, first half: kick by ½Δt with the last forces, drift by Δt (and wrap the
-//!    centres into the periodic box, when there is one);
-//! 2. sink: particles below the sink height are removed (parked far away and dropped at the
-//!    next rebuild) and counted; walls switch on or off at the new time;
-//! 3. neighbour update: rebuild (re-sort, lists, history transfer) only when a particle moved
-//!    more than half the skin, a wall switched, or particles must be compacted;
-//! 4. pair contact forces; 5. wall contact forces;
-//! 6. integrate, second half: kick by ½Δt with the new forces.
+//! 1. [`crate::integrate`], first half: kick by ½Δt with the last forces, drift by Δt (and wrap
+//!    the centres into the periodic box, when there is one);
+//! 2. [`crate::wall`], at the new time: the sink removes (parks) and counts the particles below
+//!    its height; walls switch on or off;
+//! 3. [`crate::neighbor`]: rebuild (re-sort, lists, history transfer) only when a particle
+//!    moved more than half the skin, a wall switched, or particles must be compacted;
+//! 4. [`crate::contact`]: pair contact forces, then wall contact forces;
+//! 5. [`crate::integrate`], second half: kick by ½Δt with the new forces.
 //!
 //! With [`SimulationParams::periodic`] the axes flagged there are periodic
 //! ([`crate::periodic`]): centres stay wrapped in the box, the neighbour search and every
 //! pair quantity use the minimum image; walls are unchanged. Without it (or with no axis
 //! flagged) no stage does any periodic work.
 //!
-//! Units are reduced (d = m = g = 1, METHOD.md §1). With `parallel = true` the stages run on
-//! the current rayon pool; results are bit-identical to the serial path for any thread count.
+//! Units are reduced (d = m = g = 1, docs/method.md §1). With `parallel = true` the stages run
+//! on the current rayon pool; results are bit-identical to the serial path for any thread
+//! count.
 
 use std::time::Instant;
 
@@ -37,6 +38,7 @@ use crate::integrate::{kick, kick_drift};
 use crate::neighbor::NeighborList;
 use crate::particles::{ParticleSet, ParticleSpec};
 use crate::periodic::{MinimumImage, PeriodicBox, AXES};
+use crate::wall::switching::switch_walls;
 use crate::wall::{Sink, Wall};
 
 /// Integration parameters.
@@ -260,45 +262,62 @@ impl Simulation {
 
     /// One time step (see the module head).
     pub fn step(&mut self) {
-        let dt = self.params.dt;
-        let parallel = self.params.parallel;
-        let gravity = self.params.gravity;
-
-        // 1. First half kick and drift.
-        let t = Instant::now();
-        let periodic = self.params.periodic;
-        let max_d2 = kick_drift(&mut self.particles, gravity, dt, periodic.as_ref(), parallel);
-        self.counters.integrate += t.elapsed();
-
-        // 2. Sink; walls switching at the new time.
-        let t = Instant::now();
+        let moved2 = self.integrate_first_half();
         self.step += 1;
-        self.apply_sink();
-        let now = self.time();
-        for (w, wall) in self.walls.iter().enumerate() {
-            let a = wall.is_active(now);
-            if a != self.wall_active[w] {
-                self.wall_active[w] = a;
-                self.needs_rebuild = true;
-            }
-        }
-        self.counters.sink += t.elapsed();
-
-        // 3. Neighbour update, only when needed.
-        let half = 0.5 * self.params.skin;
-        if self.needs_rebuild || max_d2 > half * half {
-            self.rebuild();
-        }
-
-        // 4–5. Contact forces.
-        self.evaluate_forces(dt);
-
-        // 6. Second half kick.
-        let t = Instant::now();
-        kick(&mut self.particles, gravity, dt, parallel);
-        self.counters.integrate += t.elapsed();
+        self.update_walls();
+        self.update_neighbors(moved2);
+        self.evaluate_forces(self.params.dt);
+        self.integrate_second_half();
         self.counters.steps += 1;
         self.counters.particle_steps += (self.particles.len() - self.pending_count()) as u64;
+    }
+
+    /// Stage 1: first half kick and drift; returns the largest squared displacement since the
+    /// last rebuild.
+    fn integrate_first_half(&mut self) -> Real {
+        let t = Instant::now();
+        let (gravity, dt, periodic) = (self.params.gravity, self.params.dt, self.params.periodic);
+        let moved2 = kick_drift(
+            &mut self.particles,
+            gravity,
+            dt,
+            periodic.as_ref(),
+            self.params.parallel,
+        );
+        self.counters.integrate += t.elapsed();
+        moved2
+    }
+
+    /// Stage 2: the sink, then the walls switching at the new time.
+    fn update_walls(&mut self) {
+        let t = Instant::now();
+        self.apply_sink();
+        let now = self.time();
+        if switch_walls(&self.walls, &mut self.wall_active, now) {
+            self.needs_rebuild = true;
+        }
+        self.counters.sink += t.elapsed();
+    }
+
+    /// Stage 3: the neighbour update, only when needed (`moved2`: the largest squared
+    /// displacement since the last rebuild).
+    fn update_neighbors(&mut self, moved2: Real) {
+        let half = 0.5 * self.params.skin;
+        if self.needs_rebuild || moved2 > half * half {
+            self.rebuild();
+        }
+    }
+
+    /// Stage 5: second half kick.
+    fn integrate_second_half(&mut self) {
+        let t = Instant::now();
+        kick(
+            &mut self.particles,
+            self.params.gravity,
+            self.params.dt,
+            self.params.parallel,
+        );
+        self.counters.integrate += t.elapsed();
     }
 
     /// [`Self::step`], recording the contacts of this step for [`Self::frame`].
@@ -359,30 +378,15 @@ impl Simulation {
 
     /// Removes (parks) the particles below the sink and counts them.
     fn apply_sink(&mut self) {
-        let Some(sink) = self.sink else {
-            return;
-        };
-        let p = &mut self.particles;
-        for i in 0..p.len() {
-            if !p.removed[i] && p.position[i].z < sink.z {
-                p.removed[i] = true;
-                // Parked far below everything, apart from each other: no contact until the
-                // next rebuild drops it.
-                let parked = Vec3::new(0.0, 0.0, -1e9 - 4.0 * p.id[i] as Real);
-                p.position[i] = parked;
-                p.position_at_rebuild[i] = parked;
-                p.velocity[i] = Vec3::ZERO;
-                p.spin[i] = Vec3::ZERO;
-                p.force[i] = Vec3::ZERO;
-                p.torque[i] = Vec3::ZERO;
-                self.removed_total += 1;
-                self.pending_removal = true;
-            }
+        if let Some(sink) = self.sink {
+            let removed = sink.apply(&mut self.particles);
+            self.removed_total += removed;
+            self.pending_removal |= removed > 0;
         }
     }
 
-    /// Pair and wall forces at the current positions; `hist_dt` is the history increment
-    /// step (Δt, or 0 for the initial evaluation).
+    /// Stage 4: pair and wall forces at the current positions; `hist_dt` is the history
+    /// increment step (Δt, or 0 for the initial evaluation).
     pub(crate) fn evaluate_forces(&mut self, hist_dt: Real) {
         let mut s = StepConstants::new(&self.model.options, self.params.dt);
         s.hist_dt = hist_dt;

@@ -1,9 +1,15 @@
-//! Walls of the simulation (the shared geometry of `grainfield_core::wall`, switched on and off
-//! in time) and the sink that removes particles below a height.
+//! Walls of the simulation: the shared geometry of `grainfield_core::wall` with a material
+//! (this file), their switching on and off in time ([`switching`]) and the sink that removes
+//! particles below a height ([`sink`]); in the time step both run after the drift and before
+//! the neighbour update.
 //!
-//! A wall is active for t in [active_from, active_until) (either end open). Particle–wall
-//! contacts use [`WallShape::contact`]: contact point on the surface, unit normal from the
-//! particle centre into the wall, overlap. Walls are at rest.
+//! Particle–wall contacts use [`WallShape::contact`]: contact point on the surface, unit normal
+//! from the particle centre into the wall, overlap. Walls are at rest.
+
+pub mod sink;
+pub mod switching;
+
+pub use sink::Sink;
 
 use grainfield_core::wall::WallShape;
 use grainfield_core::Real;
@@ -41,18 +47,6 @@ impl Wall {
         self
     }
 
-    /// With an activity window [from, until).
-    pub fn active(mut self, from: Option<Real>, until: Option<Real>) -> Self {
-        self.active_from = from;
-        self.active_until = until;
-        self
-    }
-
-    /// True when the wall exists at time `t`.
-    pub fn is_active(&self, t: Real) -> bool {
-        self.active_from.is_none_or(|a| t >= a) && self.active_until.is_none_or(|b| t < b)
-    }
-
     /// The shape used to find candidate contacts at neighbour-list rebuilds: finite axial
     /// extents are widened by `margin` so that a particle entering the extent between rebuilds
     /// is not missed.
@@ -75,11 +69,4 @@ impl Wall {
         }
         s
     }
-}
-
-/// Removes particles whose centre falls below `z` (the discharge of a hopper), counting them.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sink {
-    /// Height (z coordinate) below which particles are removed.
-    pub z: Real,
 }
