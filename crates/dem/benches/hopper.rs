@@ -1,10 +1,10 @@
-//! Benchmark: the paper's hopper (METHOD.md §11) in its dense state — 24 000 settled spheres
+//! Benchmark: the paper's hopper (docs/method.md §11) in its dense state — 24 000 settled spheres
 //! in a cylinder of diameter 30 on a plate with an orifice of 8 — for a block of steps with the
 //! orifice closed and a block just after opening, on 1 and 2 threads. Throughput is reported in
 //! particle-steps (particles × steps) per second.
 //!
-//! The settled state is built once (lattice fill, then 15 time units of settling; about a
-//! minute) and cached as a checkpoint in the target folder (`GRAINFIELD_BENCH_DIR` overrides).
+//! The settled state is built once (lattice fill, then 15 time units of settling) and cached
+//! as a checkpoint in the target folder (`GRAINFIELD_BENCH_DIR` overrides).
 //! `GRAINFIELD_BENCH_PARTICLES` sets another particle count (for quick runs).
 
 use std::path::PathBuf;

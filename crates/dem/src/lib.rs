@@ -1,4 +1,4 @@
-//! grainfield-dem: the DEM engine (the paper's "modified DEM", METHOD.md §10–§11).
+//! grainfield-dem: the DEM engine (the paper's "modified DEM", docs/method.md §10–§11).
 //!
 //! Spheres with Hertz normal forces, simplified Mindlin–Deresiewicz tangential forces and
 //! rolling friction; walls from `grainfield_core::wall` (plane, plate with an orifice and its
@@ -14,8 +14,8 @@
 //! into `grainfield_core::Frame`s; [`checkpoint`] saves and restores the exact state;
 //! [`periodic`] holds the periodic box (wrapping, minimum image).
 //!
-//! Units: reduced, d = m = g = 1 (METHOD.md §1): the reference particle has diameter 1 and mass
-//! 1, so its density is 6/π; time is in √(d/g), forces in mg, moduli in mg/d².
+//! Units: reduced, d = m = g = 1 (docs/method.md §1): the reference particle has diameter 1 and
+//! mass 1, so its density is 6/π; time is in √(d/g), forces in mg, moduli in mg/d².
 //!
 //! ```
 //! use grainfield_core::{Vec3, wall::{WallShape, plane::Plane}};

@@ -12,6 +12,13 @@
 //! simulation is set up or restored, naming the axis). Components of `lo` and `hi` along
 //! axes that are not periodic are not used by the engine (frames span the particles there).
 //! Walls are not wrapped: a wall contact sees the wrapped centre.
+//!
+//! The box has the fields of `grainfield_core::SimBox` (frames carry that one), but not its
+//! minimum image: `SimBox::minimum_image` computes d − L round(d/L), which takes any d but
+//! costs a division per axis in the pair loop and rounds the other way at |d_a| = L_a/2 (and
+//! wherever d_a/L_a rounds to ½). Here both centres are wrapped, so one compare-and-shift with
+//! L and L/2 precomputed (`MinimumImage`, the one implementation; [`PeriodicBox::minimum_image`]
+//! delegates to it) suffices.
 
 use grainfield_core::{Real, Vec3};
 

@@ -1,7 +1,7 @@
 //! A frictionless, undamped gas of spheres in a box of walls conserves its total energy
 //! (kinetic + rotational + elastic Hertz energy): velocity Verlet is symplectic for the
 //! conservative Hertz force, so the energy error stays bounded. Claim: relative drift below
-//! 1e-4 over 10⁵ steps (issue 4).
+//! 1e-4 over 10⁵ steps.
 
 mod common;
 

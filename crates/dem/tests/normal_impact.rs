@@ -1,5 +1,5 @@
 //! Normal impact of two spheres and of a sphere on a wall with the paper's Hertz law and
-//! damping (METHOD.md §10): since the damping is a fixed fraction c_n of the critical damping of
+//! damping (docs/method.md §10): since the damping is a fixed fraction c_n of the critical damping of
 //! the local Hertz stiffness, the coefficient of restitution does not depend on the impact
 //! speed: e_n = 0.725 for c_n = 0.1 with the normal force clamped at ≥ 0, 0.707 without the
 //! clamp. The contact time at impact speed 1 is about 0.050 (Hertz: 2.868 (m*²/(R* E*² v))^{1/5}

@@ -1,4 +1,4 @@
-//! Two guards of METHOD.md §10 and issue 4:
+//! Two guards of docs/method.md §10:
 //!
 //! - the rolling-friction torque −μ_r |F_n| ω̂ is regularised near rest so that it never
 //!   reverses the spin within a step: a slowly spinning sphere on a plane with a large μ_r

@@ -1,13 +1,13 @@
 //! A bed settled on the floor of a laterally periodic box is in static equilibrium: the floor
-//! carries exactly its weight (issue 4: "the floor force equals the weight to 1e-6 once
-//! settled").
+//! carries exactly its weight (the requirement: "the floor force equals the weight to 1e-6
+//! once settled").
 //!
 //! Claim: summing Newton's law over the particles, the pair forces cancel (the engine adds
 //! f_ij to i and −f_ij to j, so exactly), and the box is periodic in x and y with no side
 //! walls, so F_floor − W = Σ m_i a_i,z = dP_z/dt. Once settled that residual is the bed's
 //! leftover vibration: a mode of velocity amplitude v at angular frequency ω contributes
 //! about M ω v to dP_z/dt, i.e. a relative error ω v / g. The stiffest modes are the contact
-//! oscillations, ω ≲ π/t_c ≈ 60 (t_c ≈ 0.05, METHOD §10 at these moduli); for 1e-6 the
+//! oscillations, ω ≲ π/t_c ≈ 60 (t_c ≈ 0.05, docs/method.md §10 at these moduli); for 1e-6 the
 //! bed's rms speed must then be below 1e-6/60 ≈ 1.7e-8, a kinetic energy per unit mass
 //! below ½(1.7e-8)² ≈ 1.4e-16 (rotation does not enter Σ m a_z). The test settles for 80
 //! time units (about 1600 contact times; c_n = 0.1 and c_t = 0.3 damp every contact mode)
