@@ -1,5 +1,6 @@
 //! `fields.csv`: `#` comment lines (kernel, parameters, units, stress convention), one header
-//! line of column names, then one row per (time, probe).
+//! line of column names, then one row per (time, probe). [`write_fields_csv`] writes it,
+//! [`read_fields_csv`] reads it back (and any table of that layout, such as `discharge.csv`).
 //!
 //! Files are written to a temporary file beside the target and renamed into place, so an
 //! interrupted run never leaves a half-written table under the final name.
@@ -7,7 +8,7 @@
 use crate::error::IoError;
 use grainfield_cg::FieldTable;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Writes `table` with the given comment lines (without the leading `# `).
 pub fn write_fields_csv(path: &Path, table: &FieldTable, comments: &[String]) -> Result<(), IoError> {
@@ -35,6 +36,94 @@ pub fn write_fields_csv(path: &Path, table: &FieldTable, comments: &[String]) ->
         }
         Ok(())
     })
+}
+
+/// A table read back from a file of the `fields.csv` layout: the `#` comment lines (without
+/// the leading `# `), the column names and the rows of numbers (`nan` for NaN).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CsvTable {
+    /// The comment lines, in file order, without the leading `# ` (or `#`).
+    pub comments: Vec<String>,
+    /// The column names of the header line, trimmed.
+    pub columns: Vec<String>,
+    /// The rows, each as long as `columns`.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl CsvTable {
+    /// Index of a column by name (the first one of that name).
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// The values of one column.
+    pub fn values(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.column(name)?;
+        Some(self.rows.iter().map(|r| r[k]).collect())
+    }
+}
+
+/// Reads a table of the layout [`write_fields_csv`] writes: `#` comment lines, one header line
+/// of comma-separated column names, then rows of numbers. Blank lines are skipped. Every row
+/// must have as many values as the header has names; errors name the file and the 1-based line.
+pub fn read_fields_csv(path: &Path) -> Result<CsvTable, IoError> {
+    let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, None, e))?;
+    let file = || PathBuf::from(path);
+    let mut table = CsvTable {
+        comments: Vec::new(),
+        columns: Vec::new(),
+        rows: Vec::new(),
+    };
+    let mut header_line = None;
+    let mut last_line = 0;
+    for (k, line) in text.lines().enumerate() {
+        let n = k + 1;
+        last_line = n;
+        if let Some(c) = line.strip_prefix('#') {
+            table.comments.push(c.strip_prefix(' ').unwrap_or(c).to_string());
+            continue;
+        }
+        if line.trim().is_empty() {
+            continue;
+        }
+        let Some(header) = header_line else {
+            table.columns = line.split(',').map(|c| c.trim().to_string()).collect();
+            header_line = Some(n);
+            continue;
+        };
+        let values: Vec<&str> = line.split(',').collect();
+        if values.len() != table.columns.len() {
+            return Err(IoError::ColumnCount {
+                file: file(),
+                line: n,
+                header_line: header,
+                expected: table.columns.len(),
+                found: values.len(),
+            });
+        }
+        let row = values
+            .iter()
+            .zip(&table.columns)
+            .map(|(v, column)| {
+                v.trim().parse::<f64>().map_err(|_| IoError::InvalidNumber {
+                    file: file(),
+                    line: n,
+                    column: column.clone(),
+                    expected: "a number",
+                    found: v.trim().to_string(),
+                })
+            })
+            .collect::<Result<Vec<f64>, IoError>>()?;
+        table.rows.push(row);
+    }
+    if header_line.is_none() {
+        return Err(IoError::Malformed {
+            file: file(),
+            line: last_line.max(1),
+            message: "no header line of column names: the file holds only comments or blank lines".into(),
+        });
+    }
+    Ok(table)
 }
 
 /// Runs `body` on a buffered temporary file next to `path`, then renames it to `path`.
@@ -65,4 +154,65 @@ pub fn write_atomically(path: &Path, body: impl FnOnce(&mut dyn Write) -> std::i
         return Err(io_err(e));
     }
     std::fs::rename(&tmp, path).map_err(io_err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use grainfield_cg::Field;
+
+    /// What `write_fields_csv` writes, `read_fields_csv` reads back: comments, columns and
+    /// every value (NaN as NaN, the rest to the last bit, since `{:e}` is round-trip exact).
+    #[test]
+    fn fields_csv_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("fields.csv");
+        let table = FieldTable {
+            columns: ["t", "x", "rho", "phi"].map(String::from).to_vec(),
+            rows: vec![
+                vec![0.5, -1.25, 1.0 / 3.0, 0.625],
+                vec![0.5, 2.0e-300, 0.0, f64::NAN],
+                vec![1.0e5, 7.0, 123456.789, -0.1],
+            ],
+            fields: vec![(Field::Rho, 2), (Field::Phi, 3)],
+        };
+        let comments = vec!["kernel: johnson-sb L = 4".to_string(), "units: paper".to_string()];
+        write_fields_csv(&path, &table, &comments).unwrap();
+        let back = read_fields_csv(&path).unwrap();
+        assert_eq!(back.comments, comments);
+        assert_eq!(back.columns, table.columns);
+        assert_eq!(back.rows.len(), table.rows.len());
+        for (a, b) in back.rows.iter().zip(&table.rows) {
+            assert_eq!(a.len(), b.len());
+            for (x, y) in a.iter().zip(b) {
+                assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()), "{x} vs {y}");
+            }
+        }
+        assert_eq!(back.values("rho").unwrap()[0], 1.0 / 3.0);
+        assert_eq!(back.values("T"), None);
+    }
+
+    /// Bad rows are errors that name the file and the line, never panics.
+    #[test]
+    fn fields_csv_errors_name_file_and_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.csv");
+        let read_back = |text: &str| {
+            std::fs::write(&path, text).unwrap();
+            read_fields_csv(&path).unwrap_err().to_string()
+        };
+        let e = read_back("# c\nt,x\n1,2\n3\n");
+        assert!(e.contains("bad.csv:4") && e.contains("expected 2 columns"), "{e}");
+        let e = read_back("t,x\n1,abc\n");
+        assert!(
+            e.contains("bad.csv:2") && e.contains("column 'x'") && e.contains("'abc'"),
+            "{e}"
+        );
+        let e = read_back("# only a comment\n");
+        assert!(e.contains("bad.csv:1") && e.contains("no header"), "{e}");
+        let e = read_fields_csv(&dir.path().join("missing.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("missing.csv"), "{e}");
+    }
 }
