@@ -1,0 +1,240 @@
+//! `grainfield reproduce zhu-yu-2002 [--quick] [--out DIR] [--threads N]`: Zhu & Yu (2002) §III
+//! end to end — the hopper simulation, the averaging, the figures and a report against the
+//! paper's numbers (docs/method.md §11).
+//!
+//! Steps, each writing into the output folder:
+//! 1. `simulation/`: the DEM run of the built-in config (`examples/hopper-zhu-yu-2002.toml`,
+//!    or `examples/hopper-quick.toml` with `--quick`), frames only where they are needed (the
+//!    time window of the averaging and a snapshot one time unit before the opening),
+//!    `discharge.csv` always;
+//! 2. `profiles-paper/`, `profiles-azimuthal/`, `map/`: `grainfield average` runs with the
+//!    paper's S_B kernel (L_p = L_t = 4, σ = 1), densities with volume-preserving images,
+//!    stresses with the boundary rays, balance residuals on the profiles;
+//! 3. `figures/`: Figs. 3–7 of the paper and r–z maps, couple stresses and the discharge curve,
+//!    PNG and SVG, each with a caption line;
+//! 4. `report.md`: the table paper | grainfield and the qualitative trends checked one by one.
+//!
+//! One file a job: [`configs`] (the TOML written and run), [`outputs`] (reading back tables
+//! and frames), [`analysis`] (the formulas), [`figures`], [`report`].
+
+mod analysis;
+mod configs;
+mod figures;
+mod outputs;
+mod report;
+
+use crate::average;
+use anyhow::{Context, Result};
+use grainfield_io::csv::write_atomically;
+use outputs::Table;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What differs between the full and the quick case.
+struct Case {
+    name: &'static str,
+    config: &'static str,
+    /// Time of the averaged fields (the paper: 240).
+    t_avg: f64,
+    /// Opening of the orifice.
+    t_open: f64,
+    /// Cylinder radius and orifice diameter.
+    radius: f64,
+    orifice: f64,
+    /// Points on a ring for the azimuthal profiles and for the maps.
+    n_theta: usize,
+    n_theta_map: usize,
+}
+
+impl Case {
+    fn new(quick: bool) -> Case {
+        if quick {
+            Case {
+                name: "quick",
+                config: configs::QUICK_CONFIG,
+                t_avg: 45.0,
+                t_open: 20.0,
+                radius: 7.5,
+                orifice: 5.0,
+                n_theta: 16,
+                n_theta_map: 4,
+            }
+        } else {
+            Case {
+                name: "full",
+                config: configs::FULL_CONFIG,
+                t_avg: 240.0,
+                t_open: 80.0,
+                radius: 15.0,
+                orifice: 8.0,
+                n_theta: 32,
+                n_theta_map: 8,
+            }
+        }
+    }
+
+    /// The snapshot one time unit before the opening: the settled bed on the closed bottom.
+    fn t_settled(&self) -> f64 {
+        self.t_open - 1.0
+    }
+}
+
+pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>) -> Result<()> {
+    let started = Instant::now();
+    let case = Case::new(quick);
+    let out = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from(format!("reproduce-zhu-yu-2002-{}", case.name)));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+
+    let sim = simulate(&case, &out, threads)?;
+    let avg = average_all(&case, &out, &sim)?;
+
+    // Step 3: figures.
+    let paper = Table::read(&avg.paper.join("fields.csv"))?;
+    let azim = Table::read(&avg.azimuthal.join("fields.csv"))?;
+    let map = Table::read(&avg.map.join("fields.csv"))?;
+    let discharge = Table::read(&sim.dir.join("discharge.csv"))?;
+    let fig = out.join("figures");
+    std::fs::create_dir_all(&fig)?;
+    let caption = |mode: &str| {
+        format!(
+            "S_B kernel L_p = L_t = 4, sigma = 1; t = {}; {mode}; T, M tension positive, first index = plane normal; paper units",
+            case.t_avg
+        )
+    };
+    figures::profile_figures(
+        &fig,
+        &paper,
+        &azim,
+        &caption("cylindrical probes: paper two-point (solid) and azimuthal (dashed)"),
+    )?;
+    figures::map_figures(
+        &fig,
+        &map,
+        &caption(&format!("azimuthal average over {} points", case.n_theta_map)),
+    )?;
+    figures::side_views(
+        &fig,
+        &sim.dir,
+        &[case.t_settled(), case.t_avg],
+        &caption("particles with centres in |y| < 0.5"),
+    )?;
+    let rate = analysis::discharge_rate(
+        &discharge.col("t"),
+        &discharge.col("particles"),
+        case.t_open + analysis::DISCHARGE_SETTLING,
+    )
+    .context("the discharge curve has too few points after the opening")?;
+    figures::discharge(&fig, &discharge, rate, &case)?;
+
+    // Step 4: the report.
+    let bottom = outputs::bottom_stress(&sim.dir, case.t_settled(), case.radius)?
+        .map(|s| (s, outputs::bed_top(&sim.dir, case.t_settled()).unwrap_or(f64::NAN)));
+    let report = report::text(&report::Inputs {
+        case: &case,
+        paper: &paper,
+        azim: &azim,
+        discharge: &discharge,
+        rate,
+        bottom,
+        timing: report::Timing {
+            simulation: sim.seconds,
+            averaging: avg.seconds,
+            total: started.elapsed().as_secs_f64(),
+            threads: sim.threads,
+        },
+    });
+    write_text(&out.join("report.md"), &report)?;
+    println!("{report}");
+    tracing::info!(
+        "reproduce ({}): done in {:.1} s, output in {}",
+        case.name,
+        started.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// The simulation step's results.
+struct Simulated {
+    /// `simulation/` in the output folder.
+    dir: PathBuf,
+    /// The config it ran.
+    cfg: toml::Table,
+    seconds: f64,
+    threads: usize,
+}
+
+/// Step 1: the built-in config with frames before the opening and around t_avg, run into
+/// `simulation/`.
+fn simulate(case: &Case, out: &Path, threads: Option<usize>) -> Result<Simulated> {
+    let cfg = configs::simulation(case)?;
+    let dir = out.join("simulation");
+    let path = out.join("simulation.toml");
+    write_text(&path, &toml::to_string(&cfg)?)?;
+    tracing::info!("reproduce ({}): simulating {}", case.name, path.display());
+    let t0 = Instant::now();
+    crate::simulate::run(&path, Some(&dir), threads)?;
+    Ok(Simulated {
+        dir,
+        cfg,
+        seconds: t0.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
+    })
+}
+
+/// The averaging step's output folders.
+struct Averaged {
+    paper: PathBuf,
+    azimuthal: PathBuf,
+    map: PathBuf,
+    seconds: f64,
+}
+
+/// Step 2: the profiles in the paper's two-point mode and azimuthally averaged (with the
+/// balance residuals), then the r–z map up to the bed's top.
+fn average_all(case: &Case, out: &Path, sim: &Simulated) -> Result<Averaged> {
+    let input_text = std::fs::read_to_string(sim.dir.join("average-input.toml"))?;
+    let input = configs::averaging_input(&input_text, &sim.cfg)?;
+    let walls = configs::walls_at(&sim.cfg, case.t_avg);
+    let t1 = Instant::now();
+    let profile = |mode: &str, n_theta: usize, dir: &str| -> Result<PathBuf> {
+        let probes = configs::profile_probes(case, mode, n_theta);
+        average_in(
+            out,
+            dir,
+            &configs::averaging(&input, &walls, &probes, configs::PROFILE_FIELDS, dir, true)?,
+        )
+    };
+    let paper = profile("paper", 2, "profiles-paper")?;
+    let azimuthal = profile("azimuthal", case.n_theta, "profiles-azimuthal")?;
+    let top = outputs::bed_top(&sim.dir, case.t_avg).unwrap_or(2.0 * case.radius);
+    let probes = configs::map_probes(case, top);
+    let map = average_in(
+        out,
+        "map",
+        &configs::averaging(&input, &walls, &probes, configs::MAP_FIELDS, "map", false)?,
+    )?;
+    Ok(Averaged {
+        paper,
+        azimuthal,
+        map,
+        seconds: t1.elapsed().as_secs_f64(),
+    })
+}
+
+/// Writes the averaging config `config` into `out/dir.toml` and runs it; returns the output
+/// folder.
+fn average_in(out: &Path, dir: &str, config: &str) -> Result<PathBuf> {
+    let path = out.join(format!("{dir}.toml"));
+    write_text(&path, config)?;
+    tracing::info!("reproduce: averaging {}", path.display());
+    average::run(&path, None, None)?;
+    Ok(out.join(dir))
+}
+
+fn write_text(path: &Path, text: &str) -> Result<()> {
+    write_atomically(path, |w| w.write_all(text.as_bytes()))?;
+    Ok(())
+}

@@ -1,0 +1,224 @@
+//! `report.md`: the paper's numbers against grainfield's, section by section — the packing
+//! fractions, the discharge and bottom stress, the balance residual, the qualitative trends of
+//! docs/method.md §11, the files written, and the run's timing.
+
+use super::analysis::{self, BEVERLOO_C, BEVERLOO_K, INTERNAL_FRICTION, WALL_FRICTION};
+use super::outputs::Table;
+use super::Case;
+use std::fmt::Write as _;
+
+/// The paper's packing fractions at t = 240 (docs/method.md §11), in the order of the table.
+const PAPER_PHI: [(&str, f64); 6] = [
+    ("z = 4, axis (r = 0)", 0.532),
+    ("z = 4, peak", 0.604),
+    ("z = 4, wall", 0.543),
+    ("z = 8, axis (r = 0)", 0.563),
+    ("z = 8, peak", 0.59),
+    ("z = 8, wall", 0.534),
+];
+
+/// Everything the report is written from.
+pub(super) struct Inputs<'a> {
+    pub case: &'a Case,
+    /// The profiles with the paper's two-point probes and with the azimuthal average.
+    pub paper: &'a Table,
+    pub azim: &'a Table,
+    pub discharge: &'a Table,
+    /// The fitted discharge rate, particles per unit time.
+    pub rate: f64,
+    /// The mean bottom stress before the opening and the bed's height then, when the
+    /// settled snapshot was written.
+    pub bottom: Option<(f64, f64)>,
+    pub timing: Timing,
+}
+
+/// Wall times of the steps, seconds, and the worker threads.
+pub(super) struct Timing {
+    pub simulation: f64,
+    pub averaging: f64,
+    pub total: f64,
+    pub threads: usize,
+}
+
+/// The whole report.
+pub(super) fn text(inp: &Inputs) -> String {
+    let mut s = String::new();
+    header(&mut s, inp.case);
+    packing_fraction(&mut s, inp.case, inp.paper, inp.azim);
+    discharge(&mut s, inp);
+    residuals(&mut s, inp.paper, inp.azim);
+    trends(&mut s, inp.case, inp.paper);
+    files(&mut s);
+    run(&mut s, &inp.timing);
+    s
+}
+
+fn header(s: &mut String, case: &Case) {
+    let _ = writeln!(s, "# grainfield reproduces Zhu & Yu (2002) §III ({} run)\n", case.name);
+    let _ = writeln!(
+        s,
+        "Hopper: cylinder D = {} d, orifice D0 = {} d opened at t = {}, fields at t = {} (S_B kernel, L_p = L_t = 4, sigma = 1; densities with volume-preserving images, stresses with the Zhu-Yu boundary rays). Units: the paper's (phi, u/sqrt(gd), T/(pi rho_p d g/6)).\n",
+        2.0 * case.radius, case.orifice, case.t_open, case.t_avg
+    );
+    if case.name == "quick" {
+        let _ = writeln!(s, "**Quick run**: a scaled hopper (4 000 spheres, D = 15, D0 = 5) with frames every 0.5; its numbers are not the paper's case and are listed only to show the pipeline. The paper's case is the full run (`grainfield reproduce zhu-yu-2002`).\n");
+    }
+}
+
+/// The packing-fraction peak of the z profile: (value, r).
+fn peak(t: &Table, z: f64) -> (f64, f64) {
+    let (r, v) = t.profile(z, "phi");
+    analysis::peak(&r, &v)
+}
+
+/// A profile's value at radius `r0`.
+fn at(t: &Table, z: f64, r0: f64, name: &str) -> f64 {
+    let (r, v) = t.profile(z, name);
+    analysis::value_at(&r, &v, r0)
+}
+
+/// The packing fractions of PAPER_PHI from one profile table, with the peak's radius.
+fn our_phi(t: &Table, wall: f64) -> [(f64, Option<f64>); 6] {
+    let (p4, r4) = peak(t, 4.0);
+    let (p8, r8) = peak(t, 8.0);
+    [
+        (at(t, 4.0, 0.0, "phi"), None),
+        (p4, Some(r4)),
+        (at(t, 4.0, wall, "phi"), None),
+        (at(t, 8.0, 0.0, "phi"), None),
+        (p8, Some(r8)),
+        (at(t, 8.0, wall, "phi"), None),
+    ]
+}
+
+fn packing_fraction(s: &mut String, case: &Case, paper: &Table, azim: &Table) {
+    let _ = writeln!(s, "## Packing fraction\n\n| quantity | paper | grainfield (paper two-point) | grainfield (azimuthal) |\n|---|---|---|---|");
+    let (a, b) = (our_phi(paper, case.radius), our_phi(azim, case.radius));
+    let show = |(v, rp): (f64, Option<f64>)| match rp {
+        Some(rp) => format!("{v:.3} (r = {rp})"),
+        None => format!("{v:.3}"),
+    };
+    for (k, (label, value)) in PAPER_PHI.iter().enumerate() {
+        let diff = a[k].0 - value;
+        let flag = if diff.abs() <= 0.02 {
+            "within 0.02"
+        } else {
+            "off by more than 0.02"
+        };
+        let _ = writeln!(
+            s,
+            "| phi, {label} | {value} | {} ({diff:+.3}, {flag}) | {} |",
+            show(a[k]),
+            show(b[k])
+        );
+    }
+}
+
+/// The discharge table: rate against Beverloo, particles gone, bottom stress against Janssen.
+fn discharge(s: &mut String, inp: &Inputs) {
+    let (case, rate) = (inp.case, inp.rate);
+    let w = analysis::beverloo(BEVERLOO_C, BEVERLOO_K, case.orifice);
+    let c_fit = analysis::beverloo_c_for(rate, BEVERLOO_K, case.orifice);
+    let k_fit = analysis::beverloo_k_for(rate, BEVERLOO_C, case.orifice);
+    let _ = writeln!(
+        s,
+        "\n## Discharge\n\n| quantity | paper / estimate | grainfield |\n|---|---|---|"
+    );
+    let spread = if case.name == "full" {
+        "; 60-85 across published constants"
+    } else {
+        ""
+    };
+    let _ = writeln!(s, "| discharge rate (particles per unit time) | {w:.1} (Beverloo C = 0.58, k = 1.5, rho_b = 0.6 rho_p{spread}) | {rate:.1} (C = {c_fit:.3} with k = 1.5, or k = {k_fit:.2} with C = 0.58) |");
+    let (t, n) = (inp.discharge.col("t"), inp.discharge.col("particles"));
+    let _ = writeln!(
+        s,
+        "| particles gone by t = {} | about 11 500 (full case) | {:.0} |",
+        case.t_avg,
+        analysis::particles_gone(&t, &n, case.t_avg)
+    );
+    bottom_stress(s, case, inp.bottom);
+}
+
+/// The bottom-stress row: the measured mean against Janssen and hydrostatic for this bed.
+fn bottom_stress(s: &mut String, case: &Case, bottom: Option<(f64, f64)>) {
+    // Without the settled snapshot, the paper's bed height.
+    let height = bottom.map_or(30.0, |b| b.1);
+    let rho_b = analysis::bulk_density();
+    let k_j = analysis::janssen_k(INTERNAL_FRICTION);
+    let hydro = analysis::hydrostatic_stress(rho_b, 1.0, height);
+    let janssen = analysis::janssen_stress(rho_b, 1.0, 2.0 * case.radius, WALL_FRICTION, k_j, height);
+    let _ = writeln!(
+        s,
+        "| bottom stress before opening (mg/d^2) | about 26 (Janssen) vs 34 (hydrostatic), bed 30 d | {} (mean over the bottom; for this bed of {height:.1} d: Janssen {janssen:.1} with K = 1 - sin(atan 0.6), mu_w = 0.3; hydrostatic {hydro:.1}) |",
+        bottom.map_or("n/a".to_string(), |b| format!("{:.1}", b.0))
+    );
+}
+
+/// The momentum residual row (the last row of the discharge table).
+fn residuals(s: &mut String, paper: &Table, azim: &Table) {
+    let res = |t: &Table| {
+        let (x, y, z) = (t.col("res_mom_r"), t.col("res_mom_theta"), t.col("res_mom_z"));
+        analysis::residual_stats(&t.col("rho"), [&x, &y, &z])
+    };
+    let (pm, pr) = res(paper);
+    let (am, ar) = res(azim);
+    let _ = writeln!(s, "| momentum residual / (rho g) over the profiles | 0 (exact balance) | paper mode: max {pm:.2e}, rms {pr:.2e}; azimuthal: max {am:.2e}, rms {ar:.2e} |");
+}
+
+/// The qualitative trends of docs/method.md §11, checked on the paper-mode profiles at z = 4
+/// ("near the wall" is the last probe inside it, one radial step from the wall).
+fn trends(s: &mut String, case: &Case, paper: &Table) {
+    let _ = writeln!(
+        s,
+        "\n## Qualitative trends (docs/method.md §11), checked on the paper-mode profiles\n"
+    );
+    let prof = |z: f64, name: &str| paper.profile(z, name).1;
+    let phi4 = prof(4.0, "phi");
+    let phi8 = prof(8.0, "phi");
+    let uz4 = prof(4.0, "u_z");
+    let ur4 = prof(4.0, "u_r");
+    let tzz4 = prof(4.0, "T_zz");
+    let trr4 = prof(4.0, "T_rr");
+    let last = phi4.len().saturating_sub(2);
+    let max_abs = analysis::max_abs;
+    let abs_at = |v: &[f64], k: usize, missing: f64| v.get(k).map(|x| x.abs()).unwrap_or(missing);
+    let phi_peak = peak(paper, 4.0).0;
+    let checks: Vec<(&str, bool)> = vec![
+        (
+            "density lowest on the axis, then a peak, then lower at the wall (z = 4)",
+            phi4.first().copied().unwrap_or(f64::NAN) < phi_peak && phi4.last().copied().unwrap_or(f64::NAN) < phi_peak,
+        ),
+        (
+            "the density varies more at z = 4 than at z = 8",
+            analysis::spread(&phi4) > analysis::spread(&phi8),
+        ),
+        (
+            "|u_z| largest on the axis and small near the wall",
+            abs_at(&uz4, 0, 0.0) >= 0.99 * max_abs(&uz4) && abs_at(&uz4, last, f64::NAN) < 0.3 * max_abs(&uz4),
+        ),
+        ("u_r zero on the axis", abs_at(&ur4, 0, f64::NAN) < 0.05 * max_abs(&uz4)),
+        ("|u_z| much larger than |u_r|", max_abs(&uz4) > 3.0 * max_abs(&ur4)),
+        (
+            "|T_zz| and |T_rr| grow with r",
+            abs_at(&tzz4, last, 0.0) > abs_at(&tzz4, 0, f64::NAN)
+                && abs_at(&trr4, last, 0.0) > abs_at(&trr4, 0, f64::NAN),
+        ),
+    ];
+    for (what, ok) in &checks {
+        let _ = writeln!(s, "- [{}] {what}", if *ok { "x" } else { " " });
+    }
+    let trz = prof(4.0, "T_rz");
+    let tzr = prof(4.0, "T_zr");
+    let _ = writeln!(s, "- T_rz against T_zr at z = 4 (paper: equal in the centre, different near the wall): r = 0: {:.3} / {:.3}; r = {}: {:.3} / {:.3}", trz.first().unwrap_or(&f64::NAN), tzr.first().unwrap_or(&f64::NAN), case.radius - 1.0, trz.get(last).unwrap_or(&f64::NAN), tzr.get(last).unwrap_or(&f64::NAN));
+    let m_abs = |name: &str| max_abs(&prof(4.0, name));
+    let _ = writeln!(s, "- couple stresses (paper: small except M_rr and M_rz near the wall): max |M_rr| {:.3e}, |M_rz| {:.3e}, |M_zr| {:.3e}, |M_zz| {:.3e}; azimuthal |M_rtheta| {:.3e}, |M_thetar| {:.3e}", m_abs("M_rr"), m_abs("M_rz"), m_abs("M_zr"), m_abs("M_zz"), m_abs("M_rtheta"), m_abs("M_thetar"));
+}
+
+fn files(s: &mut String) {
+    let _ = writeln!(s, "\nFigures: `figures/` (fig3a/b side views, fig4 density, fig5 velocity, fig6 stress, fig7 couple stress, maps, azimuthal couple stresses, discharge). Profiles: `profiles-paper/fields.csv`, `profiles-azimuthal/fields.csv`, `map/fields.csv`.\n");
+}
+
+fn run(s: &mut String, t: &Timing) {
+    let _ = writeln!(s, "## Run\n\n| | |\n|---|---|\n| simulation | {:.1} s |\n| averaging | {:.1} s |\n| total wall time | {:.1} s |\n| threads | {} |\n| grainfield | {} |", t.simulation, t.averaging, t.total, t.threads, env!("CARGO_PKG_VERSION"));
+}
