@@ -1,4 +1,4 @@
-//! grainfield-cg: the Zhu–Yu averaging engine (METHOD.md §3–§8).
+//! grainfield-cg: the Zhu–Yu averaging engine (docs/method.md §3–§8).
 //!
 //! The pipeline, one module per stage, in the order data flows through it:
 //! - [`kernel`]: the space and time weighting functions and their line/ray integrals;
@@ -13,7 +13,7 @@
 //! - [`balance`]: the run's balance residuals summarised (bulk and near the walls).
 //!
 //! Conventions are those of `grainfield_core::frame` (f_ij on i from j, d_ij = r_j − r_i) and
-//! METHOD.md §1: T is the Cauchy stress, tension positive, first index the plane normal.
+//! docs/method.md §1: T is the Cauchy stress, tension positive, first index the plane normal.
 #![warn(missing_docs)]
 
 pub mod averager;

@@ -1,5 +1,5 @@
-//! Quadrature rules, in one place: Gauss–Legendre nodes (the S_B chord integrals of METHOD §5),
-//! an adaptive Gauss–Kronrod integrator (c(σ) and the S_B moments of METHOD §4, at
+//! Quadrature rules, in one place: Gauss–Legendre nodes (the S_B chord integrals of docs/method.md §5),
+//! an adaptive Gauss–Kronrod integrator (c(σ) and the S_B moments of docs/method.md §4, at
 //! construction time only) and a tanh–sinh rule (the nested integrals of probe footprints,
 //! whose integrands are non-analytic at the ends of their intervals).
 

@@ -1,8 +1,8 @@
-//! Exact identities and published numbers of the averaging engine (METHOD.md §12, cases 2, 3,
+//! Exact identities and published numbers of the averaging engine (docs/method.md §12, cases 2, 3,
 //! 5, 6, 7, 10, 12, 13, 14), plus hand-checked single-particle and single-contact cases and
 //! the serial/parallel parity. S_B kernel L = 4, σ = 1 and d = m = 1 unless stated.
 
-// Index loops mirror the component formulas of METHOD (T_ab, particle i) in these tests.
+// Index loops mirror the component formulas of docs/method.md (T_ab, particle i) in these tests.
 #![allow(clippy::needless_range_loop)]
 
 mod common;
@@ -53,7 +53,7 @@ fn two_sphere_contact(force_on_i: Vec3) -> Frame {
     f
 }
 
-/// METHOD §1 and §12 case 10: spheres at (0,0,0) and (1,0,0) pushing apart with force 1 give
+/// docs/method.md §1 and §12 case 10: spheres at (0,0,0) and (1,0,0) pushing apart with force 1 give
 /// T_xx(0.5, 0, 0) = −0.0113753655 and T_xx(0.5, 1, 0) = −0.0106432399 (S_B L = 4, σ = 1).
 /// The reference values have 9–10 significant digits; 16-point Gauss–Legendre is good to 5e-11
 /// relative to φ(0), so 1e-10 absolute is the right tolerance.
@@ -126,7 +126,7 @@ fn single_contact_by_hand() {
 }
 
 /// Single particle by hand: ρ = m φ(|r_i − r|), u = v_i, ω = ω_i, ι = I/m, K′ = 0, T_kin = 0,
-/// M_kin = 0 (v′ = 0), and E = K = ½(v² + ι ω²). φ is written out here from METHOD §4 with
+/// M_kin = 0 (v′ = 0), and E = K = ½(v² + ι ω²). φ is written out here from docs/method.md §4 with
 /// c(1) = 9.1966608411 (10 digits, so 1e-10 relative).
 #[test]
 fn single_particle_by_hand() {
@@ -264,14 +264,12 @@ fn mass_balance_holds_pointwise() {
     }
 }
 
-/// §12 case 3: lattices. METHOD prints ρ/(nm) ∈ [0.99465, 1.00227] (simple cubic, spacing 1)
-/// and [0.99817, 1.00095] (FCC, nearest-neighbour distance 1), but the kernel of METHOD §4 —
-/// whose §1 check value this suite reproduces to 1e-10 — does not give those: an independent
-/// direct lattice sum (Python, the §4 formula with c(1) = 9.1966608411, 11³ sites) gives
-/// 1.0026149018 at a simple-cubic site and 0.9941928686 at the cube centre; for FCC 1.0011342606
-/// at the tetrahedral hole (a/4)(1,1,1) and 0.9978959159 at the octahedral hole (a/2)(1,1,1).
-/// This test asserts those independent values (1e-9) and that every probe of a dense sampling of
-/// the cell lies between the extremes; the discrepancy with METHOD's bounds is reported.
+/// docs/method.md §12 case 3: lattices. The bounds there come from a direct lattice sum of the
+/// §4 kernel (c(1) = 9.1966608411, 11³ sites, independent of this code): simple cubic of spacing
+/// 1, 1.0026149018 at a site and 0.9941928686 at the cube centre; FCC of nearest-neighbour
+/// distance 1, 1.0011342606 at the tetrahedral hole (a/4)(1,1,1) and 0.9978959159 at the
+/// octahedral hole (a/2)(1,1,1). This test asserts those values (1e-9) and that every probe of
+/// a dense sampling of the cell lies between the extremes.
 #[test]
 fn lattice_densities_match_direct_lattice_sums() {
     let a = 2f64.sqrt();

@@ -1,4 +1,4 @@
-//! Reference tests of the kernels against METHOD.md §4, §5 and §12 case 1.
+//! Reference tests of the kernels against docs/method.md §4, §5 and §12 case 1.
 //!
 //! The reference integrals are computed here by an independent tanh-sinh (double-exponential)
 //! quadrature, split at every point where an integrand is not smooth (support-sphere
@@ -216,14 +216,14 @@ fn random_segments(rng: &mut Rng, r: f64, count: usize, lmin: f64, lmax: f64) ->
 }
 
 // ---------------------------------------------------------------------------------------------
-// METHOD §4: reference numbers
+// docs/method.md §4: reference numbers
 // ---------------------------------------------------------------------------------------------
 
-/// Claim (METHOD §4, §12 case 1): for L = 4, σ = 1, c(1) = 9.1966608411, φ(0) = 0.0114351096,
+/// Claim (docs/method.md §4, §12 case 1): for L = 4, σ = 1, c(1) = 9.1966608411, φ(0) = 0.0114351096,
 /// f(0) = 0.1994711402, per-component std of φ 1.40706226 (⟨r²⟩/3 = 1.97982419), std of f
 /// 1.66621076, half-maximum radius 2.6498. Tolerances are half a unit of the last printed digit,
-/// except the half-maximum radius: it is 2.649734798 (30-digit mpmath check), which METHOD
-/// rounds up to 2.6498; asserted to 1e-4 of METHOD's value and 1e-9 of the exact one.
+/// except the half-maximum radius: it is 2.649734798 (30-digit mpmath check), which docs/method.md
+/// rounds up to 2.6498; asserted to 1e-4 of docs/method.md's value and 1e-9 of the exact one.
 #[test]
 fn sb_reference_numbers_l4_sigma1() {
     let k = sb();
@@ -259,7 +259,7 @@ fn sb_reference_numbers_l4_sigma1() {
     );
 }
 
-/// Claim (METHOD §4 table): c(σ), φ(0)L³, std(φ)/L, std(f)/L, f(0)L for σ = 0.75, 1, 1.5, 2, 3
+/// Claim (docs/method.md §4 table): c(σ), φ(0)L³, std(φ)/L, std(f)/L, f(0)L for σ = 0.75, 1, 1.5, 2, 3
 /// (independent of L; checked at L = 4 and L = 1.7). Printed to 6 decimals: tolerance 5e-7. The
 /// std values are also checked against direct quadrature of the moments to 1e-12.
 #[test]
@@ -301,7 +301,7 @@ fn sb_table_of_method_section_4() {
     }
 }
 
-/// Claim (METHOD §4, §12 case 1): ∫φ d³x = 1 and ∫f dt = 1 to 1e-10 for every kernel (the
+/// Claim (docs/method.md §4, §12 case 1): ∫φ d³x = 1 and ∫f dt = 1 to 1e-10 for every kernel (the
 /// radial quadrature 4πr²φ is good to 1e-15; the implementations reach ~1e-15). Also std_dev()
 /// equals √(⟨r²⟩/3) (resp. √⟨t²⟩) of the kernel as implemented, to 1e-12.
 #[test]
@@ -344,7 +344,7 @@ fn every_kernel_is_normalised_and_reports_its_std() {
     }
 }
 
-/// Claim (METHOD §4): the Gaussian is divided by the 3-D mass inside 3w, 0.9707091 (so
+/// Claim (docs/method.md §4): the Gaussian is divided by the 3-D mass inside 3w, 0.9707091 (so
 /// φ(0)(2πw²)^{3/2} = 1/0.9707091), its std is slightly below w (exactly
 /// w√(1 − √(2/π)·9e^{−9/2}/M₃) = 0.958029 w; the quadrature check of std_dev() is in
 /// `every_kernel_is_normalised_and_reports_its_std`); Lucy std is c/(2√3) and Heaviside c/√5
@@ -379,12 +379,12 @@ fn other_kernels_constants() {
     assert_eq!(TimeKernel::None.std_dev(), 0.0);
 }
 
-/// Claim (METHOD §12 case 1): the probe-grid sum Σφ(x_probe − r_i) a³ − 1 over a cubic probe
+/// Claim (docs/method.md §12 case 1): the probe-grid sum Σφ(x_probe − r_i) a³ − 1 over a cubic probe
 /// lattice of spacing a is ≈ 3e-7 at a = 0.25 and ≈ 7e-5 at a = 0.5 (S_B L = 4, σ = 1).
-/// The error depends on where the particle sits in the lattice cell; METHOD's figures are its
+/// The error depends on where the particle sits in the lattice cell; docs/method.md's figures are its
 /// rms over positions (Parseval: √Σ_{k≠0} φ̂(2πk/a)² = 3.048e-7 and 5.936e-5). Here the rms is
 /// taken over a uniform 6³ grid of offsets in the cell (exact for the trigonometric sum up to
-/// aliasing by φ̂(12π/a) < 1e-30) and asserted within a factor 2 of METHOD's numbers and to 1%
+/// aliasing by φ̂(12π/a) < 1e-30) and asserted within a factor 2 of docs/method.md's numbers and to 1%
 /// of the Parseval values; the lattice sums themselves are exact to ~1e-15. For the record, a
 /// particle on a lattice site gives −1.96e-6 and +1.59e-4 (printed).
 #[test]
@@ -426,7 +426,7 @@ fn probe_grid_sum() {
     }
 }
 
-/// Claim (METHOD §4): σ < 1/√2 is refused (bimodal kernel), with a message saying why; so are
+/// Claim (docs/method.md §4): σ < 1/√2 is refused (bimodal kernel), with a message saying why; so are
 /// L ≤ 0, non-finite parameters, widths ≤ 0 and Gauss–Legendre orders outside 1..=64.
 #[test]
 fn invalid_parameters_are_refused() {
@@ -459,7 +459,7 @@ fn invalid_parameters_are_refused() {
     assert_eq!(SpaceKernel::lucy(1.0).unwrap().quadrature_points(), None);
 }
 
-/// The header strings name the kernel and its parameters (e.g. METHOD's
+/// The header strings name the kernel and its parameters (e.g. docs/method.md's
 /// "johnson-sb L=4 sigma=1 c(sigma)=9.1966608411 gl=16").
 #[test]
 fn describe_strings() {
@@ -482,16 +482,16 @@ fn describe_strings() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// METHOD §5: segment and ray weights
+// docs/method.md §5: segment and ray weights
 // ---------------------------------------------------------------------------------------------
 
-/// Claim (METHOD §5): S_B Gauss–Legendre on the clipped chord has error relative to φ(0), for
+/// Claim (docs/method.md §5): S_B Gauss–Legendre on the clipped chord has error relative to φ(0), for
 /// L = 4 and segments of length 0.5–1.5 at random offsets, of 2.2e-5 (4 points), 1.0e-7 (8)
-/// and 5e-11 (16). METHOD does not say which statistic; over segments starting uniformly in the
+/// and 5e-11 (16). docs/method.md does not say which statistic; over segments starting uniformly in the
 /// support ball with random directions, the rms error is 7e-6, 4e-8, 5e-11 and the maximum
 /// 1.1e-4, 8e-7, 1.3e-9 (printed; the maxima come from segments ending just inside the support
 /// sphere, where φ has an essential zero). Asserted as orders of magnitude: rms within a factor
-/// 4 of METHOD's value; the maxima below twice the values measured when this test was written
+/// 4 of docs/method.md's value; the maxima below twice the values measured when this test was written
 /// (a regression bound); 64 points reach 1e-14. The reference is tanh-sinh to ~1e-16 of φ(0).
 #[test]
 fn sb_segment_quadrature_error_orders() {
@@ -516,7 +516,7 @@ fn sb_segment_quadrature_error_orders() {
             .collect();
         let max = errs.iter().copied().fold(0.0, f64::max);
         let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
-        println!("S_B GL {n:2} points: error / phi(0) rms {rms:.2e}, max {max:.2e} (METHOD: {stated:e})");
+        println!("S_B GL {n:2} points: error / phi(0) rms {rms:.2e}, max {max:.2e} (docs/method.md: {stated:e})");
         assert!(max < max_bound, "n={n}: max {max:e}");
         if stated > 0.0 {
             assert!(
@@ -527,11 +527,11 @@ fn sb_segment_quadrature_error_orders() {
     }
 }
 
-/// Claim (METHOD §5 "the same machinery on the half-line"): S_B ray weights (and segments of
+/// Claim (docs/method.md §5 "the same machinery on the half-line"): S_B ray weights (and segments of
 /// any geometry: clipped, outside, through the centre, tiny, zero-length) agree with the
 /// reference; with 64 points to 1e-14 of φ(0), with the default 16 points to 5e-9 of φ(0):
 /// chords up to the full diameter 2L are split into panels of ≤ 0.375 L, so they keep the
-/// accuracy of METHOD's 0.5–1.5 segments (a diameter in one 16-point panel would err by 6.5e-6).
+/// accuracy of docs/method.md's 0.5–1.5 segments (a diameter in one 16-point panel would err by 6.5e-6).
 /// Also the full diameter itself, 2∫₀⁴φ dr = 0.0573271382505132 (30-digit mpmath).
 #[test]
 fn sb_segments_and_rays_all_geometries() {
@@ -560,7 +560,7 @@ fn sb_segments_and_rays_all_geometries() {
     }
 }
 
-/// Claim (METHOD §5): the closed forms (Gaussian with its 3w cut, Lucy, Heaviside) agree with
+/// Claim (docs/method.md §5): the closed forms (Gaussian with its 3w cut, Lucy, Heaviside) agree with
 /// adaptive quadrature, for segments and rays of every geometry (start/end inside, entirely
 /// outside, through the centre, nearly tangent, tiny and zero length). Tolerance 1e-12 of φ(0)
 /// as the brief asks (observed ≲ 1e-14, printed); the reference is good to ~1e-16 of φ(0).
@@ -593,7 +593,7 @@ fn closed_form_segments_and_rays_match_quadrature() {
     }
 }
 
-/// Claim (METHOD §5): ψ → φ(|a|) as |d| → 0, exactly φ(a) for d = 0; a segment entirely outside
+/// Claim (docs/method.md §5): ψ → φ(|a|) as |d| → 0, exactly φ(a) for d = 0; a segment entirely outside
 /// the support gives exactly 0; a ray is the limit of long segments (L_seg ψ_seg → ψ_ray).
 /// Tolerances: the short-segment limit is O(|d|) = 1e-9 relative; the others exact or 1e-13.
 #[test]
@@ -619,7 +619,7 @@ fn limits_of_segment_weights() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Gradients (used for the exact divergence checks of METHOD §9, §12 case 8)
+// Gradients (used for the exact divergence checks of docs/method.md §9, §12 case 8)
 // ---------------------------------------------------------------------------------------------
 
 /// Fourth-order central difference of a scalar function of a at step h along each axis
@@ -678,7 +678,7 @@ fn point_gradients_match_finite_differences() {
     }
 }
 
-/// Claim (brief, METHOD §9): segment_weight_gradient and ray_weight_gradient are the exact
+/// Claim (brief, docs/method.md §9): segment_weight_gradient and ray_weight_gradient are the exact
 /// gradients with respect to a of the functions computed, including the jump terms of the
 /// truncated Gaussian and Heaviside kernels. Checked (1) against fourth-order central
 /// differences (step 1e-4 R), skipping configurations within 2e-2 R of a kink (an end point on

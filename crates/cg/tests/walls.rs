@@ -1,9 +1,9 @@
-//! Walls in the averaging (METHOD.md §5, §6, §9; §12 cases 4, 8, 9, 10, 11): mirror-image
+//! Walls in the averaging (docs/method.md §5, §6, §9; §12 cases 4, 8, 9, 10, 11): mirror-image
 //! weights, boundary rays and Weinhart's branches in the static momentum identity, the dynamic
 //! balance residual, the particle on a floor and the periodic static bed.
 //! S_B L = 4, σ = 1, d = m = g = 1 unless stated.
 
-// Index loops mirror the component formulas of METHOD (T_ab, particle i) in these tests.
+// Index loops mirror the component formulas of docs/method.md (T_ab, particle i) in these tests.
 #![allow(clippy::needless_range_loop)]
 
 mod common;
@@ -333,10 +333,11 @@ fn static_momentum_and_angular_identities() {
 }
 
 /// §12 case 10, the floor: a particle at (0, 0, 0.5) on the floor z = 0 with wall force +1 ẑ
-/// gives on the axis T_zz = 0, −0.0123376380, −0.0286635694, −0.0343512519, −0.0532409607,
-/// −0.0573271388 at z = 4.5, 2, 0.5, 0, −2, −3.5 (the last is the full chord; deeper it stays).
-/// Two of the printed values differ from the exact integrals in the 10th digit (−0.02866356913,
-/// −0.05732713825 by adaptive quadrature), hence 1e-9.
+/// gives on the axis T_zz = 0, −0.0123376380, −0.0286635691, −0.0343512519, −0.0532409607,
+/// −0.0573271383 at z = 4.5, 2, 0.5, 0, −2, −3.5 (the last is the full chord; deeper it stays),
+/// docs/method.md's values to 10 decimals (two of them checked by adaptive quadrature:
+/// −0.02866356913, −0.05732713825). Tolerance 1e-10: the half unit of the 10th decimal (5e-11)
+/// plus the ray quadrature's error, far below it.
 #[test]
 fn particle_on_floor_boundary_stress() {
     let mut f = frame(particles_at(&[Vec3::new(0.0, 0.0, 0.5)]));
@@ -352,11 +353,11 @@ fn particle_on_floor_boundary_stress() {
     let expect = [
         0.0,
         -0.0123376380,
-        -0.0286635694,
+        -0.0286635691,
         -0.0343512519,
         -0.0532409607,
-        -0.0573271388,
-        -0.0573271388,
+        -0.0573271383,
+        -0.0573271383,
     ];
     let t = run(
         vec![f],
@@ -369,7 +370,7 @@ fn particle_on_floor_boundary_stress() {
     );
     for (row, e) in expect.iter().enumerate() {
         assert!(
-            (t.get(row, "T_b_zz") - e).abs() < 1e-9,
+            (t.get(row, "T_b_zz") - e).abs() < 1e-10,
             "z = {}: {}",
             z[row],
             t.get(row, "T_b_zz")
@@ -415,7 +416,7 @@ fn marginal_cdf(zeta: f64) -> f64 {
 /// in a periodic 4×4 box, each contact carrying the weight above it and the floor carrying each
 /// column. The probes integrate x and y out over the periodic box (footprint quadrature with
 /// periodic ghosts); Φ_z comes from the independent quadrature above, whose values at 0.5, 1,
-/// 2, 3 are checked against METHOD's. Tolerance 3e-7 relative: the footprint's nested
+/// 2, 3 are checked against docs/method.md's. Tolerance 3e-7 relative: the footprint's nested
 /// tanh–sinh rules (h = 1/8) reach 1.5e-7 here (9.6e-7 at h = 1/6, below 1e-7 at h = 1/12).
 #[test]
 fn periodic_static_bed_stress() {

@@ -67,7 +67,7 @@ pub struct AverageConfig {
     pub walls: Vec<WallConfig>,
 }
 
-/// `[boundary]`: how walls enter the fields (METHOD.md §5, §6).
+/// `[boundary]`: how walls enter the fields (docs/method.md §5, §6).
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoundaryConfig {

@@ -1,7 +1,7 @@
 //! The `grainfield simulate` config: TOML, `version = 1`, unknown keys rejected. It produces
 //! the DEM engine's own parameter types (`grainfield_dem`).
 //!
-//! Everything is in reduced units (d = m = g = 1, METHOD.md §1): lengths in particle
+//! Everything is in reduced units (d = m = g = 1, docs/method.md §1): lengths in particle
 //! diameters, times in √(d/g), moduli in mg/d², densities in m/d³ (6/π gives m = 1 for d = 1).
 //!
 //! ```toml
@@ -13,7 +13,7 @@
 //! diameter = 1.0                     # or { min = 0.9, max = 1.1 } (uniform)
 //! density = 1.9098593171027443       # 6/π (default)
 //!
-//! [contact]                          # METHOD.md §10; Table II values shown
+//! [contact]                          # docs/method.md §10; Table II values shown
 //! youngs_modulus = 5e4
 //! poisson_ratio = 0.3
 //! friction = 0.6                     # μ_s particle–particle
@@ -150,8 +150,8 @@ fn yes() -> bool {
     true
 }
 
-/// `[contact]`: METHOD.md §10 with per-kind coefficients (particle–particle and particle–wall).
-/// Every prefactor has the METHOD default.
+/// `[contact]`: docs/method.md §10 with per-kind coefficients (particle–particle and particle–wall).
+/// Every prefactor has the docs/method.md default.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactConfig {

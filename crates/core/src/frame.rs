@@ -1,6 +1,6 @@
 //! One DEM snapshot, stored as structure-of-arrays.
 //!
-//! Conventions (METHOD.md §1–§2), stated once for every crate:
+//! Conventions (docs/method.md §1–§2), stated once for every crate:
 //! - `PairContacts::force[k]` is f_ij, the force **on i exerted by j** (f_ji = −f_ij). Each pair
 //!   appears once.
 //! - `PairContacts::torque_i[k]` is m_ij, the torque on i from j about the centre of i;

@@ -2,7 +2,7 @@
 //!
 //! - [`math`]: the scalar and vector types (f64, [`glam::DVec3`]) and the tensor helpers.
 //! - [`frame`]: one DEM snapshot stored as structure-of-arrays: particles, pair contacts and
-//!   wall contacts, with the sign conventions of METHOD.md §1–§2 stated once.
+//!   wall contacts, with the sign conventions of docs/method.md §1–§2 stated once.
 //! - [`field_table`]: the table of averaged fields (named columns, one row per time and probe)
 //!   that the averaging engine fills and the field writers read.
 //! - [`units`]: the reduced unit system used inside the code and the conversions at the edges.

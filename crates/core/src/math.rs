@@ -2,7 +2,7 @@
 //!
 //! Scalars are `f64` ([`Real`]); vectors are [`glam::DVec3`] ([`Vec3`]). Second-order tensors
 //! are [`Tensor3`], a row-major `[[f64; 3]; 3]` with `t[k][l]` = T_kl, so that the *first*
-//! index is the row. Conventions (METHOD.md §1): (a⊗b)_kl = a_k b_l; the divergence of a tensor
+//! index is the row. Conventions (docs/method.md §1): (a⊗b)_kl = a_k b_l; the divergence of a tensor
 //! acts on its first index, (∇·A)_l = ∂_k A_kl.
 
 /// The scalar type of every physical quantity.

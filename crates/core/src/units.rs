@@ -1,6 +1,6 @@
 //! Units: one internal system, conversions only at the edges.
 //!
-//! Inside grainfield every quantity is in **reduced units** (METHOD.md §1): particle diameter
+//! Inside grainfield every quantity is in **reduced units** (docs/method.md §1): particle diameter
 //! d = 1, particle mass m = 1, gravity g = 1. Derived units: time √(d/g), velocity √(gd), force
 //! mg, stress mg/d², couple stress mg/d, mass density m/d³, energy per mass g d. With
 //! m = π ρ_p d³/6 the particle density is ρ_p = 6/π in these units, and the paper's
@@ -130,7 +130,7 @@ impl UnitScales {
 mod tests {
     use super::*;
 
-    /// METHOD.md §11: d = 3 mm, ρ_p = 2500 kg/m³: m = 3.534e-5 kg, mg/d² = 38.52 Pa,
+    /// docs/method.md §11: d = 3 mm, ρ_p = 2500 kg/m³: m = 3.534e-5 kg, mg/d² = 38.52 Pa,
     /// √(d/g) = 0.01749 s, E = 5e4 mg/d² = 1.93 MPa.
     #[test]
     fn paper_si_values() {

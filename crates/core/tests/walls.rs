@@ -57,7 +57,7 @@ fn plate_face_rim_and_hole() {
     ));
 }
 
-/// METHOD §6: the cylinder's images: volume-preserving √(2R² − ρ²), naive 2R − ρ, same θ, z.
+/// docs/method.md §6: the cylinder's images: volume-preserving √(2R² − ρ²), naive 2R − ρ, same θ, z.
 #[test]
 fn cylinder_inside_and_images() {
     let w = WallShape::Cylinder(Cylinder::new(Vec3::ZERO, Vec3::Z, 15.0, None).unwrap());

@@ -1,4 +1,4 @@
-//! Walls in the averaging (METHOD.md §5, §6): boundary contact terms, mirror images and
+//! Walls in the averaging (docs/method.md §5, §6): boundary contact terms, mirror images and
 //! periodic images.
 //!
 //! - [`Treatment`]: how wall contacts enter the stress. `ZhuYu` adds T_b = Σ ψ_i^b d_i^b⊗f_i^b

@@ -1,4 +1,4 @@
-//! The fields of METHOD.md §3 and the output table.
+//! The fields of docs/method.md §3 and the output table.
 //!
 //! Names used in configs and column headers (tensor components `T_ab`, a = first index = plane
 //! normal, b = force direction; vectors `u_a`):

@@ -1,4 +1,4 @@
-//! Truncated Gaussian kernels (METHOD §4): cut off at 3w and renormalised by the mass inside
+//! Truncated Gaussian kernels (docs/method.md §4): cut off at 3w and renormalised by the mass inside
 //! the cut, in 3-D M₃ = erf(3/√2) − √(2/π)·3·e^{−9/2} = 0.97070911..., in 1-D
 //! M₁ = erf(3/√2) = 0.99730020....
 //!
@@ -282,7 +282,7 @@ impl GaussianTimeKernel {
 mod tests {
     use super::*;
 
-    /// METHOD §4: the mass of a 3-D standard normal inside 3 is 0.9707091 (7 digits printed).
+    /// docs/method.md §4: the mass of a 3-D standard normal inside 3 is 0.9707091 (7 digits printed).
     #[test]
     fn mass_inside_three_sigma() {
         assert!((mass_3d(3.0) - 0.9707091).abs() < 5e-8, "{}", mass_3d(3.0));

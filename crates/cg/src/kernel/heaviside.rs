@@ -1,4 +1,4 @@
-//! The uniform-ball (Heaviside) kernel φ = 3/(4πc³) for r < c (METHOD §4).
+//! The uniform-ball (Heaviside) kernel φ = 3/(4πc³) for r < c (docs/method.md §4).
 //!
 //! Per-component variance c²/5 (⟨r²⟩ = 3c²/5), std c/√5. A line integral is the constant times
 //! the chord length inside the ball; its gradient consists of the jump terms at the sphere only

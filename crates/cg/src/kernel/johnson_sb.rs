@@ -1,4 +1,4 @@
-//! The Johnson S_B kernels of Zhu & Yu (2002), eqs. 30–33 (METHOD §4).
+//! The Johnson S_B kernels of Zhu & Yu (2002), eqs. 30–33 (docs/method.md §4).
 //!
 //! With u = ln((L + r)/(L − r)), i.e. r = L tanh(u/2), both kernels become Gaussians in u:
 //! f(t) dt = σ/√(2π) e^{−σ²u²/2} du exactly, and 4πr²φ dr = (c/2) tanh²(u/2) e^{−σ²u²/2} du.
@@ -18,7 +18,7 @@ use crate::quadrature::{integrate, GaussLegendre, MAX_GL_POINTS};
 use grainfield_core::Vec3;
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
-/// Default number of Gauss–Legendre points on the clipped chord (METHOD §5: error 5e-11 of φ(0)
+/// Default number of Gauss–Legendre points on the clipped chord (docs/method.md §5: error 5e-11 of φ(0)
 /// for L = 4 and segments of length 0.5–1.5).
 pub const DEFAULT_QUADRATURE_POINTS: usize = 16;
 
@@ -33,7 +33,7 @@ const LINE_TABLE_TOLERANCE: f64 = 1e-15;
 const GRADIENT_TABLE_TOLERANCE: f64 = 1e-13;
 
 /// Chords longer than this fraction of L are split into equal Gauss–Legendre panels. 0.375 L
-/// is 1.5 at L = 4, the longest segment of METHOD §5's error figures, so every chord keeps that
+/// is 1.5 at L = 4, the longest segment of docs/method.md §5's error figures, so every chord keeps that
 /// accuracy: a full diameter (a wall ray through the centre, 2L) with 16 points in one panel
 /// errs by 6.5e-6 φ(0), in 6 panels by 3e-9 φ(0). Segments up to 0.375 L use one panel.
 pub const SB_PANEL_FRACTION: f64 = 0.375;
@@ -61,7 +61,7 @@ fn check_params(what: &str, l: f64, sigma: f64) -> Result<(), KernelError> {
         return Err(KernelError(format!(
             "{what} Johnson S_B kernel: sigma = {sigma} is below 1/√2 ≈ 0.70711; for sigma < 1/√2 the kernel is \
              bimodal (its maximum moves off the centre and it is not monotone in the distance), so it is refused \
-             (METHOD §4). Use sigma ≥ 1/√2; the paper uses sigma = 1"
+             (docs/method.md §4). Use sigma ≥ 1/√2; the paper uses sigma = 1"
         )));
     }
     Ok(())
@@ -449,7 +449,7 @@ mod tests {
         }
     }
 
-    /// METHOD §4: c(1) = 9.1966608411 (printed to 10 decimals: tolerance 5e-11 absolute) and
+    /// docs/method.md §4: c(1) = 9.1966608411 (printed to 10 decimals: tolerance 5e-11 absolute) and
     /// the c(σ) column of the table (6 decimals: 5e-7).
     #[test]
     fn c_sigma_matches_method_table() {
@@ -461,7 +461,7 @@ mod tests {
         }
     }
 
-    /// The first form of c(σ) in METHOD §4, [∫₀¹ x²/(1−x²) e^{−(σ²/2)ln²((1+x)/(1−x))} dx]⁻¹,
+    /// The first form of c(σ) in docs/method.md §4, [∫₀¹ x²/(1−x²) e^{−(σ²/2)ln²((1+x)/(1−x))} dx]⁻¹,
     /// integrated directly (different integrand, endpoint essential zero) agrees with the
     /// tanh form to 1e-12 relative.
     #[test]

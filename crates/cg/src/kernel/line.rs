@@ -1,4 +1,4 @@
-//! Line geometry shared by the segment and ray integrals of METHOD §5.
+//! Line geometry shared by the segment and ray integrals of docs/method.md §5.
 //!
 //! A segment a + ρ d (ρ ∈ [0, 1]) or a ray a + λ n (λ ≥ 0) is written as x(p) = b + p n̂ with
 //! n̂ the unit direction, b ⊥ n̂ the closest-approach vector and p the coordinate along n̂

@@ -1,4 +1,4 @@
-//! The Lucy kernel φ = 105/(16πc³) (1 + 3q)(1 − q)³, q = r/c < 1 (METHOD §4).
+//! The Lucy kernel φ = 105/(16πc³) (1 + 3q)(1 − q)³, q = r/c < 1 (docs/method.md §4).
 //!
 //! Expanded, (1 + 3q)(1 − q)³ = 1 − 6q² + 8q³ − 3q⁴, so along a line (r² = b² + p²) only the
 //! q³ = r³/c³ term is not a polynomial in p; its antiderivative is

@@ -1,4 +1,4 @@
-//! Weighting functions (METHOD.md §4) and their contact weights (§5).
+//! Weighting functions (docs/method.md §4) and their contact weights (§5).
 //!
 //! # Conventions
 //!
@@ -15,7 +15,7 @@
 //!   truncated Gaussians it is slightly below w.
 //! - `segment_weight(a, d)` = ∫₀¹ φ(|a + ρ d|) dρ where **`a` = r_i − r** (segment start
 //!   relative to the probe) and **`d` the segment vector** (d_ij = r_j − r_i). It equals φ(|a|)
-//!   for d = 0. The pair weight ψ_ij of METHOD §5 is `segment_weight(r_i − r, d_ij)`.
+//!   for d = 0. The pair weight ψ_ij of docs/method.md §5 is `segment_weight(r_i − r, d_ij)`.
 //! - `ray_weight(a, n)` = ∫₀^∞ φ(|a + λ n|) dλ for a unit vector `n` (for a non-unit n the
 //!   result is the exact integral, i.e. 1/|n| times the unit-direction value; 0 for n = 0).
 //! - `*_gradient` are gradients **with respect to `a`** (so ∇_r = −∇_a for the probe position
@@ -36,7 +36,7 @@
 //!   are split into equal panels of n points each, so long chords (wall rays cross up to 2L)
 //!   are as accurate as short segments. Error relative to φ(0) for L = 4 and segments of length
 //!   0.5–1.5 starting anywhere in the support (rms / max): 7e-6 / 1.1e-4 (4 points),
-//!   4e-8 / 8e-7 (8), 5e-11 / 1.3e-9 (16), ≲ 1e-14 (64); METHOD §5 quotes 2.2e-5, 1.0e-7, 5e-11;
+//!   4e-8 / 8e-7 (8), 5e-11 / 1.3e-9 (16), ≲ 1e-14 (64); docs/method.md §5 quotes 2.2e-5, 1.0e-7, 5e-11;
 //! - Gaussian: erf differences (a cancellation-free mid-point series for short chords);
 //! - Lucy: closed form with an asinh term, written as chord means without cancellation;
 //! - Heaviside: chord length × constant.
@@ -67,7 +67,7 @@ use grainfield_core::Vec3;
 /// precompute the constants; the variants hold opaque kernel objects with accessors.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SpaceKernel {
-    /// Johnson S_B (METHOD §4), support L, inverse width σ ≥ 1/√2.
+    /// Johnson S_B (docs/method.md §4), support L, inverse width σ ≥ 1/√2.
     JohnsonSb(JohnsonSbKernel),
     /// Gaussian of width w, cut off at 3w and renormalised by the 3-D mass inside the cut.
     Gaussian(GaussianKernel),

@@ -1,4 +1,4 @@
-//! Time kernels f(t) (METHOD §4, §7).
+//! Time kernels f(t) (docs/method.md §4, §7).
 
 use super::gaussian::GaussianTimeKernel;
 use super::johnson_sb::JohnsonSbTimeKernel;

@@ -1,7 +1,7 @@
 //! Probe footprints: directions a probe integrates out instead of sampling.
 //!
 //! A Cartesian grid with `n = 1` in a direction averages its fields over the grid's whole
-//! extent in that direction (METHOD.md §8: "integrated out over a given extent, not sampled").
+//! extent in that direction (docs/method.md §8: "integrated out over a given extent, not sampled").
 //! The probe at p then has the averaged kernel
 //!
 //! W(x) = Π_k (1/2a_k) ∫_{−a_k}^{a_k} ds_k · φ(x − Σ_k s_k e_k),   x = r_i − p,

@@ -1,4 +1,4 @@
-//! Probe sets: where the fields are evaluated (METHOD.md §8).
+//! Probe sets: where the fields are evaluated (docs/method.md §8).
 //!
 //! A probe is one output row. It owns one or more *samples*: points p_s with weights w_s
 //! (Σ w_s = 1) and a rotation Q_s whose rows are the output basis at that point. The probe's

@@ -1,4 +1,4 @@
-//! Time averaging over frames (METHOD.md §7).
+//! Time averaging over frames (docs/method.md §7).
 //!
 //! The time integral ∫ ds of the space–time average is replaced by Σ_k w_k over the frames
 //! s_k inside the window (t − L_t, t + L_t), with w_k = f(s_k − t) renormalised so that
@@ -201,7 +201,7 @@ pub enum WindowError<E> {
 mod tests {
     use super::*;
 
-    /// METHOD §7: renormalised weights sum to 1; gaps are reported with their position.
+    /// docs/method.md §7: renormalised weights sum to 1; gaps are reported with their position.
     #[test]
     fn weights_renormalise_and_gaps_are_named() {
         let k = TimeKernel::uniform(1.0).unwrap();

@@ -8,7 +8,7 @@
 //! - [`WallShape::contact`] of a sphere returns the contact point on the surface and the unit
 //!   normal **from the particle centre into the wall** (the `WallContacts::normal` convention
 //!   of `frame`), with the overlap δ = R − distance > 0.
-//! - [`WallShape::mirror`] maps a point to its image behind the wall (METHOD.md §6), or `None`
+//! - [`WallShape::mirror`] maps a point to its image behind the wall (docs/method.md §6), or `None`
 //!   where there is no wall to mirror across (the orifice of a plate).
 //!
 //! Shapes: [`plane`] (infinite), [`plate`] (a plane with a circular hole, including the rim
@@ -21,7 +21,7 @@ pub mod plate;
 
 use crate::math::Vec3;
 
-/// How images are placed behind curved walls (METHOD.md §6).
+/// How images are placed behind curved walls (docs/method.md §6).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum MirrorMode {
     /// Volume-preserving radial image ρ″ = √(2R² − ρ²) for a cylinder (exact weight).

@@ -5,7 +5,7 @@
 //! agree). Contact and wall rows name particles by id; they are mapped to particle indices.
 //! Only one frame is in memory at a time.
 //!
-//! Conventions of the produced [`Frame`] (METHOD.md §1–§2, `grainfield_core::frame`):
+//! Conventions of the produced [`Frame`] (docs/method.md §1–§2, `grainfield_core::frame`):
 //! `pairs.force[k]` is f_ij, the force on i (`id1`) from j (`id2`); `torque_i`/`torque_j` are
 //! m_ij about the centre of i and m_ji about the centre of j; `walls.normal` is the unit normal
 //! from the particle centre into the wall. Values are taken in the dump's units (LAMMPS `units

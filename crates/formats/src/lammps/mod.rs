@@ -7,7 +7,7 @@
 //!   `lammps-pair-local` (contacts) and `vector`, `lammps-wall-gran` (walls).
 //! - [`frames`]: [`FrameStream`], the [`grainfield_core::Frame`] iterator, and its builder.
 //!
-//! Sign conventions (METHOD.md §1–§2): pair force f_ij on i (`id1`) from j (`id2`); torques
+//! Sign conventions (docs/method.md §1–§2): pair force f_ij on i (`id1`) from j (`id2`); torques
 //! m_ij about the centre of i, m_ji about the centre of j; wall normals from the particle centre
 //! into the wall.
 

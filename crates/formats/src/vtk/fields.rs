@@ -4,7 +4,7 @@
 //! Columns become point arrays: a scalar column (`rho`) a 1-component array; `NAME_a` for the
 //! three components a of the table's basis (x y z, or r theta z) a 3-component array `NAME`;
 //! `NAME_ab` for the nine (a, b) a 9-component array `NAME` in **row-major** order
-//! (T_xx T_xy T_xz T_yx … T_zz: first index = plane normal, METHOD.md §1), with the component
+//! (T_xx T_xy T_xz T_yx … T_zz: first index = plane normal, docs/method.md §1), with the component
 //! names as `ComponentName0…8`. Vector and tensor components stay in the table's basis: for a
 //! cylindrical table they are (r, θ, z) components at each point. Each file carries its time as
 //! `FieldData/TimeValue`.

@@ -6,7 +6,7 @@
 //! Every data array is binary: base64 inline, uncompressed, `header_type="UInt64"`,
 //! little-endian, `Float64` values (`Int64` ids, `UInt8` cell types). Tensors are 9-component
 //! arrays in **row-major** order, component k = T_ab with a = k / 3, b = k % 3 (a = plane normal,
-//! b = force direction, METHOD.md §1), named by `ComponentName0…8` (`xx`, `xy`, …).
+//! b = force direction, docs/method.md §1), named by `ComponentName0…8` (`xx`, `xy`, …).
 //!
 //! - [`fields`]: [`write_fields`], [`write_field_series`] with [`FieldGrid`].
 //! - [`frames`]: [`write_particles_vtu`], [`write_contacts_vtu`], [`FrameVtkSeries`].
