@@ -4,7 +4,8 @@
 //! vtkXMLUnstructuredGridReader) accept each file, and find the expected array names, component
 //! and tuple counts and values (the same expectations as `vtk_writers.rs`); each `.pvd` lists
 //! files that exist. Skipped, with a message, when `python3` or its `vtk` module is missing
-//! (install with `pip install vtk`).
+//! (install with `pip install vtk`), unless `GRAINFIELD_REQUIRE_VTK` is set, as CI does: then a
+//! missing reader fails the test.
 
 #[path = "vtk/common.rs"]
 mod common;
@@ -29,6 +30,10 @@ fn python_with_vtk() -> Option<String> {
 #[test]
 fn vtk_python_reader_accepts_every_file() {
     let Some(py) = python_with_vtk() else {
+        assert!(
+            std::env::var_os("GRAINFIELD_REQUIRE_VTK").is_none(),
+            "GRAINFIELD_REQUIRE_VTK is set (as in CI) but python3 cannot import vtk"
+        );
         eprintln!(
             "SKIPPED vtk_python_reader_accepts_every_file: python3 with the `vtk` module not found (pip install vtk)"
         );
