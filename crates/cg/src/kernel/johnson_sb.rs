@@ -177,7 +177,7 @@ impl JohnsonSbKernel {
     /// φ(r) from r²: one sqrt, one division, one ln, one exp. With D = L² − r²,
     /// (L + r)/(L − r) = (L + r)²/D, so 1/D serves both factors. (ln of the ratio rather than
     /// ln_1p: the absolute error of u = ln((L+r)/(L−r)) is a few ulps of 1, which changes φ by
-    /// a relative σ²u·1e-16 ≲ 1e-15, and ln is ~10 ns faster than ln_1p.)
+    /// a relative σ²u·1e-16 ≲ 1e-15, and ln is the cheaper of the two.)
     #[inline]
     pub fn value_r2(&self, r2: f64) -> f64 {
         if r2 < self.l2 {
