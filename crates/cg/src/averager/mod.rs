@@ -23,14 +23,14 @@ use crate::boundary::{
     imaged_entries, periodic_shifts, plain_entries, BoundaryOptions, MirrorMode, ParticleEntries, Treatment,
 };
 use crate::error::CgError;
-use crate::field::sums::{field_values, BalanceSums, DensitySums, FluxSums};
+use crate::field::sums::{field_row, BalanceSums, DensitySums, FluxSums};
 use crate::field::{Field, FieldTable};
 use crate::kernel::{SpaceKernel, TimeKernel};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
 use crate::probe::{ProbeSet, IDENTITY};
 use crate::time::{window_weights, FrameWindow, WindowError};
-use grainfield_core::math::{rotate_tensor, rotate_vector, rotate_vector_back, Tensor3};
+use grainfield_core::math::{rotate_vector_back, Tensor3};
 use grainfield_core::{Frame, Vec3};
 use rayon::prelude::*;
 
@@ -739,13 +739,7 @@ impl Averager {
             } else {
                 vec![BalanceSums::default(); n]
             };
-            let row = |p: usize| {
-                let mut row = Vec::new();
-                for field in &self.options.fields {
-                    field_values(*field, &dens[p], &flux[p], &bal[p], rho_p, &mut row);
-                }
-                row
-            };
+            let row = |p: usize| field_row(&self.options.fields, &dens[p], &flux[p], &bal[p], rho_p);
             return Ok(if self.options.parallel {
                 (0..n).into_par_iter().map(row).collect()
             } else {
@@ -755,10 +749,7 @@ impl Averager {
         let done = std::sync::atomic::AtomicUsize::new(0);
         let one = |p: usize| {
             let (d, f, b) = self.probe_sums(p, &window, at_particle.as_deref());
-            let mut row = Vec::new();
-            for field in &self.options.fields {
-                field_values(*field, &d, &f, &b, rho_p, &mut row);
-            }
+            let row = field_row(&self.options.fields, &d, &f, &b, rho_p);
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             if k.is_multiple_of(256) || k == n {
                 progress(k);
@@ -942,7 +933,7 @@ impl Averager {
             let (u, w) = (dens.velocity(), dens.spin_velocity());
             for s in samples {
                 let f = self.flux_sums(s.point, &s.rotation, fp, window, u, w, at_particle);
-                add_flux(&mut flux, &f, s.weight);
+                flux.add_scaled(&f, s.weight);
             }
         }
         let bal = if self.needs.balance {
@@ -957,10 +948,7 @@ impl Averager {
     fn probe_balance(&self, p: usize, window: &[Weighted]) -> BalanceSums {
         let mut bal = BalanceSums::default();
         for s in self.probes.samples(p) {
-            let b = self.balance_sums(s.point, window);
-            bal.mass += s.weight * b.mass;
-            bal.momentum += s.weight * rotate_vector(&s.rotation, b.momentum);
-            bal.angular += s.weight * rotate_vector(&s.rotation, b.angular);
+            bal.add_rotated(&self.balance_sums(s.point, window), &s.rotation, s.weight);
         }
         bal
     }
@@ -1014,8 +1002,7 @@ impl Averager {
             });
             acc.add_scaled(&d, *wk);
         }
-        acc.momentum = rotate_vector(q, acc.momentum);
-        acc.spin = rotate_vector(q, acc.spin);
+        acc.rotate(q);
         acc
     }
 
@@ -1063,9 +1050,9 @@ impl Averager {
             if self.needs.walls {
                 self.wall_flux_sums(pf, point, fp, u, w, &mut f);
             }
-            add_flux(&mut acc, &f, *wk);
+            acc.add_scaled(&f, *wk);
         }
-        rotate_flux(q, &mut acc);
+        acc.rotate(q);
         acc
     }
 
@@ -1224,56 +1211,5 @@ impl Averager {
             });
         }
         b
-    }
-}
-
-fn add_flux(acc: &mut FluxSums, f: &FluxSums, w: f64) {
-    acc.fluctuation_energy += w * f.fluctuation_energy;
-    for (a, b) in [
-        (&mut acc.stress_kinetic, &f.stress_kinetic),
-        (&mut acc.stress_contact, &f.stress_contact),
-        (&mut acc.couple_kinetic, &f.couple_kinetic),
-        (&mut acc.couple_contact, &f.couple_contact),
-        (&mut acc.stress_boundary, &f.stress_boundary),
-        (&mut acc.couple_boundary, &f.couple_boundary),
-    ] {
-        for k in 0..3 {
-            for l in 0..3 {
-                a[k][l] += w * b[k][l];
-            }
-        }
-    }
-    acc.spin_supply += w * f.spin_supply;
-    acc.energy_flux_kinetic += w * f.energy_flux_kinetic;
-    acc.energy_flux_contact += w * f.energy_flux_contact;
-    acc.energy_flux_boundary += w * f.energy_flux_boundary;
-    acc.energy_source += w * f.energy_source;
-    acc.force_density += w * f.force_density;
-    acc.torque_density += w * f.torque_density;
-}
-
-fn rotate_flux(q: &Tensor3, f: &mut FluxSums) {
-    if *q == IDENTITY {
-        return;
-    }
-    for t in [
-        &mut f.stress_kinetic,
-        &mut f.stress_contact,
-        &mut f.couple_kinetic,
-        &mut f.couple_contact,
-        &mut f.stress_boundary,
-        &mut f.couple_boundary,
-    ] {
-        *t = rotate_tensor(q, t);
-    }
-    for v in [
-        &mut f.spin_supply,
-        &mut f.energy_flux_kinetic,
-        &mut f.energy_flux_contact,
-        &mut f.energy_flux_boundary,
-        &mut f.force_density,
-        &mut f.torque_density,
-    ] {
-        *v = rotate_vector(q, *v);
     }
 }

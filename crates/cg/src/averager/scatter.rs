@@ -28,7 +28,7 @@ use crate::field::sums::{BalanceSums, DensitySums, FluxSums};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
 use crate::probe::ProbeSet;
-use grainfield_core::math::{rotate_vector, rotate_vector_back};
+use grainfield_core::math::rotate_vector_back;
 use grainfield_core::Vec3;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -254,8 +254,7 @@ impl Averager {
             let samples = self.probes.samples(p);
             for (j, s) in samples.iter().enumerate() {
                 let mut ds = dens_slots[index.slot_of[sample + j] as usize];
-                ds.momentum = rotate_vector(&s.rotation, ds.momentum);
-                ds.spin = rotate_vector(&s.rotation, ds.spin);
+                ds.rotate(&s.rotation);
                 d.add_scaled(&ds, s.weight * scale);
             }
             let (u, w) = (d.velocity(), d.spin_velocity());
@@ -286,8 +285,8 @@ impl Averager {
             let mut f = FluxSums::default();
             for (j, s) in self.probes.samples(p).iter().enumerate() {
                 let mut fs = flux_slots[index.slot_of[first_sample[p] + j] as usize];
-                super::rotate_flux(&s.rotation, &mut fs);
-                super::add_flux(&mut f, &fs, s.weight);
+                fs.rotate(&s.rotation);
+                f.add_scaled(&fs, s.weight);
             }
             f
         };
@@ -309,10 +308,7 @@ impl Averager {
             let mut bal = BalanceSums::default();
             let samples = self.probes.samples(p);
             for (j, s) in samples.iter().enumerate() {
-                let b = slots[index.slot_of[sample + j] as usize];
-                bal.mass += s.weight * b.mass;
-                bal.momentum += s.weight * rotate_vector(&s.rotation, b.momentum);
-                bal.angular += s.weight * rotate_vector(&s.rotation, b.angular);
+                bal.add_rotated(&slots[index.slot_of[sample + j] as usize], &s.rotation, s.weight);
             }
             sample += samples.len();
             out.push(bal);

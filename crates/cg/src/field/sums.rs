@@ -1,12 +1,18 @@
-//! Per-probe sums of the two passes, and the fields derived from them.
+//! Per-probe sums of the two passes, and the arithmetic that turns them into fields.
 //!
 //! Pass 1 gives the densities Σ h m, Σ h m v, Σ h I, Σ h I ω, Σ h E_i, Σ h ε_i, Σ h H_i and
-//! from them u, ι, ω (METHOD.md §3). Pass 2 needs u and ω at the probe (or at each particle)
-//! for the fluctuations v′ = v − u, ω′ = ω_i − ω and adds the fluctuation and contact sums.
-//! Every vector and tensor is stored in the probe's local basis (see [`crate::probe`]).
+//! from them u, ι, ω (docs/method.md §3). Pass 2 needs u and ω at the probe (or at each
+//! particle) for the fluctuations v′ = v − u, ω′ = ω_i − ω and adds the fluctuation and
+//! contact sums. The averager accumulates the sums of a sample in Cartesian components and
+//! rotates them once into the probe's local basis (see [`crate::probe`]); a probe's sums, and
+//! the fields derived from them here, are in that basis.
+//!
+//! The methods here are the only place where sums are scaled, rotated or combined, so that
+//! both traversals of the averager do that arithmetic in the same order.
 
 use crate::field::Field;
-use grainfield_core::math::{Tensor3, TENSOR_ZERO};
+use crate::probe::IDENTITY;
+use grainfield_core::math::{rotate_tensor, rotate_vector, Tensor3, TENSOR_ZERO};
 use grainfield_core::Vec3;
 
 /// Sums of pass 1 (densities).
@@ -48,6 +54,17 @@ impl DensitySums {
         self.energy += w * other.energy;
         self.intrinsic += w * other.intrinsic;
         self.heat += w * other.heat;
+    }
+
+    /// Rotates the vector sums (ρu, ρι·ω) from Cartesian components into the basis `q`.
+    pub(crate) fn rotate(&mut self, q: &Tensor3) {
+        self.momentum = rotate_vector(q, self.momentum);
+        self.spin = rotate_vector(q, self.spin);
+    }
+
+    /// ι = ρι/ρ (NaN where ρ = 0).
+    pub(crate) fn inertia_per_mass(&self) -> f64 {
+        self.inertia / self.mass
     }
 }
 
@@ -126,6 +143,91 @@ impl Default for FluxSums {
     }
 }
 
+impl FluxSums {
+    /// Adds `other` scaled by `w`.
+    pub(crate) fn add_scaled(&mut self, other: &FluxSums, w: f64) {
+        self.fluctuation_energy += w * other.fluctuation_energy;
+        for (a, b) in [
+            (&mut self.stress_kinetic, &other.stress_kinetic),
+            (&mut self.stress_contact, &other.stress_contact),
+            (&mut self.couple_kinetic, &other.couple_kinetic),
+            (&mut self.couple_contact, &other.couple_contact),
+            (&mut self.stress_boundary, &other.stress_boundary),
+            (&mut self.couple_boundary, &other.couple_boundary),
+        ] {
+            for k in 0..3 {
+                for l in 0..3 {
+                    a[k][l] += w * b[k][l];
+                }
+            }
+        }
+        self.spin_supply += w * other.spin_supply;
+        self.energy_flux_kinetic += w * other.energy_flux_kinetic;
+        self.energy_flux_contact += w * other.energy_flux_contact;
+        self.energy_flux_boundary += w * other.energy_flux_boundary;
+        self.energy_source += w * other.energy_source;
+        self.force_density += w * other.force_density;
+        self.torque_density += w * other.torque_density;
+    }
+
+    /// Rotates every tensor and vector sum from Cartesian components into the basis `q`
+    /// (left as it is for the identity, so that a point probe keeps its sums to the bit).
+    pub(crate) fn rotate(&mut self, q: &Tensor3) {
+        if *q == IDENTITY {
+            return;
+        }
+        for t in [
+            &mut self.stress_kinetic,
+            &mut self.stress_contact,
+            &mut self.couple_kinetic,
+            &mut self.couple_contact,
+            &mut self.stress_boundary,
+            &mut self.couple_boundary,
+        ] {
+            *t = rotate_tensor(q, t);
+        }
+        for v in [
+            &mut self.spin_supply,
+            &mut self.energy_flux_kinetic,
+            &mut self.energy_flux_contact,
+            &mut self.energy_flux_boundary,
+            &mut self.force_density,
+            &mut self.torque_density,
+        ] {
+            *v = rotate_vector(q, *v);
+        }
+    }
+
+    /// T = T_kin + T_c + T_b.
+    pub(crate) fn stress(&self) -> Tensor3 {
+        add3(&self.stress_kinetic, &self.stress_contact, &self.stress_boundary)
+    }
+
+    /// M = M_kin + M_c + M_b.
+    pub(crate) fn couple(&self) -> Tensor3 {
+        add3(&self.couple_kinetic, &self.couple_contact, &self.couple_boundary)
+    }
+
+    /// q_E: its kinetic, contact and wall parts.
+    pub(crate) fn energy_flux(&self) -> Vec3 {
+        self.energy_flux_kinetic + self.energy_flux_contact + self.energy_flux_boundary
+    }
+
+    /// K′ = ½ Σ h (m v′·v′ + I ω′·ω′) / ρ, with ρ from pass 1 (NaN where ρ = 0).
+    pub(crate) fn fluctuation_energy_per_mass(&self, d: &DensitySums) -> f64 {
+        0.5 * self.fluctuation_energy / d.mass
+    }
+}
+
+impl BalanceSums {
+    /// Adds the Cartesian residual sums `other`, rotated into the basis `q` and scaled by `w`.
+    pub(crate) fn add_rotated(&mut self, other: &BalanceSums, q: &Tensor3, w: f64) {
+        self.mass += w * other.mass;
+        self.momentum += w * rotate_vector(q, other.momentum);
+        self.angular += w * rotate_vector(q, other.angular);
+    }
+}
+
 /// `acc += w a⊗b`.
 #[inline]
 pub fn add_outer(acc: &mut Tensor3, w: f64, a: Vec3, b: Vec3) {
@@ -168,7 +270,7 @@ pub fn field_values(
 ) {
     let u = d.velocity();
     let w = d.spin_velocity();
-    let iota = d.inertia / d.mass;
+    let iota = d.inertia_per_mass();
     match field {
         Field::Rho => out.push(d.mass),
         Field::Phi => out.push(d.mass / particle_density),
@@ -176,13 +278,13 @@ pub fn field_values(
         Field::Iota => out.push(iota),
         Field::Omega => out.extend(w.to_array()),
         Field::K => out.push(0.5 * (u.length_squared() + iota * w.length_squared())),
-        Field::Kf => out.push(0.5 * f.fluctuation_energy / d.mass),
+        Field::Kf => out.push(f.fluctuation_energy_per_mass(d)),
         Field::E => out.push(d.energy / d.mass),
         Field::UInt => out.push(d.intrinsic / d.mass),
-        Field::T => out.extend(flat(&add3(&f.stress_kinetic, &f.stress_contact, &f.stress_boundary))),
+        Field::T => out.extend(flat(&f.stress())),
         Field::TKin => out.extend(flat(&f.stress_kinetic)),
         Field::TC => out.extend(flat(&f.stress_contact)),
-        Field::M => out.extend(flat(&add3(&f.couple_kinetic, &f.couple_contact, &f.couple_boundary))),
+        Field::M => out.extend(flat(&f.couple())),
         Field::MKin => out.extend(flat(&f.couple_kinetic)),
         Field::MC => out.extend(flat(&f.couple_contact)),
         Field::TB => out.extend(flat(&f.stress_boundary)),
@@ -193,8 +295,23 @@ pub fn field_values(
         Field::ResMom => out.extend(b.momentum.to_array()),
         Field::ResAng => out.extend(b.angular.to_array()),
         Field::Mp => out.extend(f.spin_supply.to_array()),
-        Field::QE => out.extend((f.energy_flux_kinetic + f.energy_flux_contact + f.energy_flux_boundary).to_array()),
+        Field::QE => out.extend(f.energy_flux().to_array()),
         Field::Gamma => out.push(f.energy_source),
         Field::Eta => out.push(d.heat / d.mass),
     }
+}
+
+/// One probe's row: the values of `fields` in order, from its sums.
+pub(crate) fn field_row(
+    fields: &[Field],
+    d: &DensitySums,
+    f: &FluxSums,
+    b: &BalanceSums,
+    particle_density: f64,
+) -> Vec<f64> {
+    let mut row = Vec::new();
+    for field in fields {
+        field_values(*field, d, f, b, particle_density, &mut row);
+    }
+    row
 }
