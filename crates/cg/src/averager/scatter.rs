@@ -16,15 +16,16 @@
 //! order of the sums differs (round-off; tested in `tests/walls.rs`).
 //!
 //! Pass 1 (densities) runs over all slabs, the probes' u and ω follow, then pass 2, and when
-//! asked the balance residuals (the same terms as `Averager::balance_sums`). Within
-//! `Averager::run`, pass 1 is done frame by frame as the frames arrive ([`Pass1`]), so that it
-//! overlaps the reading of the next ones.
+//! asked the balance residuals (the same terms as the probe-major traversal, `gather.rs`);
+//! the rows of field values come last. Within a run (`run.rs`), pass 1 may be done frame by
+//! frame as the frames arrive ([`Pass1`]), so that it overlaps the reading of the next ones.
 
 use super::candidates::Candidates;
-use super::{terms, Averager, PreparedFrame, Weighted};
+use super::prepare::{PreparedFrame, Weighted};
+use super::{terms, Averager};
 use crate::boundary::ParticleEntries;
 use crate::boundary::Treatment;
-use crate::field::sums::{BalanceSums, DensitySums, FluxSums};
+use crate::field::sums::{field_row, BalanceSums, DensitySums, FluxSums};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
 use crate::probe::ProbeSet;
@@ -61,9 +62,12 @@ pub(super) struct SampleIndex {
 
 impl SampleIndex {
     /// Bins the samples of `probes` with cells of about a third of the support radius `c`
-    /// into at most `slabs` slabs; `None` when some sample cannot be binned (a non-finite
-    /// point: the probe-major path then handles it).
-    pub(super) fn new(probes: &ProbeSet, c: f64, slabs: usize) -> Option<Self> {
+    /// into slabs for a `parallel` or serial run; `None` when some sample cannot be binned (a
+    /// non-finite point: the probe-major path then handles it).
+    pub(super) fn new(probes: &ProbeSet, c: f64, parallel: bool) -> Option<Self> {
+        // Enough slabs for the threads to balance; one when serial (fewer slabs visit each
+        // item fewer times; the results do not depend on the count).
+        let slabs = if parallel { 4 * rayon::current_num_threads() } else { 1 };
         let points: Vec<Vec3> = (0..probes.len())
             .flat_map(|p| probes.samples(p).iter().map(|s| s.point))
             .collect();
@@ -175,7 +179,7 @@ fn segment_distance2(a: Vec3, n: Vec3, len: f64) -> f64 {
 /// the time kernel's value, not yet divided by F = Σ_k f_k. The renormalised weights are
 /// w_k = f_k / F, so pass 1 with these sums and a factor 1/F is the window's pass 1; it is
 /// used only when the frames it holds, with their f_k, are exactly those the window's weights
-/// give a weight to (checked in `Averager::average_window_with`).
+/// give a weight to (checked in `run.rs`).
 pub(super) struct Pass1 {
     /// Output time.
     pub t: f64,
@@ -214,10 +218,37 @@ impl Averager {
         acc.total += f;
     }
 
+    /// One row of field values per probe, item-major: both passes and, when asked, the
+    /// balance residuals. `pass1`: pass 1 already done frame by frame (its frames checked by
+    /// the caller); `at_particle`: the pass-1 fields at each particle when fluctuations are
+    /// taken there.
+    pub(super) fn scatter_rows(
+        &self,
+        index: &SampleIndex,
+        window: &[Weighted],
+        at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
+        pass1: Option<&Pass1>,
+        rho_p: f64,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Vec<Vec<f64>> {
+        let n = self.probes.len();
+        let (dens, flux) = self.scatter_sums(index, window, at_particle, pass1, progress);
+        let bal = if self.needs.balance {
+            self.scatter_balance(index, window)
+        } else {
+            vec![BalanceSums::default(); n]
+        };
+        let row = |p: usize| field_row(&self.options.fields, &dens[p], &flux[p], &bal[p], rho_p);
+        if self.options.parallel {
+            (0..n).into_par_iter().map(row).collect()
+        } else {
+            (0..n).map(row).collect()
+        }
+    }
+
     /// Both passes for every probe, item-major: per probe the pass-1 and pass-2 sums in the
-    /// probe's basis, summed over its samples with their weights. `pass1`: pass 1 already
-    /// done frame by frame (its frames checked by the caller).
-    pub(super) fn scatter_sums(
+    /// probe's basis, summed over its samples with their weights.
+    fn scatter_sums(
         &self,
         index: &SampleIndex,
         window: &[Weighted],
@@ -300,7 +331,7 @@ impl Averager {
 
     /// The balance residual sums of every probe, item-major (in the probe's basis, summed over
     /// its samples with their weights).
-    pub(super) fn scatter_balance(&self, index: &SampleIndex, window: &[Weighted]) -> Vec<BalanceSums> {
+    fn scatter_balance(&self, index: &SampleIndex, window: &[Weighted]) -> Vec<BalanceSums> {
         let slots: Vec<BalanceSums> = self.per_slab(index, |slab, acc| self.balance_slab(index, slab, window, acc));
         let mut out = Vec::with_capacity(self.probes.len());
         let mut sample = 0;
@@ -429,10 +460,7 @@ impl Averager {
                 continue;
             }
             let ps = &pf.frame.particles;
-            let (entries, cells) = match &pf.imaged {
-                Some((e, c)) => (e, c),
-                None => (&pf.plain, &pf.plain_cells),
-            };
+            let (entries, cells) = pf.density_entries();
             self.scatter_entries(index, slab, entries, cells, |s, e, h| {
                 terms::add_density(&mut acc[s - base], ps, entries, e, wk * h)
             });
@@ -456,7 +484,7 @@ impl Averager {
                 continue;
             }
             let ps = &pf.frame.particles;
-            let (images_need_energy, kinetic_plain) = self.kinetic_needs(pf);
+            let (images_need_energy, kinetic_plain) = self.needs.kinetic_for(pf.imaged.is_some());
             if let (Some((entries, cells)), true) = (&pf.imaged, images_need_energy) {
                 self.scatter_entries(index, slab, entries, cells, |s, e, h| {
                     let i = entries.source[e] as usize;
@@ -471,7 +499,7 @@ impl Averager {
                     terms::add_particle_flux(&mut acc[s - base], ps, i, wk * h, mean, kinetic_plain);
                 });
             }
-            if self.needs.contact_stress || self.needs.contact_sources {
+            if self.needs.contact_fluxes() {
                 self.scatter_contacts(index, slab, pf, wk, means, acc);
             }
             if self.needs.walls {
@@ -493,7 +521,7 @@ impl Averager {
         acc: &mut [FluxSums],
     ) {
         let base = slab.slots.start;
-        let needs = self.contact_needs();
+        let needs = self.needs.contact();
         let c = self.space.support_radius();
         let (c2, reach) = (c * c, Vec3::splat(c));
         let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
@@ -555,7 +583,7 @@ impl Averager {
         let point = Footprint::point();
         self.for_each_wall_slot(index, slab, pf, |s, k, a, n, len| {
             if segment_distance2(a, n, len) < c2 {
-                let (psi, d, hc) = self.wall_weights(pf, k, a, &point);
+                let (psi, d, hc) = terms::wall_weights(&self.space, self.options.boundary.treatment, &point, pf, k, a);
                 terms::add_wall(&mut acc[s - base], pf, k, wk * psi, d, wk * hc, means[s]);
             }
         });

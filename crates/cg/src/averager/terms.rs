@@ -1,16 +1,18 @@
 //! What one particle, contact or wall contact adds to one sample's sums, given its kernel
-//! weights. Both traversals (probe-major in `mod.rs`, item-major in `scatter.rs`) call these,
-//! so the physics of METHOD.md §3 is written once.
+//! weights, and the weights of a wall contact. Both traversals (probe-major in `gather.rs`,
+//! item-major in `scatter.rs`) call these, so the physics of docs/method.md §3 is written once.
 //!
 //! Every contribution is linear in its weights (h, ψ, h_i + h_j, h_c): the item-major
 //! traversal folds the frame's time weight w_k into them, the probe-major one scales each
 //! frame's sums by w_k afterwards. Vectors are Cartesian; `u`, `w` are the sample's mean
 //! velocity and spin (or, for fluctuations at the particle, the fields at the particle).
 
-use super::PreparedFrame;
+use super::needs::{ContactNeeds, KineticNeeds};
+use super::prepare::PreparedFrame;
 use crate::boundary::{ParticleEntries, Treatment};
 use crate::field::sums::{add_outer, BalanceSums, DensitySums, FluxSums};
 use crate::kernel::SpaceKernel;
+use crate::probe::footprint::Footprint;
 use grainfield_core::{Particles, Tensor3, Vec3};
 
 /// Pass 1: entry `e` (a particle or a mirror image) with weight `h`.
@@ -49,26 +51,6 @@ pub(super) fn add_image_fluctuation(
     f.fluctuation_energy += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
 }
 
-/// Which kinetic (particle) sums of pass 2 the fields need.
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct KineticNeeds {
-    /// K′ (2ρK′ = Σ h (m v′·v′ + I ω′·ω′)).
-    pub fluctuation_energy: bool,
-    /// T_kin.
-    pub stress: bool,
-    /// M_kin.
-    pub couple: bool,
-    /// The kinetic part of q_E.
-    pub energy_flux: bool,
-}
-
-impl KineticNeeds {
-    /// Any of them.
-    pub fn any(&self) -> bool {
-        self.fluctuation_energy || self.stress || self.couple || self.energy_flux
-    }
-}
-
 /// Pass 2, particle `i` with weight `h`: those of K′ (when the images do not carry it), T_kin,
 /// M_kin and the kinetic part of q_E that `needs` asks for.
 #[inline]
@@ -98,17 +80,6 @@ pub(super) fn add_particle_flux(
         let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
         f.energy_flux_kinetic -= h * (0.5 * m * vf.length_squared() + 0.5 * l.dot(wf - w) + eps) * vf;
     }
-}
-
-/// Which pair-contact sums the fields need.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct ContactNeeds {
-    /// T_c (and q_E, M_c): the segment weight ψ.
-    pub stress: bool,
-    /// M_c.
-    pub torques: bool,
-    /// M′, Γ: the end-point weights h_i + h_j.
-    pub sources: bool,
 }
 
 /// Pass 2, pair contact `k` with segment weight `psi` (T_c, M_c, q_E) and end-point weight sum
@@ -192,6 +163,29 @@ pub(super) fn add_wall(
         add_outer(&mut f.couple_boundary, psi, d, torque);
         let s = pf.wall_power[k] + heat - force.dot(u) - torque.dot(w);
         f.energy_flux_boundary += (psi * s) * d;
+    }
+}
+
+/// (ψ, d, h_c) of wall contact `k` seen from a = r_i − point through the footprint `fp`:
+/// Weinhart's branch to the contact point with its contact-point weight, or the Zhu–Yu ray
+/// along the normal (h_c = 0).
+#[inline]
+pub(super) fn wall_weights(
+    space: &SpaceKernel,
+    treatment: Treatment,
+    fp: &Footprint,
+    pf: &PreparedFrame,
+    k: usize,
+    a: Vec3,
+) -> (f64, Vec3, f64) {
+    let wc = &pf.frame.walls;
+    match treatment {
+        Treatment::Weinhart => {
+            let d = wc.point[k] - pf.frame.particles.position[wc.particle[k] as usize];
+            let hc = fp.point_weight(space, a + d);
+            (fp.segment_weight(space, a, d), d, hc)
+        }
+        _ => (fp.ray_weight(space, a, wc.normal[k]), wc.normal[k], 0.0),
     }
 }
 

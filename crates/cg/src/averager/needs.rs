@@ -1,0 +1,191 @@
+//! Which sums, passes and items the requested fields need ([`Needs`]), decided once when the
+//! averager is built; frame preparation and both traversals skip what no field asks for.
+
+use crate::boundary::Treatment;
+use crate::error::CgError;
+use crate::field::Field;
+use crate::probe::ProbeSet;
+
+/// What the requested fields need computed.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Needs {
+    /// Pass 2 at all.
+    pub(super) fluxes: bool,
+    /// Which kinetic (particle) sums of pass 2.
+    pub(super) kinetic: KineticNeeds,
+    /// Pair contact sums with ψ (T_c, M_c, q_E).
+    pub(super) contact_stress: bool,
+    /// Pair torques (M_c, M′, q_E, Γ).
+    pub(super) torques: bool,
+    /// Pair point weights h_i + h_j (M′, Γ).
+    pub(super) contact_sources: bool,
+    /// Contact powers (q_E, Γ).
+    pub(super) powers: bool,
+    /// Wall terms (T_b, M_b, t, tq, wall part of q_E).
+    pub(super) walls: bool,
+    /// Wall torques.
+    pub(super) wall_torques: bool,
+    /// Balance residuals.
+    pub(super) balance: bool,
+}
+
+impl Needs {
+    /// The needs of `fields` under the wall treatment `treatment` (no wall terms without one).
+    pub(super) fn of(fields: &[Field], treatment: Treatment) -> Self {
+        let mut n = Needs::default();
+        for f in fields {
+            match f {
+                Field::Kf => {
+                    n.fluxes = true;
+                    n.kinetic.fluctuation_energy = true;
+                }
+                Field::TKin => {
+                    n.fluxes = true;
+                    n.kinetic.stress = true;
+                }
+                Field::MKin => {
+                    n.fluxes = true;
+                    n.kinetic.couple = true;
+                }
+                Field::T | Field::TC => {
+                    n.fluxes = true;
+                    n.contact_stress = true;
+                    if *f == Field::T {
+                        n.walls = true;
+                        n.kinetic.stress = true;
+                    }
+                }
+                Field::M | Field::MC => {
+                    n.fluxes = true;
+                    n.contact_stress = true;
+                    n.torques = true;
+                    if *f == Field::M {
+                        n.walls = true;
+                        n.wall_torques = true;
+                        n.kinetic.couple = true;
+                    }
+                }
+                Field::TB | Field::ForceDensity => {
+                    n.fluxes = true;
+                    n.walls = true;
+                }
+                Field::MB | Field::TorqueDensity => {
+                    n.fluxes = true;
+                    n.walls = true;
+                    n.wall_torques = true;
+                }
+                Field::Mp => {
+                    n.fluxes = true;
+                    n.contact_sources = true;
+                    n.torques = true;
+                }
+                Field::QE => {
+                    n.fluxes = true;
+                    n.kinetic.energy_flux = true;
+                    n.contact_stress = true;
+                    n.torques = true;
+                    n.powers = true;
+                    n.walls = true;
+                    n.wall_torques = true;
+                }
+                Field::Gamma => {
+                    n.fluxes = true;
+                    n.contact_sources = true;
+                    n.powers = true;
+                    n.torques = true;
+                }
+                Field::ResMass | Field::ResMom => n.balance = true,
+                Field::ResAng => {
+                    n.balance = true;
+                    n.torques = true;
+                    n.wall_torques = true;
+                }
+                _ => {}
+            }
+        }
+        if n.balance {
+            n.walls = true;
+        }
+        if treatment == Treatment::None {
+            n.walls = false;
+        }
+        n
+    }
+}
+
+impl Needs {
+    /// Refuses fields the probes cannot give: the balance residuals are derivatives at a
+    /// point, which a footprint that integrates a direction out does not have.
+    pub(super) fn check(&self, probes: &ProbeSet) -> Result<(), CgError> {
+        if self.balance && !probes.footprint().is_point() {
+            return Err(CgError::Probes(
+                "balance residuals are computed at point probes; a grid with n = 1 in a direction integrates it out \
+                 (use n > 1 there, or point or cylindrical probes)"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether pass 2 visits the pair contacts.
+    pub(super) fn contact_fluxes(&self) -> bool {
+        self.contact_stress || self.contact_sources
+    }
+
+    /// Whether a prepared frame needs its pair contacts (branches, cell list).
+    pub(super) fn contacts(&self) -> bool {
+        self.contact_stress || self.contact_sources || self.balance
+    }
+
+    /// For a frame with mirror images (`imaged`) or without: whether the images carry K′, and
+    /// the kinetic sums the particles themselves owe (K′ only when there are no images).
+    pub(super) fn kinetic_for(&self, imaged: bool) -> (bool, KineticNeeds) {
+        let kinetic = self.kinetic;
+        let images = kinetic.fluctuation_energy && imaged;
+        let plain = KineticNeeds {
+            fluctuation_energy: kinetic.fluctuation_energy && !imaged,
+            ..kinetic
+        };
+        (images, plain)
+    }
+
+    /// The pair-contact sums the fields need.
+    pub(super) fn contact(&self) -> ContactNeeds {
+        ContactNeeds {
+            stress: self.contact_stress,
+            torques: self.torques,
+            sources: self.contact_sources,
+        }
+    }
+}
+
+/// Which kinetic (particle) sums of pass 2 the fields need.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct KineticNeeds {
+    /// K′ (2ρK′ = Σ h (m v′·v′ + I ω′·ω′)).
+    pub fluctuation_energy: bool,
+    /// T_kin.
+    pub stress: bool,
+    /// M_kin.
+    pub couple: bool,
+    /// The kinetic part of q_E.
+    pub energy_flux: bool,
+}
+
+impl KineticNeeds {
+    /// Any of them.
+    pub fn any(&self) -> bool {
+        self.fluctuation_energy || self.stress || self.couple || self.energy_flux
+    }
+}
+
+/// Which pair-contact sums the fields need.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ContactNeeds {
+    /// T_c (and q_E, M_c): the segment weight ψ.
+    pub stress: bool,
+    /// M_c.
+    pub torques: bool,
+    /// M′, Γ: the end-point weights h_i + h_j.
+    pub sources: bool,
+}

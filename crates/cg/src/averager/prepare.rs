@@ -1,0 +1,385 @@
+//! Frame preparation: what a frame needs before it is averaged, built once per frame
+//! whatever the number of output times it serves. Entries of the particles (with periodic
+//! ghosts, and mirror images for the densities when asked), cell lists over particles,
+//! contact midpoints and wall rays, the minimum-image branch vectors d_ij = r_j − r_i with
+//! their unit vectors and lengths, contact torques and powers, wall torques and powers; wall
+//! contacts missing their point or normal are completed from the configured walls, and a
+//! frame lacking what the fields need is refused here, before any averaging.
+
+use super::Averager;
+use crate::boundary::{imaged_entries, periodic_shifts, plain_entries, MirrorMode, ParticleEntries, Treatment};
+use crate::error::CgError;
+use crate::field::Field;
+use crate::kernel::SpaceKernel;
+use crate::neighbor::CellList;
+use crate::probe::ProbeSet;
+use grainfield_core::{Frame, Vec3};
+
+/// How far (input length units) a wall contact point may lie from the nearest configured wall.
+pub const WALL_CONTACT_TOLERANCE: f64 = 0.02;
+
+/// A frame with its cell lists and derived per-contact data, ready for averaging.
+#[derive(Clone, Debug)]
+pub struct PreparedFrame {
+    /// The frame.
+    pub frame: Frame,
+    pub(super) plain: ParticleEntries,
+    pub(super) plain_cells: CellList,
+    /// Entries with mirror images (densities only), when mirror images are on.
+    pub(super) imaged: Option<(ParticleEntries, CellList)>,
+    /// Pair contacts: start point r_i (shifted for ghosts) and source contact.
+    pub(super) contact_start: Vec<Vec3>,
+    pub(super) contact_source: Vec<u32>,
+    pub(super) contact_cells: CellList,
+    pub(super) branches: Vec<Vec3>,
+    /// d_ij/|d_ij| and |d_ij| per contact (d/|d| = 0 for d = 0), computed once per frame.
+    pub(super) branch_unit: Vec<Vec3>,
+    pub(super) branch_len: Vec<f64>,
+    pub(super) half_length_max: f64,
+    /// (W_ij, W_ji) per contact: from the input, or W_ij = f_ij·v_i + m_ij·ω_i and
+    /// W_ji = −f_ij·v_j + m_ji·ω_j when the input has none.
+    pub(super) powers: Option<(Vec<f64>, Vec<f64>)>,
+    /// (m_ij, m_ji) per contact, zero vectors when the fields need none.
+    pub(super) torques: (Vec<Vec3>, Vec<Vec3>),
+    pub(super) walls: WallEntries,
+    /// m_i^b per wall contact (zero when not needed).
+    pub(super) wall_torque: Vec<Vec3>,
+    /// W_i^b per wall contact: from the input or f·v_i + m·ω_i (static walls).
+    pub(super) wall_power: Vec<f64>,
+}
+
+impl PreparedFrame {
+    /// The entries and cell list pass 1 sees: with the mirror images when they are on.
+    #[inline]
+    pub(super) fn density_entries(&self) -> (&ParticleEntries, &CellList) {
+        match &self.imaged {
+            Some((e, c)) => (e, c),
+            None => (&self.plain, &self.plain_cells),
+        }
+    }
+}
+
+/// Wall contacts as the kernel sees them: one entry per contact and periodic shift.
+#[derive(Clone, Debug, Default)]
+pub(super) struct WallEntries {
+    /// Particle centre (shifted for periodic ghosts).
+    pub(super) centre: Vec<Vec3>,
+    /// Index of the wall contact in the frame.
+    pub(super) source: Vec<u32>,
+    /// The ray clipped to the probe domain (Zhu–Yu) or the branch to the contact point
+    /// (Weinhart): a point probe farther than the support radius from it sees nothing.
+    pub(super) segment: Vec<Vec3>,
+    /// Bins by the midpoint of the clipped ray (or of the centre→contact branch).
+    pub(super) cells: CellList,
+    pub(super) half_length_max: f64,
+}
+
+/// A prepared frame of a window with its renormalised time weight w_k and its rate ẇ_k.
+pub(super) type Weighted<'a> = (&'a PreparedFrame, f64, f64);
+
+/// The bounding box of every probe's reach: wall rays are clipped to it, since no probe sees
+/// a ray beyond it.
+pub(super) fn probe_domain(probes: &ProbeSet, space: &SpaceKernel) -> (Vec3, Vec3) {
+    let reach = probes.footprint().reach(space);
+    let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+    for p in 0..probes.len() {
+        for s in probes.samples(p) {
+            lo = lo.min(s.point - reach);
+            hi = hi.max(s.point + reach);
+        }
+    }
+    (lo, hi)
+}
+
+impl Averager {
+    /// [`Averager::prepare`].
+    pub(super) fn prepare_frame(&self, frame: Frame) -> Result<PreparedFrame, CgError> {
+        let mut frame = frame;
+        self.complete_wall_contacts(&mut frame)?;
+        let c = self.space.support_radius();
+        let reach = self.probes.footprint().reach(&self.space).max_element();
+        let bopt = &self.options.boundary;
+        let periodic = bopt.periodic_box(&frame);
+        let ps = &frame.particles;
+        let pc = &frame.pairs;
+        let n = pc.len();
+
+        let plain = plain_entries(&frame, periodic.as_ref(), reach);
+        let plain_cells = CellList::new(&plain.position, 0.5 * c);
+        let imaged = match bopt.mirror {
+            MirrorMode::Off => None,
+            mode => {
+                let e = imaged_entries(&plain, &bopt.walls, mode, bopt.image_velocity, reach);
+                let cells = CellList::new(&e.position, 0.5 * c);
+                Some((e, cells))
+            }
+        };
+
+        let needs_contacts = self.needs.contacts();
+        // Minimum-image branch vectors d_ij = r_j − r_i across the periodic directions in force.
+        let branch = |k: usize| {
+            let d = ps.position[pc.j[k] as usize] - ps.position[pc.i[k] as usize];
+            periodic.as_ref().map_or(d, |b| b.minimum_image(d))
+        };
+        let branches: Vec<Vec3> = if needs_contacts {
+            (0..n).map(branch).collect()
+        } else {
+            Vec::new()
+        };
+        let branch_len: Vec<f64> = branches.iter().map(|d| d.length_squared().sqrt()).collect();
+        let branch_unit: Vec<Vec3> = branches
+            .iter()
+            .zip(&branch_len)
+            .map(|(d, &l)| if l > 0.0 { *d / l } else { Vec3::ZERO })
+            .collect();
+        let half_length_max = branch_len.iter().map(|l| 0.5 * l).fold(0.0, f64::max);
+        let (mut contact_start, mut contact_source, mut mids) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, d) in branches.iter().enumerate() {
+            let start = ps.position[pc.i[k] as usize];
+            let shifts = match &periodic {
+                Some(b) => periodic_shifts(b, start.min(start + *d), start.max(start + *d), reach),
+                None => vec![Vec3::ZERO],
+            };
+            for s in shifts {
+                contact_start.push(start + s);
+                contact_source.push(k as u32);
+                mids.push(start + s + 0.5 * *d);
+            }
+        }
+        let contact_cells = CellList::new(&mids, 0.5 * (c + half_length_max));
+
+        let torques = if (self.needs.torques || self.needs.powers) && n > 0 {
+            match (&pc.torque_i, &pc.torque_j) {
+                (Some(a), Some(b)) => (a.clone(), b.clone()),
+                _ if !self.needs.torques && pc.power_i.is_some() && pc.power_j.is_some() => {
+                    (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n])
+                }
+                _ => {
+                    return Err(self.missing(
+                        &[Field::M, Field::MC, Field::Mp, Field::QE, Field::Gamma, Field::ResAng],
+                        format!("pair contact torques m_ij and m_ji (frame at step {})", frame.step),
+                    ))
+                }
+            }
+        } else {
+            (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n])
+        };
+        let powers = if self.needs.powers {
+            Some(match (&pc.power_i, &pc.power_j) {
+                (Some(a), Some(b)) => (a.clone(), b.clone()),
+                _ => (0..n)
+                    .map(|k| {
+                        let (i, j) = (pc.i[k] as usize, pc.j[k] as usize);
+                        let f = pc.force[k];
+                        (
+                            f.dot(ps.velocity[i]) + torques.0[k].dot(ps.spin[i]),
+                            -f.dot(ps.velocity[j]) + torques.1[k].dot(ps.spin[j]),
+                        )
+                    })
+                    .unzip(),
+            })
+        } else {
+            None
+        };
+
+        // Wall contacts: each must touch one of the configured walls, if any are configured.
+        let wc = &frame.walls;
+        let nw = wc.len();
+        if !bopt.walls.is_empty() {
+            for k in 0..nw {
+                let c = wc.point[k];
+                let gap = bopt
+                    .walls
+                    .iter()
+                    .map(|w| w.signed_distance(c).abs())
+                    .fold(f64::INFINITY, f64::min);
+                if gap > WALL_CONTACT_TOLERANCE {
+                    return Err(CgError::Frames(format!(
+                        "wall contact of particle {} at step {} (contact point {:?}) lies on no configured wall; the nearest is {gap:.3} away",
+                        ps.id[wc.particle[k] as usize],
+                        frame.step,
+                        c.to_array()
+                    )));
+                }
+            }
+        }
+        let wall_torque = if self.needs.walls && self.needs.wall_torques && nw > 0 {
+            match (&wc.torque, bopt.derive_wall_torque) {
+                (Some(t), _) => t.clone(),
+                (None, true) => (0..nw)
+                    .map(|k| (wc.point[k] - ps.position[wc.particle[k] as usize]).cross(wc.force[k]))
+                    .collect(),
+                (None, false) => {
+                    return Err(self.missing(
+                        &[Field::M, Field::MB, Field::TorqueDensity, Field::QE, Field::ResAng],
+                        format!(
+                            "wall-contact torques (frame at step {}); set boundary.derive_wall_torque = true to use \
+                             (c − r_i) × f, which leaves out any rolling-resistance torque of the wall",
+                            frame.step
+                        ),
+                    ))
+                }
+            }
+        } else {
+            vec![Vec3::ZERO; nw]
+        };
+        let wall_power: Vec<f64> = match &wc.power {
+            Some(p) => p.clone(),
+            None if self.needs.powers => (0..nw)
+                .map(|k| {
+                    let i = wc.particle[k] as usize;
+                    wc.force[k].dot(ps.velocity[i]) + wall_torque[k].dot(ps.spin[i])
+                })
+                .collect(),
+            None => vec![0.0; nw],
+        };
+        let walls = if self.needs.walls {
+            self.wall_entries(&frame, periodic.as_ref(), reach)
+        } else {
+            WallEntries::default()
+        };
+
+        Ok(PreparedFrame {
+            frame,
+            plain,
+            plain_cells,
+            imaged,
+            contact_start,
+            contact_source,
+            contact_cells,
+            branches,
+            branch_unit,
+            branch_len,
+            half_length_max,
+            powers,
+            torques,
+            walls,
+            wall_torque,
+            wall_power,
+        })
+    }
+
+    /// Fills wall contacts whose input had no contact point (NaN) from the configured walls:
+    /// the nearest wall the particle touches gives the closest point and the normal from the
+    /// centre to it. A contact on no configured wall is an error naming particle and frame.
+    fn complete_wall_contacts(&self, frame: &mut Frame) -> Result<(), CgError> {
+        let walls = &self.options.boundary.walls;
+        let ps = &frame.particles;
+        let wc = &mut frame.walls;
+        for k in 0..wc.len() {
+            if wc.point[k].is_finite() && wc.normal[k].is_finite() {
+                continue;
+            }
+            let i = wc.particle[k] as usize;
+            let (x, radius) = (ps.position[i], ps.radius[i]);
+            if walls.is_empty() {
+                return Err(CgError::Frames(format!(
+                    "wall contact of particle {} at step {} has no contact point or normal in the input; \
+                     configure the vessel's [[walls]] so they can be derived",
+                    ps.id[i], frame.step
+                )));
+            }
+            let touching = walls
+                .iter()
+                .filter_map(|w| w.contact(x, radius + WALL_CONTACT_TOLERANCE))
+                .min_by(|a, b| b.overlap.total_cmp(&a.overlap));
+            let Some(geometry) = touching else {
+                return Err(CgError::Frames(format!(
+                    "wall contact of particle {} at step {} (centre {:?}, radius {radius}) touches none of the configured walls",
+                    ps.id[i],
+                    frame.step,
+                    x.to_array()
+                )));
+            };
+            if !wc.point[k].is_finite() {
+                wc.point[k] = geometry.point;
+            }
+            if !wc.normal[k].is_finite() {
+                wc.normal[k] = geometry.normal;
+            }
+        }
+        Ok(())
+    }
+
+    /// Wall entries: for Zhu–Yu the ray from the centre along n clipped to the probe domain,
+    /// for Weinhart the branch from the centre to the contact point.
+    fn wall_entries(&self, frame: &Frame, periodic: Option<&grainfield_core::SimBox>, reach: f64) -> WallEntries {
+        let wc = &frame.walls;
+        let ps = &frame.particles;
+        let (lo, hi) = self.domain;
+        let mut e = WallEntries::default();
+        let mut mids = Vec::new();
+        for k in 0..wc.len() {
+            let x = ps.position[wc.particle[k] as usize];
+            let seg = match self.options.boundary.treatment {
+                Treatment::Weinhart => wc.point[k] - x,
+                _ => {
+                    // Exit of the ray x + λn from the box [lo, hi]: beyond it no probe sees it.
+                    let n = wc.normal[k];
+                    let mut lmax: f64 = 0.0;
+                    for a in 0..3 {
+                        if n[a] > 0.0 {
+                            lmax = lmax.max((hi[a] - x[a]) / n[a]);
+                        } else if n[a] < 0.0 {
+                            lmax = lmax.max((lo[a] - x[a]) / n[a]);
+                        }
+                    }
+                    n * lmax.max(0.0)
+                }
+            };
+            let shifts = match periodic {
+                Some(b) => periodic_shifts(b, x.min(x + seg), x.max(x + seg), reach),
+                None => vec![Vec3::ZERO],
+            };
+            for s in shifts {
+                e.centre.push(x + s);
+                e.source.push(k as u32);
+                e.segment.push(seg);
+                mids.push(x + s + 0.5 * seg);
+                e.half_length_max = e.half_length_max.max(0.5 * seg.length());
+            }
+        }
+        e.cells = CellList::new(&mids, 0.5 * (self.space.support_radius() + e.half_length_max).max(1e-9));
+        e
+    }
+
+    /// [`Averager::particle_density`].
+    pub(super) fn frame_particle_density(&self, frame: &Frame) -> Result<f64, CgError> {
+        if let Some(r) = self.options.particle_density {
+            return Ok(r);
+        }
+        let ps = &frame.particles;
+        let dens = |i: usize| ps.mass[i] / (4.0 / 3.0 * std::f64::consts::PI * ps.radius[i].powi(3));
+        if ps.is_empty() {
+            return Err(CgError::Frames(
+                "cannot infer the particle density from an empty frame".into(),
+            ));
+        }
+        let d0 = dens(0);
+        if let Some(i) = (1..ps.len()).find(|&i| (dens(i) - d0).abs() > 1e-9 * d0) {
+            return Err(CgError::Frames(format!(
+                "particles {} and {} have different material densities ({d0} and {}); set the particle density explicitly",
+                ps.id[0],
+                ps.id[i],
+                dens(i)
+            )));
+        }
+        Ok(d0)
+    }
+
+    /// The error for a frame that lacks what the first of `fields` among the requested ones
+    /// needs (`needs` says what).
+    fn missing(&self, fields: &[Field], needs: String) -> CgError {
+        let field = self
+            .options
+            .fields
+            .iter()
+            .find(|f| fields.contains(f))
+            .map(|f| f.name())
+            .unwrap_or("?");
+        CgError::MissingData {
+            field: field.to_string(),
+            needs,
+        }
+    }
+}
