@@ -23,6 +23,7 @@ pub const WALL_CONTACT_TOLERANCE: f64 = 0.02;
 pub struct PreparedFrame {
     /// The frame.
     pub frame: Frame,
+    /// The particles with their periodic ghosts, binned by centre.
     pub(super) plain: ParticleEntries,
     pub(super) plain_cells: CellList,
     /// Entries with mirror images (densities only), when mirror images are on.
@@ -30,17 +31,21 @@ pub struct PreparedFrame {
     /// Pair contacts: start point r_i (shifted for ghosts) and source contact.
     pub(super) contact_start: Vec<Vec3>,
     pub(super) contact_source: Vec<u32>,
+    /// Bins of the contact entries by the midpoint of their segment.
     pub(super) contact_cells: CellList,
+    /// Minimum-image branch d_ij = r_j − r_i per contact (empty when no field needs contacts).
     pub(super) branches: Vec<Vec3>,
     /// d_ij/|d_ij| and |d_ij| per contact (d/|d| = 0 for d = 0), computed once per frame.
     pub(super) branch_unit: Vec<Vec3>,
     pub(super) branch_len: Vec<f64>,
+    /// Half the longest branch: how far beyond the support a query box must reach.
     pub(super) half_length_max: f64,
     /// (W_ij, W_ji) per contact: from the input, or W_ij = f_ij·v_i + m_ij·ω_i and
     /// W_ji = −f_ij·v_j + m_ji·ω_j when the input has none.
     pub(super) powers: Option<(Vec<f64>, Vec<f64>)>,
     /// (m_ij, m_ji) per contact, zero vectors when the fields need none.
     pub(super) torques: (Vec<Vec3>, Vec<Vec3>),
+    /// Wall contacts as the kernel sees them (empty when no field needs walls).
     pub(super) walls: WallEntries,
     /// m_i^b per wall contact (zero when not needed).
     pub(super) wall_torque: Vec<Vec3>,
@@ -71,6 +76,7 @@ pub(super) struct WallEntries {
     pub(super) segment: Vec<Vec3>,
     /// Bins by the midpoint of the clipped ray (or of the centre→contact branch).
     pub(super) cells: CellList,
+    /// Half the longest segment: how far beyond the support a query box must reach.
     pub(super) half_length_max: f64,
 }
 
