@@ -35,7 +35,7 @@ pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), IoError> 
         let _ = writeln!(
             s,
             "<DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}\"/>",
-            fmt_f64(*t),
+            fmt_f64(intended_time(*t)),
             escape(file)
         );
     }
@@ -43,6 +43,26 @@ pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), IoError> 
     let mut f = AtomicFile::create(path)?;
     f.write_str(&s)?;
     f.commit()
+}
+
+/// The time as the user meant it: the shortest decimal of at most 15 significant digits whose
+/// f64 is within one ulp of `t`, else `t` itself. Frame times are made as step · dt, whose
+/// rounding leaves e.g. 5100 · 0.001 = 5.1000000000000005, one ulp above 5.1; 15 digits is
+/// what every f64 keeps through a decimal round trip, so a time that is a one-ulp neighbour
+/// of a ≤ 15-digit decimal is taken to be that decimal (ParaView shows it as typed).
+fn intended_time(t: f64) -> f64 {
+    if !t.is_finite() || t == 0.0 {
+        return t;
+    }
+    for digits in 1..=15 {
+        let Ok(y) = format!("{:.*e}", digits - 1, t).parse::<f64>() else {
+            continue;
+        };
+        if y.signum() == t.signum() && y.to_bits().abs_diff(t.to_bits()) <= 1 {
+            return y;
+        }
+    }
+    t
 }
 
 /// `<Points>` of an unstructured grid.
@@ -59,4 +79,23 @@ pub(crate) fn cells(s: &mut String, connectivity: &[i64], offsets: &[i64], types
     data_array(s, "offsets", 1, Values::I64(offsets), None, None);
     data_array(s, "types", 1, Values::U8(types), None, None);
     s.push_str("</Cells>\n");
+}
+
+#[cfg(test)]
+mod pvd_tests {
+    use super::intended_time;
+
+    #[test]
+    fn step_times_print_as_meant() {
+        // 5100 · 0.001 is one ulp above 5.1 in f64.
+        let t = 5100.0 * 0.001;
+        assert_eq!(format!("{t:?}"), "5.1000000000000005");
+        assert_eq!(format!("{:?}", intended_time(t)), "5.1");
+        assert_eq!(format!("{:?}", intended_time(3.0 * 0.1)), "0.3");
+        assert_eq!(format!("{:?}", intended_time(-5100.0 * 0.001)), "-5.1");
+        // Times that are not a neighbour of a short decimal are kept to the bit.
+        for t in [std::f64::consts::PI, 1.0 / 3.0, 5.1, 0.0, 1e-300, 123456.789] {
+            assert_eq!(intended_time(t).to_bits(), t.to_bits(), "{t:?}");
+        }
+    }
 }
