@@ -2,18 +2,19 @@
 //! formats registry) through the averager and write the field files `[output] formats` names
 //! (`fields.csv` by default, VTK, MercuryCG `.stat`).
 
+use crate::progress::{self, Stage};
 use anyhow::{Context, Result};
 use grainfield_cg::averager::Progress;
 use grainfield_cg::Averager;
 use grainfield_cg::FieldTableExt;
 use grainfield_config::average::{LoadedConfig, OutputUnits};
 use grainfield_formats::field_output::write_field_outputs;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 use std::time::Instant;
 
 pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<()> {
     let started = Instant::now();
+    let stage = Stage::start("config load");
     let cfg = LoadedConfig::load(config_path)?;
     let threads = threads.or(cfg.config.averaging.threads);
     if let Some(n) = threads {
@@ -28,33 +29,39 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
     }
     let averager = Averager::new(cfg.space_kernel()?, cfg.time_kernel()?, cfg.probe_set()?, options)
         .with_context(|| format!("{}: building the averager", config_path.display()))?;
+    drop(stage);
+    let stage = Stage::start("open frames");
     let frames = grainfield_formats::open_frames(&cfg.config.input, &cfg.base_dir)?;
+    drop(stage);
 
     let times = cfg.times();
     let n_probes = averager.probes().len();
     let total = (times.len() * n_probes) as u64;
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} probe-times {msg} (eta {eta})",
-        )
-        .expect("valid template"),
+    tracing::info!(
+        "averaging {} at {} over {}",
+        progress::count(n_probes, "probe", "probes"),
+        progress::count(times.len(), "time", "times"),
+        cfg.config.input.particles
     );
+    let stage = Stage::start("averaging (the run: reading frames, both passes)");
+    let bar = progress::bar(total);
     let current = std::sync::atomic::AtomicUsize::new(0);
     let progress = |p: Progress| match p {
         Progress::Time { index, total, frames } => {
             current.store(index, std::sync::atomic::Ordering::Relaxed);
-            bar.set_message(format!("time {}/{total}, {frames} frames in window", index + 1));
+            bar.set_message(format!("time {}/{total}, {frames} fr", index + 1));
         }
         Progress::Probes { done, .. } => {
             let base = current.load(std::sync::atomic::Ordering::Relaxed) * n_probes;
             bar.set_position((base + done) as u64);
         }
     };
-    let mut table = averager
+    let table = averager
         .run(frames, times, &progress)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    bar.finish_and_clear();
+        .map_err(|e| anyhow::anyhow!("{e}"));
+    progress::finish(&bar);
+    let mut table = table?;
+    drop(stage);
     let balance = cfg
         .config
         .output
@@ -62,28 +69,44 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
         .then(|| grainfield_cg::balance::balance_summary(&table, &averager));
 
     // The averaging is unit-agnostic (fields come out in the input's units); convert here.
+    let stage = Stage::start("unit conversion");
     if let Some((scales, to_si)) = cfg.unit_conversion() {
         table.convert_units(&scales, to_si);
     }
     if cfg.config.output.compression_positive {
         table.add_compression_positive(averager.probes().components());
     }
+    drop(stage);
 
     let out_dir = cfg.output_dir(out);
     let mut comments = header_comments(&cfg, &averager);
     if let Some(lines) = &balance {
         comments.extend(lines.iter().map(|l| format!("balance: {l}")));
-        for l in lines {
-            println!("{l}");
+        if !progress::quiet() {
+            for l in lines {
+                println!("{l}");
+            }
         }
     }
     let layout = cfg.field_layout(averager.space_kernel());
-    let files = write_field_outputs(&out_dir, &cfg.config.output.formats, &table, &comments, &layout)?;
+    // One call per format, so that each writer is timed on its own.
+    let mut files = Vec::new();
+    for format in &cfg.config.output.formats {
+        let _stage = Stage::start(format!("writing {}", format.name()));
+        files.extend(write_field_outputs(
+            &out_dir,
+            std::slice::from_ref(format),
+            &table,
+            &comments,
+            &layout,
+        )?);
+    }
     tracing::info!(
-        "wrote {} rows x {} columns to {} file(s) in {} in {:.2} s",
-        table.rows.len(),
-        table.columns.len(),
-        files.len(),
+        target: progress::SUMMARY,
+        "wrote {} x {} to {} in {} in {:.2} s",
+        progress::count(table.rows.len(), "row", "rows"),
+        progress::count(table.columns.len(), "column", "columns"),
+        progress::count(files.len(), "file", "files"),
         out_dir.display(),
         started.elapsed().as_secs_f64()
     );

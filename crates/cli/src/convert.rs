@@ -22,10 +22,12 @@ pub struct ConvertArgs {
     /// `RUN.{particles,contacts,walls}.csv`), `RUN.gfb` (binary frames), `RUN.vtu` (VTU series
     /// + `.pvd`).
     pub output: PathBuf,
-    /// Input format (lammps, liggghts, mercury, csv, binary); default: from the input name.
+    /// Input format: lammps, liggghts, mercury, csv, binary (`.gfb`); default: from the input
+    /// name.
     #[arg(long)]
     pub from: Option<String>,
-    /// Output format (lammps, mercury, csv, binary, vtu); default: from the output name.
+    /// Output format: lammps, mercury, csv, binary (`.gfb`), vtu (liggghts is input only);
+    /// default: from the output name.
     #[arg(long)]
     pub to: Option<String>,
     /// Time per step, for inputs without times (LAMMPS dumps without ITEM: TIME, CSV without
@@ -67,11 +69,11 @@ pub struct ConvertArgs {
 /// Runs the conversion.
 pub fn run(args: &ConvertArgs) -> Result<()> {
     let from = match &args.from {
-        Some(f) => FrameFormat::parse(f)?,
+        Some(f) => parse_format("--from", f)?,
         None => detect_format(&args.input)?,
     };
     let to = match &args.to {
-        Some(f) => FrameFormat::parse(f)?,
+        Some(f) => parse_format("--to", f)?,
         None => detect_format(&args.output)?,
     };
     let contact_layout = match args.contact_layout.as_str() {
@@ -105,12 +107,21 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
     };
     let s = convert(&args.input, from, &args.output, to, &read, &write)?;
     tracing::info!(
-        "converted {} frames from {} ({}) to {} ({})",
-        s.frames,
+        target: crate::progress::SUMMARY,
+        "converted {} from {} ({}) to {} ({})",
+        crate::progress::count(s.frames, "frame", "frames"),
         args.input.display(),
         from.name(),
         s.output,
         to.name()
     );
     Ok(())
+}
+
+/// `FrameFormat::parse` with the flag named instead of the (empty) file of its config error.
+fn parse_format(flag: &str, name: &str) -> Result<FrameFormat> {
+    FrameFormat::parse(name).map_err(|e| match e {
+        grainfield_formats::IoError::Config { message, .. } => anyhow::anyhow!("{flag}: {message}"),
+        other => other.into(),
+    })
 }

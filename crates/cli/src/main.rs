@@ -5,6 +5,8 @@
 
 mod average;
 mod convert;
+mod init;
+mod progress;
 mod reproduce;
 mod simulate;
 
@@ -18,14 +20,71 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
-    /// More log output (-v info, -vv debug); RUST_LOG overrides it.
+    /// More log output (-v info: the stages, -vv debug: with stage timings); RUST_LOG
+    /// overrides it.
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
     verbose: u8,
+    /// Errors only: no warnings, summaries or progress bar.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
 }
+
+const AVERAGE_HELP: &str = "\
+Example:
+  grainfield init average --preset lammps -o average.toml
+  grainfield average average.toml --out fields
+
+Keys: `grainfield init average` writes a commented config with every section; the full
+reference is the README section \"Keys\" and the docs of crates/config/src/average.rs
+(cargo doc -p grainfield-config --open).";
+
+const SIMULATE_HELP: &str = "\
+Example:
+  grainfield init simulate --preset hopper-quick -o sim.toml
+  grainfield simulate sim.toml --out run
+  grainfield average run/average.toml
+
+Keys: `grainfield init simulate` writes a commented config; the full reference is the docs
+of crates/config/src/simulate.rs and crates/config/src/walls.rs (cargo doc -p
+grainfield-config --open). The run also writes OUT/average.toml, which averages its frames.";
+
+const CONVERT_HELP: &str = "\
+Example:
+  grainfield convert dumps/ run.gfb --timestep 0.001
+  grainfield convert run.gfb run.vtu
+
+Formats (--from / --to, or from the file names):
+  lammps    LAMMPS dumps (a dump file or folder)      input and output
+  liggghts  LIGGGHTS dumps (+ pair/wall gran local)   input only
+  mercury   MercuryDPM RUN.data (+ RUN.fstat)          input and output
+  csv       RUN.particles.csv (+ contacts, walls)      input and output
+  binary    grainfield RUN.gfb (seekable frames)       input and output
+  vtu       VTU series + .pvd (for ParaView)           output only";
+
+const REPRODUCE_HELP: &str = "\
+Example:
+  grainfield reproduce zhu-yu-2002 --quick --out repro
+
+Writes the simulation, the averaging configs and outputs, the figures and report.md into the
+output folder (README section \"The two commands\").";
+
+const INIT_HELP: &str = "\
+Example:
+  grainfield init average --preset cylindrical-hopper -o average.toml
+  grainfield init simulate --preset settled-bed -o sim.toml
+
+Each preset runs as written; its comments name the keys and their units.";
+
+const COMPLETIONS_HELP: &str = "\
+Example:
+  grainfield completions bash > ~/.local/share/bash-completion/completions/grainfield
+  grainfield completions zsh > ~/.zfunc/_grainfield
+  grainfield completions fish > ~/.config/fish/completions/grainfield.fish";
 
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Reproduce a paper end to end: simulation, averaging, figures and a report.
+    #[command(after_help = REPRODUCE_HELP)]
     Reproduce {
         /// Which paper.
         #[arg(value_enum)]
@@ -41,6 +100,7 @@ enum Command {
         threads: Option<usize>,
     },
     /// Average DEM frames into continuum fields as a config file describes.
+    #[command(after_help = AVERAGE_HELP)]
     Average {
         /// The TOML config (`version = 1`).
         config: PathBuf,
@@ -52,6 +112,7 @@ enum Command {
         threads: Option<usize>,
     },
     /// Run a DEM simulation (particles, walls, contact model) as a config file describes.
+    #[command(after_help = SIMULATE_HELP)]
     Simulate {
         /// The TOML config (`version = 1`).
         config: PathBuf,
@@ -67,8 +128,20 @@ enum Command {
         #[arg(long, value_name = "CHECKPOINT")]
         restart: Option<PathBuf>,
     },
-    /// Convert DEM frames between LAMMPS, MercuryDPM, CSV and VTU (formats from the names or flags).
+    /// Convert DEM frames between LAMMPS, LIGGGHTS (input), MercuryDPM, CSV, binary .gfb and
+    /// VTU (output); formats from the names or flags.
+    #[command(after_help = CONVERT_HELP)]
     Convert(convert::ConvertArgs),
+    /// Write a commented config that runs as written (a starting point to edit).
+    #[command(after_help = INIT_HELP)]
+    Init(init::InitArgs),
+    /// Print a shell completion script to stdout.
+    #[command(after_help = COMPLETIONS_HELP)]
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
 }
 
 /// Papers `grainfield reproduce` knows.
@@ -81,20 +154,7 @@ enum Paper {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let default_level = match cli.verbose {
-        0 => "warn,grainfield=info",
-        1 => "info",
-        _ => "debug",
-    };
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default_level));
-    use std::io::IsTerminal;
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::stderr().is_terminal())
-        .with_target(false)
-        .init();
+    progress::init_logging(cli.quiet, cli.verbose);
     let result = match cli.command {
         Command::Reproduce {
             paper: Paper::ZhuYu2002,
@@ -110,6 +170,12 @@ fn main() -> ExitCode {
             restart,
         } => simulate::run_from(&config, out.as_deref(), threads, restart.as_deref()),
         Command::Convert(args) => convert::run(&args),
+        Command::Init(args) => init::run(&args),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            clap_complete::generate(shell, &mut Cli::command(), "grainfield", &mut std::io::stdout());
+            Ok(())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,7 +5,8 @@
 //!
 //! Output folder: `discharge.csv` (t, particles left, removed), `particles.<step>.dump`,
 //! `contacts.<step>.dump`, `wall<k>.<step>.dump`, `average-input.toml` (the `[input]` table
-//! that reads them), with `output.formats` containing `"binary"` also `frames.gfb` (every
+//! that reads them), `average.toml` (a complete averaging config for the frames: see
+//! [`write_average_config`]), with `output.formats` containing `"binary"` also `frames.gfb` (every
 //! frame in one binary file, `grainfield_formats::binary`; lossless unless `output.precision =
 //! "single"`) and, with `time.checkpoint_interval`, `checkpoint.bin`.
 //!
@@ -32,7 +33,7 @@
 //!   when an interrupted run left none, from its newest `.frames.gfb.*.tmp`) into the new
 //!   file, later ones dropped, and the run's frames appended; the stale temporary file is
 //!   removed when the new file is finished;
-//! - `average-input.toml`: rewritten (same content); `checkpoint.bin`: overwritten at the
+//! - `average-input.toml`, `average.toml`: rewritten (same content); `checkpoint.bin`: overwritten at the
 //!   next checkpoint time, as in any run.
 
 use std::io::Write;
@@ -44,7 +45,8 @@ use grainfield_config::simulate::{LoadedSimulateConfig, OutputFormat};
 use grainfield_dem::prelude::*;
 use grainfield_formats::binary::{BinaryFrameWriter, BinaryFrames};
 use grainfield_formats::lammps_writer::{input_globs, write_frame, DumpSelection};
-use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::progress;
 
 /// A fresh run of `config`.
 pub fn run(config: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<()> {
@@ -169,11 +171,7 @@ pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, resta
         f
     };
 
-    let bar = ProgressBar::new(total_steps);
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg} (eta {eta})")
-            .expect("valid template"),
-    );
+    let bar = progress::bar(total_steps);
     let log_every = (total_steps / steps_per_output / 50).max(1);
     let mut frames_written = 0u64;
     let mut last = (Instant::now(), sim.counters().particle_steps);
@@ -230,13 +228,8 @@ pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, resta
             let rate = (done - last.1) as f64 / now.duration_since(last.0).as_secs_f64().max(1e-9);
             last = (now, done);
             bar.set_position(step);
-            bar.set_message(format!(
-                "t = {t:.2}/{}, {} particles, {} contacts, {:.2}M particle-steps/s",
-                time.end,
-                sim.particle_count(),
-                sim.counters().pair_contacts + sim.counters().wall_contacts,
-                rate / 1e6
-            ));
+            // Short, to keep the bar within 80 columns; the -v log lines have the rest.
+            bar.set_message(format!("t {t:.2}, {:.2}M p-steps/s", rate / 1e6));
         }
         if step > first_step && checkpoint_steps.is_some_and(|c| step.is_multiple_of(c)) {
             let path = out_dir.join("checkpoint.bin");
@@ -261,20 +254,31 @@ pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, resta
         }
         step = next;
     }
-    bar.finish_and_clear();
+    progress::finish(&bar);
     if let Some(b) = binary {
         b.finish()?;
         if let Some(stale) = stale_binary {
             std::fs::remove_file(&stale).with_context(|| format!("removing {}", stale.display()))?;
         }
     }
+    if lammps || cfg.config.output.formats.contains(&OutputFormat::Binary) {
+        let times: Vec<f64> = (0..=total_steps / steps_per_output)
+            .map(|k| k * steps_per_output)
+            .chain((!total_steps.is_multiple_of(steps_per_output)).then_some(total_steps))
+            .map(|step| sim.params().start_time + step as f64 * dt)
+            .filter(|&t| cfg.frames_wanted(t))
+            .collect();
+        write_average_config(&cfg, &out_dir, &sim, what, &times)?;
+    }
     tracing::info!("{}", sim.counters());
     tracing::info!(
-        "done in {:.1} s: t = {}, {} particles left, {} removed, {frames_written} frames written to {}",
+        target: progress::SUMMARY,
+        "done in {:.1} s: t = {}, {} left, {} removed, {} written to {}",
         started.elapsed().as_secs_f64(),
         sim.time(),
-        sim.particle_count(),
+        progress::count(sim.particle_count(), "particle", "particles"),
         sim.removed_count(),
+        progress::count(frames_written as usize, "frame", "frames"),
         out_dir.display()
     );
     Ok(())
@@ -371,6 +375,125 @@ fn write_input_snippet(out_dir: &Path, sim: &Simulation, what: DumpSelection) ->
         text += "]\n";
     }
     let path = out_dir.join("average-input.toml");
+    grainfield_formats::csv::write_atomically(&path, |f| f.write_all(text.as_bytes()))?;
+    Ok(())
+}
+
+/// `average.toml`: a complete averaging config for the frames of this run that `grainfield
+/// average OUT/average.toml` runs as is: `[input]` reading the dumps (or `frames.gfb` when
+/// only binary frames are written), the simulation's `[[walls]]` copied as they are (the
+/// averaging ignores their switching times), a Gaussian kernel of w = d_max / 2, no time
+/// averaging, a grid of cells about d_max wide over the insertion region grown by d_max / 2
+/// (the periodic box along periodic axes), and the frames' times. It depends on the config
+/// alone, so a restarted run writes the same file.
+fn write_average_config(
+    cfg: &LoadedSimulateConfig,
+    out_dir: &Path,
+    sim: &Simulation,
+    what: DumpSelection,
+    times: &[f64],
+) -> Result<()> {
+    use grainfield_config::simulate::DiameterConfig;
+    let d = match cfg.config.particles.diameter {
+        DiameterConfig::Fixed(d) => d,
+        DiameterConfig::Range { max, .. } => max,
+    };
+    let mut text = format!(
+        "# grainfield average config for the frames of `grainfield simulate {}` in this folder\n\
+         # (written by the run; paths are relative to this file). Edit the probes, times and\n\
+         # fields as needed; keys: README section \"Keys\", crates/config/src/average.rs.\n\
+         # Run:  grainfield average {}\n\
+         version = 1\n\n[input]\n",
+        cfg.path.display(),
+        out_dir.join("average.toml").display()
+    );
+    if cfg.config.output.formats.contains(&OutputFormat::Lammps) {
+        // Globs relative to this folder, without input_globs's leading "./".
+        let (p, c, w) = input_globs(".", sim.walls().len());
+        let bare = |g: &str| g.trim_start_matches("./").to_string();
+        let (p, c, w) = (bare(&p), bare(&c), w.iter().map(|g| bare(g)).collect::<Vec<_>>());
+        text += &format!("format = \"lammps\"\nparticles = \"{p}\"\n");
+        if what.contacts {
+            text += &format!("contacts = \"{c}\"\n");
+        }
+        if what.walls && !w.is_empty() {
+            text += "walls = [";
+            text += &w.iter().map(|g| format!("\"{g}\"")).collect::<Vec<_>>().join(", ");
+            text += "]  # one per [[walls]] table, in order\n";
+        }
+    } else {
+        text += "format = \"binary\"\nparticles = \"frames.gfb\"  # holds every table\n";
+    }
+    text += &format!(
+        "\n[kernel]\nspace = {{ type = \"gaussian\", w = {:?} }}  # w = d_max / 2, cut at 3w\n\
+         time = {{ type = \"none\" }}  # each output time is one frame; or {{ type = \"uniform\", half_width = H }}\n",
+        0.5 * d
+    );
+    use grainfield_config::simulate::RegionConfig;
+    let (mut lo, mut hi) = match cfg.config.insertion.region {
+        RegionConfig::Box { lo, hi } => (lo, hi),
+        RegionConfig::Cylinder { center, radius, z } => (
+            [center[0] - radius, center[1] - radius, z[0]],
+            [center[0] + radius, center[1] + radius, z[1]],
+        ),
+    };
+    let mut periodic = [false; 3];
+    if let Some(b) = cfg.periodic_box() {
+        for a in 0..3 {
+            if b.periodic[a] {
+                periodic[a] = true;
+                lo[a] = b.lo[a];
+                hi[a] = b.hi[a];
+            }
+        }
+    }
+    let mut n = [1usize; 3];
+    for a in 0..3 {
+        if !periodic[a] {
+            lo[a] -= 0.5 * d;
+            hi[a] += 0.5 * d;
+        }
+        n[a] = (((hi[a] - lo[a]) / d).round() as usize).clamp(1, 60);
+    }
+    let times: Vec<String> = times.iter().map(|t| format!("{t:?}")).collect();
+    text += &format!(
+        "\n[probes]\ntype = \"grid\"  # cells of about d_max over the insertion region\n\
+         min = [{:?}, {:?}, {:?}]\nmax = [{:?}, {:?}, {:?}]\nn = [{}, {}, {}]\ntimes = [{}]  # the frames' times\n",
+        lo[0],
+        lo[1],
+        lo[2],
+        hi[0],
+        hi[1],
+        hi[2],
+        n[0],
+        n[1],
+        n[2],
+        times.join(", ")
+    );
+    text += &format!(
+        "\n[boundary]\ntreatment = \"{}\"  # zhu-yu: boundary rays at the walls; weinhart | none\n",
+        if what.walls { "zhu-yu" } else { "none" }
+    );
+    // The vessel exactly as the simulation config gives it.
+    let raw: toml::Table = std::fs::read_to_string(&cfg.path)
+        .with_context(|| format!("reading {}", cfg.path.display()))?
+        .parse()
+        .with_context(|| format!("parsing {}", cfg.path.display()))?;
+    if let Some(walls) = raw.get("walls") {
+        let mut t = toml::Table::new();
+        t.insert("walls".into(), walls.clone());
+        text += "\n# The vessel of the simulation (active_from / active_until are ignored here).\n";
+        text += &toml::to_string(&t).context("writing the [[walls]] tables")?;
+    }
+    let fields = if what.contacts {
+        r#"["rho", "phi", "u", "T", "T_kin", "T_c"]"#
+    } else {
+        r#"["rho", "phi", "u", "T_kin"]"#
+    };
+    text += &format!(
+        "\n[output]\ndir = \"fields\"  # relative to this file\nfields = {fields}\nunits = \"reduced\"\nformats = [\"csv\"]  # csv | vtk | mercury-stat\n"
+    );
+    let path = out_dir.join("average.toml");
     grainfield_formats::csv::write_atomically(&path, |f| f.write_all(text.as_bytes()))?;
     Ok(())
 }
