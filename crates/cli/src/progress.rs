@@ -24,15 +24,9 @@ static ACTIVE: Mutex<Option<ProgressBar>> = Mutex::new(None);
 /// `-q` was given.
 static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
-/// The bar template: 1 + 1 + 8 + 1 + 30 + 1 + 4 + 1 + message (≤ 24) + 5 + eta (≤ 4) columns.
+/// The bar template: 1 + 1 + 8 + 1 + 30 + 1 + 4 + 1 + 24 (the message, truncated) + 5 + the
+/// eta (at most 4, e.g. `59s`, `23h`, `365d`) = 80 columns at most.
 const TEMPLATE: &str = "{spinner} {elapsed_precise} {bar:30} {percent:>3}% {msg:24!} eta {eta}";
-
-/// The longest line the bar can draw with a message of `msg_len` characters and an eta of
-/// at most 4 characters (indicatif prints e.g. `59s`, `59m`, `23h`, `365d`).
-#[cfg(test)]
-fn bar_width() -> usize {
-    1 + 1 + 8 + 1 + 30 + 1 + 4 + 1 + 24 + 5 + 4
-}
 
 /// The `tracing` filter for `-q` (`quiet`) and `verbose` times `-v`.
 pub fn filter_directives(quiet: bool, verbose: u8) -> &'static str {
@@ -143,13 +137,6 @@ pub fn count(n: usize, singular: &str, plural: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn bar_fits_80_columns() {
-        assert!(bar_width() <= 80, "{}", bar_width());
-        // The message field is truncated to its width (`!`), so long messages cannot widen it.
-        assert!(TEMPLATE.contains("{msg:24!}") && TEMPLATE.contains("{bar:30}"));
-    }
 
     #[test]
     fn plurals() {

@@ -321,3 +321,57 @@ fn messages_name_the_flag_and_count_in_words() {
     let (_, err) = ok(dir.path(), &["convert", "one.dump", "one.csv", "--timestep", "0.001"]);
     assert!(err.contains("converted 1 frame "), "{err}");
 }
+
+/// On a terminal (a pseudo-terminal 200 columns wide, from util-linux `script`; skipped with a
+/// message when it is missing) the bar is drawn, is at most 80 columns, and the -v log lines
+/// are printed whole above it, never into it.
+#[test]
+fn bar_fits_80_columns_and_logs_stay_out_of_it() {
+    if Command::new("script").arg("--version").output().is_err() {
+        eprintln!("skipped: `script` (util-linux) is not installed");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    ok(dir.path(), &["init", "simulate", "-o", "hop.toml", "-q"]);
+    let cmd = format!(
+        "stty cols 200; {} simulate hop.toml --threads 2 -v",
+        env!("CARGO_BIN_EXE_grainfield")
+    );
+    let out = Command::new("script")
+        .current_dir(dir.path())
+        .args(["-qec", &cmd, "/dev/null"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Drop the escape sequences (cursor moves, line clears, colours), split at \r and \n.
+    let raw = String::from_utf8_lossy(&out.stdout);
+    let mut text = String::new();
+    let mut chars = raw.chars();
+    while let Some(c) = chars.next() {
+        if c == '\u{1b}' {
+            if chars.next() == Some('[') {
+                for c in chars.by_ref() {
+                    if c.is_ascii_alphabetic() {
+                        break;
+                    }
+                }
+            }
+        } else {
+            text.push(c);
+        }
+    }
+    let lines: Vec<&str> = text.split(['\r', '\n']).map(str::trim_end).collect();
+    let bars: Vec<&&str> = lines.iter().filter(|l| l.contains(" eta ")).collect();
+    assert!(!bars.is_empty(), "no bar drawn:\n{text}");
+    for bar in &bars {
+        assert!(bar.chars().count() <= 80, "{} columns: {bar}", bar.chars().count());
+    }
+    let logs: Vec<&&str> = lines.iter().filter(|l| l.contains("INFO")).collect();
+    assert!(logs.iter().any(|l| l.contains("done in")), "{text}");
+    for log in logs {
+        assert!(
+            !log.contains('█') && !log.contains(" eta "),
+            "a log line in the bar: {log}"
+        );
+    }
+}
