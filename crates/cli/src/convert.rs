@@ -105,7 +105,7 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
         mercury_2d: args.mercury_2d,
         walls: 0,
     };
-    let s = convert(&args.input, from, &args.output, to, &read, &write)?;
+    let s = convert(&args.input, from, &args.output, to, &read, &write).map_err(name_the_flag)?;
     tracing::info!(
         target: crate::progress::SUMMARY,
         "converted {} from {} ({}) to {} ({})",
@@ -116,6 +116,26 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
         to.name()
     );
     Ok(())
+}
+
+/// A config error without a file (the readers' option checks) names the flag that set the
+/// option instead of an empty path (which printed as "error: : key: ...").
+fn name_the_flag(e: grainfield_formats::IoError) -> anyhow::Error {
+    match e {
+        grainfield_formats::IoError::Config { file, key, message } if file.as_os_str().is_empty() => {
+            let flag = match key.as_str() {
+                "timestep" => "--timestep",
+                "density" => "--density",
+                "particles" => "input",
+                "liggghts.pair/gran/local" => "--pair-keywords",
+                "liggghts.wall/gran/local" => "--wall-keywords",
+                "liggghts.groups" => "--pair-keywords / --wall-keywords",
+                other => other,
+            };
+            anyhow::anyhow!("{flag}: {message}")
+        }
+        other => other.into(),
+    }
 }
 
 /// `FrameFormat::parse` with the flag named instead of the (empty) file of its config error.

@@ -306,6 +306,31 @@ fn messages_name_the_flag_and_count_in_words() {
     );
     assert!(err.contains("error: --to: unknown frame format 'y'"), "{err}");
 
+    // A reader's option check names the flag, not an empty file.
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../formats/tests/data/liggghts");
+    let p = |f: &str| data.join(f).display().to_string();
+    let err = fails(
+        dir.path(),
+        &[
+            "convert",
+            &p("particles.dump"),
+            "l.csv",
+            "--from",
+            "liggghts",
+            "--timestep",
+            "1",
+            "--contacts",
+            &p("pairs.dump"),
+            "--pair-keywords",
+            "pos vel",
+        ],
+    );
+    assert!(
+        err.contains("error: --pair-keywords: the pair/gran/local compute needs"),
+        "{err}"
+    );
+    assert!(!err.contains("error: :"), "{err}");
+
     // One frame: "1 frame", not "1 frames".
     let one: String = std::fs::read_to_string(dir.path().join("particles_torque.dump"))
         .unwrap()
