@@ -74,13 +74,13 @@ pub struct BoundaryConfig {
     /// "zhu-yu" (default: boundary rays), "weinhart" (branch to the contact point plus the
     /// interaction force density `t`) or "none" (Babic: no wall term).
     #[serde(default)]
-    pub treatment: TreatmentConfig,
+    pub treatment: Treatment,
     /// "off" (default), "volume-preserving" or "naive": images for the densities.
     #[serde(default)]
-    pub mirror: MirrorConfig,
+    pub mirror: MirrorMode,
     /// "reflected" (default) or "unchanged": the velocity images carry.
     #[serde(default)]
-    pub image_velocity: ImageVelocityConfig,
+    pub image_velocity: ImageVelocity,
     /// Periodic flags per axis; default: the dump's box flags (`pp`). Needs `box` unless the
     /// dump gives the bounds.
     pub periodic: Option<[bool; 3]>,
@@ -94,114 +94,104 @@ pub struct BoundaryConfig {
     pub gravity: Option<[f64; 3]>,
 }
 
-/// Wall-contact treatment.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum TreatmentConfig {
-    /// Boundary rays.
-    #[default]
-    ZhuYu,
-    /// Branch to the contact point plus force density.
-    Weinhart,
-    /// No wall term.
-    None,
-}
-
-/// Mirror images.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum MirrorConfig {
-    /// No images.
-    #[default]
-    Off,
-    /// Volume-preserving.
-    VolumePreserving,
-    /// Naive reflection.
-    Naive,
-}
-
-/// Image velocity.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum ImageVelocityConfig {
-    /// Reflected.
-    #[default]
-    Reflected,
-    /// Unchanged.
-    Unchanged,
-}
-
-/// `[kernel]`: the space and time weighting functions.
+/// `[kernel]`: the space and time weighting functions, built (and their parameters checked)
+/// by the engine's constructors as they are read.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct KernelConfig {
-    /// Spatial kernel.
-    pub space: SpaceKernelConfig,
-    /// Time kernel (default: none, a single frame per output time).
-    #[serde(default = "TimeKernelConfig::none")]
-    pub time: TimeKernelConfig,
+    /// Spatial kernel: `{ type = "johnson-sb", L, sigma, quadrature_points }` (support `L`,
+    /// typical 2–6 d; inverse width `sigma` ≥ 1/√2, typical 1; Gauss–Legendre points of the
+    /// contact line integral, default 16), `{ type = "gaussian", w }` (standard deviation,
+    /// cut off at 3w), `{ type = "lucy", c }` or `{ type = "heaviside", c }` (support
+    /// radius). Lengths in input units.
+    #[serde(deserialize_with = "space_kernel")]
+    pub space: SpaceKernel,
+    /// Time kernel (default: `{ type = "none" }`, the single frame at each output time):
+    /// `{ type = "johnson-sb", L, sigma }` (half-width, inverse width), `{ type = "gaussian",
+    /// w }` (cut off at 3w) or `{ type = "uniform", half_width }`. Times in input units.
+    #[serde(default = "no_time_kernel", deserialize_with = "time_kernel")]
+    pub time: TimeKernel,
 }
 
-/// A spatial kernel. Lengths in input units.
-#[derive(Clone, Debug, Deserialize)]
+/// The parameters of a spatial kernel as written; [`SpaceKernel`]'s constructors check them
+/// and precompute the kernel's tables, so the kernel itself is not deserialised field by field.
+#[derive(Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum SpaceKernelConfig {
-    /// Johnson S_B: support `L` (typical 2–6 d), inverse width `sigma` ≥ 1/√2 (typical 1).
+enum SpaceKernelParams {
     JohnsonSb {
-        /// Support radius L_p.
         #[serde(rename = "L")]
         l: f64,
-        /// Inverse width σ_p.
         sigma: f64,
-        /// Gauss–Legendre points of the contact line integral (default 16).
         quadrature_points: Option<usize>,
     },
-    /// Gaussian of standard deviation `w`, cut off at 3w.
     Gaussian {
-        /// Standard deviation per component.
         w: f64,
     },
-    /// Lucy of support `c`.
     Lucy {
-        /// Support radius.
         c: f64,
     },
-    /// Uniform ball of radius `c`.
     Heaviside {
-        /// Radius.
         c: f64,
     },
 }
 
-/// A time kernel. Times in input units.
-#[derive(Clone, Debug, Deserialize)]
+/// The parameters of a time kernel as written (see [`SpaceKernelParams`]).
+#[derive(Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum TimeKernelConfig {
-    /// Johnson S_B of half-width `L` and inverse width `sigma`.
+enum TimeKernelParams {
     JohnsonSb {
-        /// Half-width L_t.
         #[serde(rename = "L")]
         l: f64,
-        /// Inverse width σ_t.
         sigma: f64,
     },
-    /// Gaussian of standard deviation `w`, cut off at 3w.
     Gaussian {
-        /// Standard deviation.
         w: f64,
     },
-    /// Uniform window [t − half_width, t + half_width].
     Uniform {
-        /// Half-width of the window.
         half_width: f64,
     },
-    /// No time averaging: the frame at each output time.
     None,
 }
 
-impl TimeKernelConfig {
-    fn none() -> Self {
-        TimeKernelConfig::None
+fn space_kernel<'de, D: serde::Deserializer<'de>>(d: D) -> Result<SpaceKernel, D::Error> {
+    let k = match SpaceKernelParams::deserialize(d)? {
+        SpaceKernelParams::JohnsonSb {
+            l,
+            sigma,
+            quadrature_points,
+        } => SpaceKernel::johnson_sb(l, sigma).and_then(|k| match quadrature_points {
+            Some(n) => k.with_quadrature_points(n),
+            None => Ok(k),
+        }),
+        SpaceKernelParams::Gaussian { w } => SpaceKernel::gaussian(w),
+        SpaceKernelParams::Lucy { c } => SpaceKernel::lucy(c),
+        SpaceKernelParams::Heaviside { c } => SpaceKernel::heaviside(c),
+    };
+    k.map_err(serde::de::Error::custom)
+}
+
+fn time_kernel<'de, D: serde::Deserializer<'de>>(d: D) -> Result<TimeKernel, D::Error> {
+    let k = match TimeKernelParams::deserialize(d)? {
+        TimeKernelParams::JohnsonSb { l, sigma } => TimeKernel::johnson_sb(l, sigma),
+        TimeKernelParams::Gaussian { w } => TimeKernel::gaussian(w),
+        TimeKernelParams::Uniform { half_width } => TimeKernel::uniform(half_width),
+        TimeKernelParams::None => Ok(TimeKernel::None),
+    };
+    k.map_err(serde::de::Error::custom)
+}
+
+fn no_time_kernel() -> TimeKernel {
+    TimeKernel::None
+}
+
+/// `"at-probe"` or `"at-particle"`: [`Fluctuation`] lives in the averager, which takes no serde
+/// attributes, so its names are read here.
+fn fluctuation<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Fluctuation, D::Error> {
+    const NAMES: &[&str] = &["at-probe", "at-particle"];
+    match String::deserialize(d)?.as_str() {
+        "at-probe" => Ok(Fluctuation::AtProbe),
+        "at-particle" => Ok(Fluctuation::AtParticle),
+        other => Err(serde::de::Error::unknown_variant(other, NAMES)),
     }
 }
 
@@ -241,8 +231,8 @@ pub enum ProbeConfig {
         /// Heights along the axis: `[first, last, count]`, inclusive.
         z: [f64; 3],
         /// "azimuthal" (default), "paper" (two points) or "sectors" (each θ its own probe).
-        #[serde(default)]
-        mode: CylindricalModeConfig,
+        #[serde(default = "azimuthal")]
+        mode: CylindricalMode,
         /// Points on each ring for "azimuthal" and "sectors" (default 32).
         #[serde(default = "default_n_theta")]
         n_theta: usize,
@@ -259,17 +249,8 @@ fn default_n_theta() -> usize {
     32
 }
 
-/// Sampling of cylindrical rings.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum CylindricalModeConfig {
-    /// n_θ points averaged.
-    #[default]
-    Azimuthal,
-    /// The paper's two points.
-    Paper,
-    /// Each θ its own probe.
-    Sectors,
+fn azimuthal() -> CylindricalMode {
+    CylindricalMode::Azimuthal
 }
 
 /// `[output]`.
@@ -323,23 +304,12 @@ pub enum OutputUnits {
 #[serde(deny_unknown_fields)]
 pub struct AveragingConfig {
     /// "at-probe" (default, Zhu–Yu) or "at-particle" (Artoni–Richard).
-    #[serde(default)]
-    pub fluctuation: FluctuationConfig,
+    #[serde(default, deserialize_with = "fluctuation")]
+    pub fluctuation: Fluctuation,
     /// Material density ρ_p for φ (input units); inferred from the particles when absent.
     pub particle_density: Option<f64>,
     /// Worker threads (default: all cores).
     pub threads: Option<usize>,
-}
-
-/// Fluctuation reference.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum FluctuationConfig {
-    /// At the probe point.
-    #[default]
-    AtProbe,
-    /// At the particle.
-    AtParticle,
 }
 
 /// `[units]`: what the input is in, and the SI size of the reduced units.
@@ -399,10 +369,7 @@ impl LoadedConfig {
 
     /// Parses config text as if read from `path`.
     pub fn from_str(text: &str, path: &Path) -> Result<Self, IoError> {
-        let config: AverageConfig = toml::from_str(text).map_err(|e| {
-            let key = e.message().split('`').nth(1).unwrap_or("").to_string();
-            config_error(path, &key, e.to_string().trim_end().to_string())
-        })?;
+        let config: AverageConfig = crate::from_toml(text, path)?;
         if config.version != 1 {
             return Err(config_error(
                 path,
@@ -431,11 +398,9 @@ impl LoadedConfig {
         self.config.input.validate(&self.path)?;
         self.fields()?;
         self.boundary_options()?;
-        if self.config.boundary.mirror != MirrorConfig::Off && self.config.walls.is_empty() {
+        if self.config.boundary.mirror != MirrorMode::Off && self.config.walls.is_empty() {
             return Err(self.err("boundary.mirror", "mirror images need the vessel's [[walls]]"));
         }
-        self.space_kernel()?;
-        self.time_kernel()?;
         self.probe_set()?;
         let needs_scales = self.config.units.input == InputUnits::Si || self.config.output.units == OutputUnits::Si;
         if needs_scales && self.config.units.scales().is_none() {
@@ -519,20 +484,9 @@ impl LoadedConfig {
             (None, None) => None,
         };
         Ok(BoundaryOptions {
-            treatment: match b.treatment {
-                TreatmentConfig::ZhuYu => Treatment::ZhuYu,
-                TreatmentConfig::Weinhart => Treatment::Weinhart,
-                TreatmentConfig::None => Treatment::None,
-            },
-            mirror: match b.mirror {
-                MirrorConfig::Off => MirrorMode::Off,
-                MirrorConfig::VolumePreserving => MirrorMode::VolumePreserving,
-                MirrorConfig::Naive => MirrorMode::Naive,
-            },
-            image_velocity: match b.image_velocity {
-                ImageVelocityConfig::Reflected => ImageVelocity::Reflected,
-                ImageVelocityConfig::Unchanged => ImageVelocity::Unchanged,
-            },
+            treatment: b.treatment,
+            mirror: b.mirror,
+            image_velocity: b.image_velocity,
             walls: self.walls()?,
             periodic_box,
             periodic_flags: b.periodic,
@@ -542,34 +496,12 @@ impl LoadedConfig {
 
     /// The spatial kernel.
     pub fn space_kernel(&self) -> Result<SpaceKernel, IoError> {
-        let k = match &self.config.kernel.space {
-            SpaceKernelConfig::JohnsonSb {
-                l,
-                sigma,
-                quadrature_points,
-            } => {
-                let k = SpaceKernel::johnson_sb(*l, *sigma);
-                match (k, quadrature_points) {
-                    (Ok(k), Some(n)) => k.with_quadrature_points(*n),
-                    (k, _) => k,
-                }
-            }
-            SpaceKernelConfig::Gaussian { w } => SpaceKernel::gaussian(*w),
-            SpaceKernelConfig::Lucy { c } => SpaceKernel::lucy(*c),
-            SpaceKernelConfig::Heaviside { c } => SpaceKernel::heaviside(*c),
-        };
-        k.map_err(|e| self.err("kernel.space", e.to_string()))
+        Ok(self.config.kernel.space.clone())
     }
 
     /// The time kernel.
     pub fn time_kernel(&self) -> Result<TimeKernel, IoError> {
-        let k = match &self.config.kernel.time {
-            TimeKernelConfig::JohnsonSb { l, sigma } => TimeKernel::johnson_sb(*l, *sigma),
-            TimeKernelConfig::Gaussian { w } => TimeKernel::gaussian(*w),
-            TimeKernelConfig::Uniform { half_width } => TimeKernel::uniform(*half_width),
-            TimeKernelConfig::None => Ok(TimeKernel::None),
-        };
-        k.map_err(|e| self.err("kernel.time", e.to_string()))
+        Ok(self.config.kernel.time.clone())
     }
 
     /// The probe set.
@@ -598,12 +530,7 @@ impl LoadedConfig {
                 };
                 let radii = linspace(r[0], r[1], count(r, "probes.r")?);
                 let heights = linspace(z[0], z[1], count(z, "probes.z")?);
-                let mode = match mode {
-                    CylindricalModeConfig::Azimuthal => CylindricalMode::Azimuthal,
-                    CylindricalModeConfig::Paper => CylindricalMode::Paper,
-                    CylindricalModeConfig::Sectors => CylindricalMode::Sectors,
-                };
-                ProbeSet::cylindrical(*origin, *axis, &radii, &heights, mode, *n_theta)
+                ProbeSet::cylindrical(*origin, *axis, &radii, &heights, *mode, *n_theta)
             }
         };
         p.map_err(|e| self.err("probes", e.to_string()))
@@ -622,10 +549,7 @@ impl LoadedConfig {
     pub fn averager_options(&self) -> Result<AveragerOptions, IoError> {
         Ok(AveragerOptions {
             fields: self.fields()?,
-            fluctuation: match self.config.averaging.fluctuation {
-                FluctuationConfig::AtProbe => Fluctuation::AtProbe,
-                FluctuationConfig::AtParticle => Fluctuation::AtParticle,
-            },
+            fluctuation: self.config.averaging.fluctuation,
             particle_density: self.config.averaging.particle_density.or(self.config.input.density),
             parallel: self.config.averaging.threads != Some(1),
             boundary: self.boundary_options()?,
@@ -675,7 +599,7 @@ impl LoadedConfig {
                 axis: *axis,
                 radii: linspace(r[0], r[1], r[2] as usize),
                 heights: linspace(z[0], z[1], z[2] as usize),
-                n_theta: (*mode == CylindricalModeConfig::Sectors).then_some(*n_theta),
+                n_theta: (*mode == CylindricalMode::Sectors).then_some(*n_theta),
             }),
         };
         let stat = match &self.config.probes {
@@ -705,5 +629,109 @@ fn config_error(path: &Path, key: &str, message: String) -> IoError {
         file: path.to_path_buf(),
         key: key.to_string(),
         message,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The module head's TOML block.
+    fn doc_example() -> String {
+        let doc = include_str!("average.rs");
+        let start = doc.find("//! ```toml").unwrap();
+        let end = start + doc[start..].find("//! ```\n").unwrap();
+        doc[start..end]
+            .lines()
+            .skip(1)
+            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    fn load(text: &str) -> Result<LoadedConfig, IoError> {
+        LoadedConfig::from_str(text, Path::new("avg.toml"))
+    }
+
+    /// Proves: the names users write (kebab-case variants, `L`, `sigma`, `w`, `half_width`)
+    /// reach the engine's own types, and a bad value is refused naming the file, the key path
+    /// and what was expected.
+    #[test]
+    fn toml_names_reach_the_engine_types() {
+        let text = doc_example();
+        let c = load(&text).unwrap();
+        assert_eq!(c.space_kernel().unwrap(), SpaceKernel::johnson_sb(4.0, 1.0).unwrap());
+        assert_eq!(c.time_kernel().unwrap(), TimeKernel::johnson_sb(4.0, 1.0).unwrap());
+        let b = c.boundary_options().unwrap();
+        assert_eq!((b.treatment, b.mirror, b.image_velocity), Default::default());
+        assert_eq!(c.averager_options().unwrap().fluctuation, Fluctuation::AtProbe);
+        let plane = "[[walls]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n";
+        let other = text
+            .replace(
+                "space = { type = \"johnson-sb\", L = 4.0, sigma = 1.0 }",
+                "space = { type = \"gaussian\", w = 0.5 }",
+            )
+            .replace(
+                "time = { type = \"johnson-sb\", L = 4.0, sigma = 1.0 }",
+                "time = { type = \"uniform\", half_width = 2.0 }",
+            )
+            + "\n[boundary]\ntreatment = \"weinhart\"\nmirror = \"volume-preserving\"\nimage_velocity = \"unchanged\"\n"
+            + "[averaging]\nfluctuation = \"at-particle\"\n" + plane;
+        let c = load(&other).unwrap();
+        assert_eq!(c.space_kernel().unwrap(), SpaceKernel::gaussian(0.5).unwrap());
+        assert_eq!(c.time_kernel().unwrap(), TimeKernel::uniform(2.0).unwrap());
+        let b = c.boundary_options().unwrap();
+        assert_eq!(b.treatment, Treatment::Weinhart);
+        assert_eq!(b.mirror, MirrorMode::VolumePreserving);
+        assert_eq!(b.image_velocity, ImageVelocity::Unchanged);
+        assert_eq!(c.averager_options().unwrap().fluctuation, Fluctuation::AtParticle);
+        let none = text.replace("time = { type = \"johnson-sb\", L = 4.0, sigma = 1.0 }", "");
+        assert_eq!(load(&none).unwrap().time_kernel().unwrap(), TimeKernel::None);
+        let cyl = text.replace(
+            "type = \"grid\"                 # \"grid\" | \"points\" | \"cylindrical\"\nmin = [0.0, 0.0, 0.0]\nmax = [20.0, 20.0, 25.0]\nn = [40, 40, 40]",
+            "type = \"cylindrical\"\nr = [0.5, 5.5, 6]\nz = [1.0, 2.0, 2]\nmode = \"sectors\"\nn_theta = 8",
+        );
+        assert_ne!(cyl, text);
+        let c = load(&cyl).unwrap();
+        assert!(matches!(
+            c.config.probes,
+            ProbeConfig::Cylindrical {
+                mode: CylindricalMode::Sectors,
+                ..
+            }
+        ));
+        let cases = [
+            ("sigma = 1.0 }  #", "sigma = 0.5 }  #", "kernel.space", "sigma"),
+            (
+                "L = 4.0, sigma = 1.0 }   #",
+                "w = -1.0 }   #",
+                "kernel.time",
+                "unknown field `w`",
+            ),
+            (
+                "units = \"reduced\"",
+                "units = \"imperial\"",
+                "output.units",
+                "unknown variant `imperial`",
+            ),
+        ];
+        for (a, b, key, part) in cases {
+            assert!(text.contains(a), "{a}");
+            match load(&text.replacen(a, b, 1)).unwrap_err() {
+                IoError::Config { file, key: k, message } => {
+                    assert_eq!(file, Path::new("avg.toml"));
+                    assert_eq!(k, key, "{message}");
+                    assert!(message.contains(part), "expected '{part}' in: {message}");
+                }
+                e => panic!("{e}"),
+            }
+        }
+        let e = load(&(text.clone() + "\n[averaging]\nfluctuation = \"at-wall\"\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("averaging.fluctuation") && e.contains("`at-probe` or `at-particle`"),
+            "{e}"
+        );
     }
 }

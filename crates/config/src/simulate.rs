@@ -188,7 +188,7 @@ pub struct ContactConfig {
     pub wall_tangential_damping: Option<f64>,
     /// `"own"` (default, the paper: −μ_r|F_n|ω̂_i) or `"relative"` (ω_i − ω_j).
     #[serde(default)]
-    pub rolling_mode: RollingModeConfig,
+    pub rolling_mode: RollingMode,
     /// Clamp the normal force at ≥ 0 (default true).
     #[serde(default = "yes")]
     pub clamp_normal: bool,
@@ -213,17 +213,6 @@ pub struct ContactConfig {
     /// Lever arm of the tangential force: `"radius"` (default) or `"contact-point"`.
     #[serde(default)]
     pub lever_arm: LeverArmConfig,
-}
-
-/// Rolling-friction mode.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum RollingModeConfig {
-    /// The particle's own spin.
-    #[default]
-    Own,
-    /// The relative spin.
-    Relative,
 }
 
 /// Lever arm of the tangential force.
@@ -472,10 +461,7 @@ impl LoadedSimulateConfig {
 
     /// Parses config text as if read from `path`.
     pub fn from_str(text: &str, path: &Path) -> Result<Self, IoError> {
-        let config: SimulateConfig = toml::from_str(text).map_err(|e| {
-            let key = e.message().split('`').nth(1).unwrap_or("").to_string();
-            config_error(path, &key, e.to_string().trim_end().to_string())
-        })?;
+        let config: SimulateConfig = crate::from_toml(text, path)?;
         let loaded = LoadedSimulateConfig {
             config,
             path: path.to_path_buf(),
@@ -707,10 +693,7 @@ impl LoadedSimulateConfig {
         let d = ContactOptions::default();
         let options = ContactOptions {
             clamp_normal: k.clamp_normal,
-            rolling: match k.rolling_mode {
-                RollingModeConfig::Own => RollingMode::Own,
-                RollingModeConfig::Relative => RollingMode::Relative,
-            },
+            rolling: k.rolling_mode,
             hertz_prefactor: k.hertz_prefactor.unwrap_or(d.hertz_prefactor),
             normal_damping_prefactor: k.normal_damping_prefactor.unwrap_or(d.normal_damping_prefactor),
             tangential_damping_prefactor: k.tangential_damping_prefactor.unwrap_or(d.tangential_damping_prefactor),

@@ -21,6 +21,7 @@ use grainfield_core::{Frame, SimBox, Vec3};
 
 /// How wall contacts enter the stress.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "kebab-case"))]
 pub enum Treatment {
     /// Zhu–Yu boundary rays (default).
     #[default]
@@ -33,6 +34,7 @@ pub enum Treatment {
 
 /// Mirror images for the densities.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "kebab-case"))]
 pub enum MirrorMode {
     /// No images.
     #[default]
@@ -45,6 +47,7 @@ pub enum MirrorMode {
 
 /// What velocity an image carries.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "kebab-case"))]
 pub enum ImageVelocity {
     /// Reflected (the mass balance then holds exactly).
     #[default]

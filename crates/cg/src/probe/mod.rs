@@ -47,6 +47,7 @@ impl Components {
 
 /// How cylindrical probes sample the ring at (r, z).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "kebab-case"))]
 pub enum CylindricalMode {
     /// The paper's two points on a vertical plane through the axis, averaged.
     Paper,
