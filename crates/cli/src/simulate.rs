@@ -82,7 +82,7 @@ pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, resta
                 .with_context(|| format!("restarting from {} with {}", path.display(), config.display()))?;
             if sim.checkpoint_tag() != fingerprint {
                 anyhow::bail!(
-                    "{}: this checkpoint does not belong to {}: it was written for physics fingerprint {:016x}, the config has {:016x} (particles, insertion, contact, walls, gravity, time.dt, neighbor, sink and domain must be those of the run that wrote it)",
+                    "{}: this checkpoint does not belong to {}: it was written for physics fingerprint {:016x}, the config has {:016x} (particles, insertion, contact, walls, gravity, time.dt, neighbor, sink and domain must be those of the run that wrote it; checkpoints of grainfield builds before the SHA-256 fingerprint are refused too)",
                     path.display(),
                     config.display(),
                     sim.checkpoint_tag(),

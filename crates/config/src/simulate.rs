@@ -65,7 +65,8 @@ use grainfield_dem::insert::{Insertion, InsertionRegion, RadiusDistribution};
 use grainfield_dem::periodic::PeriodicBox;
 use grainfield_dem::pipeline::SimulationParams;
 use grainfield_dem::wall::{Sink, Wall};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 use crate::walls::WallConfig;
 use grainfield_formats::IoError;
@@ -108,7 +109,7 @@ pub struct SimulateConfig {
 }
 
 /// `[particles]`.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParticlesConfig {
     /// Number of particles (typical 10²–10⁵).
@@ -126,7 +127,7 @@ fn default_density() -> f64 {
 }
 
 /// A diameter or a uniform range of diameters.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum DiameterConfig {
     /// One diameter.
@@ -152,7 +153,7 @@ fn yes() -> bool {
 
 /// `[contact]`: docs/method.md §10 with per-kind coefficients (particle–particle and particle–wall).
 /// Every prefactor has the docs/method.md default.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactConfig {
     /// Young's modulus E of the particles (mg/d²; the paper 5e4; 1e4–1e7).
@@ -215,8 +216,32 @@ pub struct ContactConfig {
     pub lever_arm: LeverArmConfig,
 }
 
+impl ContactConfig {
+    /// The same contact with every default written out (the particle values for the wall
+    /// ones, docs/method.md §10 for the prefactors), so that equal physics reads equal.
+    fn resolved(&self) -> ContactConfig {
+        let d = ContactOptions::default();
+        ContactConfig {
+            wall_youngs_modulus: Some(self.wall_youngs_modulus.unwrap_or(self.youngs_modulus)),
+            wall_poisson_ratio: Some(self.wall_poisson_ratio.unwrap_or(self.poisson_ratio)),
+            wall_friction: Some(self.wall_friction.unwrap_or(self.friction)),
+            wall_rolling_friction: Some(self.wall_rolling_friction.unwrap_or(self.rolling_friction)),
+            wall_normal_damping: Some(self.wall_normal_damping.unwrap_or(self.normal_damping)),
+            wall_tangential_damping: Some(self.wall_tangential_damping.unwrap_or(self.tangential_damping)),
+            hertz_prefactor: Some(self.hertz_prefactor.unwrap_or(d.hertz_prefactor)),
+            normal_damping_prefactor: Some(self.normal_damping_prefactor.unwrap_or(d.normal_damping_prefactor)),
+            tangential_damping_prefactor: Some(
+                self.tangential_damping_prefactor
+                    .unwrap_or(d.tangential_damping_prefactor),
+            ),
+            rolling_max_contacts: Some(self.rolling_max_contacts.unwrap_or(d.rolling_max_contacts)),
+            ..self.clone()
+        }
+    }
+}
+
 /// Lever arm of the tangential force.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LeverArmConfig {
     /// R_i.
@@ -227,7 +252,7 @@ pub enum LeverArmConfig {
 }
 
 /// `[insertion]`.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct InsertionConfig {
     /// The region for the centres.
@@ -248,7 +273,7 @@ fn one() -> u64 {
 }
 
 /// An insertion region.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, PartialEq, Serialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum RegionConfig {
     /// Axis-aligned box.
@@ -780,32 +805,59 @@ impl LoadedSimulateConfig {
         self.config.sink.as_ref().map(|s| Sink { z: s.z })
     }
 
-    /// A fingerprint (64-bit FNV-1a) of everything that determines the simulated trajectory:
-    /// the particles and their insertion, the contact model, the walls (shapes, materials,
-    /// switching times; not their names), gravity, `time.dt`, the neighbour skin, the sink and
-    /// the periodic box (`[domain]` with a periodic axis; without one the fingerprint is the
-    /// one earlier versions computed, so their checkpoints still restart).
+    /// A fingerprint of everything that determines the simulated trajectory: the particles
+    /// and their insertion, the contact model (defaults filled in, so writing a default out
+    /// changes nothing), the walls (shapes, switching times; not their names), gravity,
+    /// `time.dt`, the neighbour skin, the sink and the periodic box (`[domain]` with a
+    /// periodic axis: the flags, lo and hi).
     /// Not included, so that a restart may change them: `threads`, `time.end`, the output
     /// interval and windows, `time.impact_speed`, `time.checkpoint_interval` and `[output]`.
     /// `grainfield simulate` saves it in its checkpoints and refuses to restart from a
     /// checkpoint with another one.
+    ///
+    /// The physics is serialised as TOML (serde, fields in declaration order, floats in
+    /// Rust's shortest round-trip form) after the line `grainfield simulate physics v2`;
+    /// the fingerprint is the first 8 bytes of that text's SHA-256, read big-endian (the
+    /// checkpoint keeps a 64-bit tag). Checkpoints of builds that hashed the `Debug` text
+    /// with FNV-1a carry other fingerprints and are refused.
     pub fn physics_fingerprint(&self) -> Result<u64, IoError> {
-        let walls: Vec<_> = self
-            .walls()?
-            .into_iter()
-            .map(|w| (w.shape, w.material, w.active_from, w.active_until))
-            .collect();
-        // Without a periodic box the parameters print as they did before it existed.
-        let params = format!("{:?}", self.params(false)).replace(", periodic: None", "");
-        let text = format!(
-            "grainfield simulate physics v1\n{:?}\n{:?}\n{:?}\n{}\n{:?}",
-            self.insertion(),
-            self.contact_model(),
-            walls,
-            params,
-            self.sink()
-        );
-        Ok(fnv1a(text.as_bytes()))
+        let text = self.physics_text()?;
+        let digest = Sha256::digest(text.as_bytes());
+        let mut first = [0u8; 8];
+        first.copy_from_slice(&digest[..8]);
+        Ok(u64::from_be_bytes(first))
+    }
+
+    /// The canonical text [`Self::physics_fingerprint`] hashes.
+    fn physics_text(&self) -> Result<String, IoError> {
+        let c = &self.config;
+        let mut insertion = c.insertion.clone();
+        insertion.max_attempts = Some(self.insertion().max_attempts);
+        let physics = Physics {
+            dt: c.time.dt,
+            skin: c.neighbor.skin,
+            gravity: c.gravity.acceleration,
+            sink: c.sink.as_ref().map(|s| s.z),
+            particles: &c.particles,
+            insertion,
+            contact: c.contact.resolved(),
+            walls: c
+                .walls
+                .iter()
+                .map(|w| WallPhysics {
+                    active_from: w.active_from,
+                    active_until: w.active_until,
+                    shape: &w.shape,
+                })
+                .collect(),
+            periodic: self.periodic_box().map(|b| PeriodicPhysics {
+                axes: b.periodic,
+                lo: b.lo.to_array(),
+                hi: b.hi.to_array(),
+            }),
+        };
+        let body = toml::to_string(&physics).map_err(|e| self.err("", format!("cannot serialise the physics: {e}")))?;
+        Ok(format!("grainfield simulate physics v2\n{body}"))
     }
 
     /// True when frames are wanted at time `t` (inside a window, or no windows given).
@@ -824,11 +876,34 @@ impl LoadedSimulateConfig {
     }
 }
 
-/// 64-bit FNV-1a.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
+/// What [`LoadedSimulateConfig::physics_fingerprint`] serialises.
+#[derive(Serialize)]
+struct Physics<'a> {
+    dt: f64,
+    skin: f64,
+    gravity: [f64; 3],
+    sink: Option<f64>,
+    particles: &'a ParticlesConfig,
+    insertion: InsertionConfig,
+    contact: ContactConfig,
+    walls: Vec<WallPhysics<'a>>,
+    periodic: Option<PeriodicPhysics>,
+}
+
+/// A wall as the physics sees it (no name).
+#[derive(Serialize)]
+struct WallPhysics<'a> {
+    active_from: Option<f64>,
+    active_until: Option<f64>,
+    shape: &'a crate::walls::WallShapeConfig,
+}
+
+/// The periodic box of the physics.
+#[derive(Serialize)]
+struct PeriodicPhysics {
+    axes: [bool; 3],
+    lo: [f64; 3],
+    hi: [f64; 3],
 }
 
 #[cfg(test)]
@@ -999,8 +1074,8 @@ mod tests {
     }
 
     /// Proves: the physics fingerprint ignores what a restart may change (end time, outputs,
-    /// checkpoints, threads, wall names) and changes with the physics (friction, a wall's
-    /// switching time, the insertion seed, Δt).
+    /// checkpoints, threads, wall names) and defaults written out, and changes with the
+    /// physics (friction, a wall's switching time, the insertion seed, Δt, the sink, the box).
     #[test]
     fn physics_fingerprint_follows_the_physics_only() {
         let text = doc_example();
@@ -1011,9 +1086,16 @@ mod tests {
                 .unwrap()
         };
         let base = fp(&text);
-        // Regression: without a periodic axis the fingerprint is the one grainfield computed
-        // before `[domain]` existed (for this very example), so older checkpoints restart.
-        assert_eq!(base, 0x4917_55b0_c59f_c0a8);
+        // Pinned: the first 8 bytes of the SHA-256 of this example's physics text. A change
+        // here makes every existing checkpoint refuse to restart.
+        assert_eq!(base, 0x7e2a_ccce_dd16_e2fd);
+        let c = LoadedSimulateConfig::from_str(&text, Path::new("sim.toml")).unwrap();
+        let physics = c.physics_text().unwrap();
+        assert!(
+            physics.starts_with("grainfield simulate physics v2\ndt = 0.001\n"),
+            "{physics}"
+        );
+        assert!(!physics.contains("threads") && !physics.contains("end ="), "{physics}");
         let start = text.find("[domain]").unwrap();
         let end = start + text[start..].find("\n\n").unwrap();
         assert_eq!(fp(&format!("{}{}", &text[..start], &text[end..])), base);
@@ -1026,6 +1108,12 @@ mod tests {
             ("threads = 2", "threads = 1"),
             ("dir = \"out\"", "dir = \"elsewhere\""),
             ("active_until = 80.0", "active_until = 80.0\nname = \"plug\""),
+            ("poisson_ratio = 0.3", "poisson_ratio = 0.3\nwall_poisson_ratio = 0.3"),
+            (
+                "clamp_normal = true",
+                "clamp_normal = true\nnormal_damping_prefactor = 8",
+            ),
+            ("seed = 2002", "seed = 2002\nmax_attempts = 10000"),
         ] {
             assert!(text.contains(a), "{a}");
             assert_eq!(fp(&text.replace(a, b)), base, "{a} -> {b}");
@@ -1036,9 +1124,16 @@ mod tests {
             ("seed = 2002", "seed = 2003"),
             ("dt = 0.001", "dt = 0.0005"),
             ("periodic = []", "periodic = [\"x\"]"),
+            ("wall_friction = 0.3", "wall_friction = 0.3\nwall_youngs_modulus = 1e5"),
+            ("z = -2.0", "z = -3.0"),
         ] {
             assert!(text.contains(a), "{a}");
             assert_ne!(fp(&text.replace(a, b)), base, "{a} -> {b}");
         }
+        // The periodic box by its flags: the order the axes are listed in is not physics.
+        assert_eq!(
+            fp(&text.replace("periodic = []", "periodic = [\"x\", \"y\"]")),
+            fp(&text.replace("periodic = []", "periodic = [\"y\", \"x\"]"))
+        );
     }
 }

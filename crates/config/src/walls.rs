@@ -33,7 +33,7 @@ use grainfield_core::wall::plane::Plane;
 use grainfield_core::wall::plate::Plate;
 use grainfield_core::wall::WallShape;
 use grainfield_core::Vec3;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// One `[[walls]]` table. Unknown keys are rejected (the common keys are taken out first, the
 /// rest must match the shape's keys exactly).
@@ -92,7 +92,7 @@ impl TryFrom<toml::Table> for WallConfig {
 }
 
 /// The shape of a wall, tagged by `type`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum WallShapeConfig {
     /// Infinite plane; `normal` points into the material.

@@ -61,7 +61,11 @@ pub struct Interaction {
 
 /// Which angular velocity the rolling-friction torque opposes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "kebab-case"))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum RollingMode {
     /// The particle's own ω_i (the paper's model): M_r,i = −μ_r |F_n| ω̂_i, M_r,j = −μ_r |F_n| ω̂_j.
     #[default]
