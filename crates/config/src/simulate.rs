@@ -46,7 +46,7 @@
 //! dt = 0.001
 //! end = 244.0
 //! output_interval = 0.1
-//! output_windows = [[236.0, 244.0]]  # optional: frames only there
+//! output_windows = [[236.0, 244.0]]  # frames only there; absent: every interval; []: none
 //!
 //! [sink]
 //! z = -2.0
@@ -61,6 +61,7 @@ use std::path::{Path, PathBuf};
 
 use grainfield_core::Vec3;
 use grainfield_dem::contact::{ContactModel, ContactOptions, Interaction, Material, RollingMode};
+use grainfield_dem::error::DemError;
 use grainfield_dem::insert::{Insertion, InsertionRegion, RadiusDistribution};
 use grainfield_dem::periodic::PeriodicBox;
 use grainfield_dem::pipeline::SimulationParams;
@@ -360,10 +361,12 @@ pub struct TimeConfig {
     pub end: f64,
     /// Output interval Δs (frames and discharge rows; 0.1 for quantitative averaging).
     pub output_interval: f64,
-    /// Windows [from, to] outside which no frames are written (default: everywhere). The
-    /// discharge curve is written at every output time regardless.
+    /// Windows [from, to] (inclusive, in simulated time) outside which no frames are
+    /// written. Absent: frames at every output interval; `[]`: no frames at all (like
+    /// `[output] formats = []`). The discharge curve is written at every output time
+    /// regardless.
     #[serde(default)]
-    pub output_windows: Vec<[f64; 2]>,
+    pub output_windows: Option<Vec<[f64; 2]>>,
     /// Impact speed for the contact-time check (default 1).
     #[serde(default)]
     pub impact_speed: Option<f64>,
@@ -500,6 +503,31 @@ impl LoadedSimulateConfig {
         config_error(&self.path, key, message.into())
     }
 
+    /// An engine error about a parameter, under the key it was read from: the contact
+    /// model's `materials[0].x` (particles) and `pair[..].x` are `contact.x`, `materials[1].x`
+    /// (walls) and `wall[..].x` are `contact.wall_x`, `options.x` is `contact.x`; the
+    /// integration's `dt`, `skin` and `gravity` are `time.dt`, `neighbor.skin` and
+    /// `gravity.acceleration`.
+    fn engine_error(&self, e: DemError) -> IoError {
+        let DemError::Parameter { name, message } = e else {
+            return self.err("", e.to_string());
+        };
+        let field = name.rsplit('.').next().unwrap_or(&name);
+        let key = if name.starts_with("materials[1].") || name.starts_with("wall[") {
+            format!("contact.wall_{field}")
+        } else if name.starts_with("materials[") || name.starts_with("pair[") || name.starts_with("options.") {
+            format!("contact.{field}")
+        } else {
+            match name.as_str() {
+                "dt" => "time.dt".to_string(),
+                "skin" => "neighbor.skin".to_string(),
+                "gravity" => "gravity.acceleration".to_string(),
+                _ => name.clone(),
+            }
+        };
+        self.err(&key, message)
+    }
+
     fn validate(&self) -> Result<(), IoError> {
         let c = &self.config;
         if c.version != 1 {
@@ -518,20 +546,6 @@ impl LoadedSimulateConfig {
                 Err(self.err(key, format!("expected a positive number, found {v}")))
             }
         };
-        let fraction = |key: &str, v: f64| {
-            if (0.0..=1.0).contains(&v) {
-                Ok(())
-            } else {
-                Err(self.err(key, format!("expected a value in [0, 1], found {v}")))
-            }
-        };
-        let non_negative = |key: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(self.err(key, format!("expected a number >= 0, found {v}")))
-            }
-        };
         positive("particles.density", c.particles.density)?;
         match c.particles.diameter {
             DiameterConfig::Fixed(d) => positive("particles.diameter", d)?,
@@ -543,51 +557,8 @@ impl LoadedSimulateConfig {
                 }
             }
         }
-        let k = &c.contact;
-        positive("contact.youngs_modulus", k.youngs_modulus)?;
-        positive(
-            "contact.wall_youngs_modulus",
-            k.wall_youngs_modulus.unwrap_or(k.youngs_modulus),
-        )?;
-        for (key, nu) in [
-            ("contact.poisson_ratio", k.poisson_ratio),
-            (
-                "contact.wall_poisson_ratio",
-                k.wall_poisson_ratio.unwrap_or(k.poisson_ratio),
-            ),
-        ] {
-            if nu.is_nan() || nu <= -1.0 || nu >= 0.5 {
-                return Err(self.err(key, format!("expected a value in (-1, 0.5), found {nu}")));
-            }
-        }
-        non_negative("contact.friction", k.friction)?;
-        non_negative("contact.wall_friction", k.wall_friction.unwrap_or(k.friction))?;
-        non_negative("contact.rolling_friction", k.rolling_friction)?;
-        non_negative(
-            "contact.wall_rolling_friction",
-            k.wall_rolling_friction.unwrap_or(k.rolling_friction),
-        )?;
-        fraction("contact.normal_damping", k.normal_damping)?;
-        fraction(
-            "contact.wall_normal_damping",
-            k.wall_normal_damping.unwrap_or(k.normal_damping),
-        )?;
-        fraction("contact.tangential_damping", k.tangential_damping)?;
-        fraction(
-            "contact.wall_tangential_damping",
-            k.wall_tangential_damping.unwrap_or(k.tangential_damping),
-        )?;
-        for (key, v) in [
-            ("contact.hertz_prefactor", k.hertz_prefactor),
-            ("contact.normal_damping_prefactor", k.normal_damping_prefactor),
-            ("contact.tangential_damping_prefactor", k.tangential_damping_prefactor),
-            ("contact.slip_factor", k.slip_factor),
-            ("contact.rolling_max_contacts", k.rolling_max_contacts),
-        ] {
-            if let Some(v) = v {
-                positive(key, v)?;
-            }
-        }
+        // The contact law's ranges are the engine's; its names map back to the keys.
+        self.contact_model().validate().map_err(|e| self.engine_error(e))?;
         for (n, w) in c.walls.iter().enumerate() {
             w.shape().map_err(|m| self.err(&format!("walls[{n}]"), m))?;
             if let (Some(a), Some(b)) = (w.active_from, w.active_until) {
@@ -618,11 +589,8 @@ impl LoadedSimulateConfig {
                 }
             }
         }
-        if !c.gravity.acceleration.iter().all(|g| g.is_finite()) {
-            return Err(self.err("gravity.acceleration", "expected finite components"));
-        }
+        self.params(false).validate().map_err(|e| self.engine_error(e))?;
         let t = &c.time;
-        positive("time.dt", t.dt)?;
         positive("time.end", t.end)?;
         positive("time.output_interval", t.output_interval)?;
         if t.output_interval < t.dt {
@@ -631,7 +599,7 @@ impl LoadedSimulateConfig {
                 format!("{} is shorter than the time step {}", t.output_interval, t.dt),
             ));
         }
-        for (n, [a, b]) in t.output_windows.iter().enumerate() {
+        for (n, [a, b]) in t.output_windows.iter().flatten().enumerate() {
             if a.is_nan() || b.is_nan() || b < a {
                 return Err(self.err(
                     &format!("time.output_windows[{n}]"),
@@ -645,7 +613,6 @@ impl LoadedSimulateConfig {
         if let Some(v) = t.checkpoint_interval {
             positive("time.checkpoint_interval", v)?;
         }
-        positive("neighbor.skin", c.neighbor.skin)?;
         if let Some(d) = &c.domain {
             let mut seen = [false; 3];
             for &axis in &d.periodic {
@@ -860,11 +827,15 @@ impl LoadedSimulateConfig {
         Ok(format!("grainfield simulate physics v2\n{body}"))
     }
 
-    /// True when frames are wanted at time `t` (inside a window, or no windows given).
+    /// True when frames are wanted at time `t`: inside a window of `time.output_windows`, or
+    /// at every time when that key is absent (an empty list wants none).
     pub fn frames_wanted(&self, t: f64) -> bool {
-        let w = &self.config.time.output_windows;
+        let Some(w) = &self.config.time.output_windows else {
+            return true;
+        };
+        // Output times are sums of Δt: a window edge on an output time still holds it.
         let eps = 1e-9 * self.config.time.output_interval;
-        w.is_empty() || w.iter().any(|[a, b]| t >= a - eps && t <= b + eps)
+        w.iter().any(|[a, b]| t >= a - eps && t <= b + eps)
     }
 
     /// The output folder: `--out` when given, else `output.dir` relative to the config.
@@ -945,6 +916,31 @@ mod tests {
                 "sim.toml: contact.normal_damping: expected a value in [0, 1], found 1.5",
             ),
             (
+                "friction = 0.6",
+                "friction = -0.6",
+                "sim.toml: contact.friction: expected a number >= 0, found -0.6",
+            ),
+            (
+                "wall_friction = 0.3",
+                "wall_friction = 0.3\nwall_normal_damping = 2",
+                "sim.toml: contact.wall_normal_damping: expected a value in [0, 1], found 2",
+            ),
+            (
+                "clamp_normal = true",
+                "clamp_normal = true\nhertz_prefactor = 0",
+                "sim.toml: contact.hertz_prefactor: expected a positive number, found 0",
+            ),
+            (
+                "acceleration = [0.0, 0.0, -1.0]",
+                "acceleration = [0.0, 0.0, nan]",
+                "sim.toml: gravity.acceleration: expected finite components",
+            ),
+            (
+                "[sink]",
+                "[neighbor]\nskin = 0.0\n[sink]",
+                "sim.toml: neighbor.skin: expected a positive number, found 0",
+            ),
+            (
                 "normal = [0.0, 0.0, 1.0]",
                 "normal = [0.0, 0.0, 0.0]",
                 "sim.toml: walls[0]: plane: normal must be non-zero",
@@ -972,6 +968,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("unknown field `colour`"), "{e}");
+    }
+
+    /// Proves: without `time.output_windows` frames are wanted at every time, with `[]` at
+    /// none, with windows only inside them (edges included).
+    #[test]
+    fn output_windows_absent_means_every_time_and_empty_means_none() {
+        let text = doc_example();
+        let line = "output_windows = [[236.0, 244.0]]";
+        assert!(text.contains(line));
+        let load = |t: &str| LoadedSimulateConfig::from_str(t, Path::new("sim.toml")).unwrap();
+        let windows = load(&text);
+        assert!(windows.frames_wanted(236.0) && windows.frames_wanted(244.0));
+        assert!(!windows.frames_wanted(235.9) && !windows.frames_wanted(0.0));
+        let absent = load(&text.replace(line, ""));
+        assert!([0.0, 100.0, 240.0, 244.0].iter().all(|&t| absent.frames_wanted(t)));
+        let empty = load(&text.replace(line, "output_windows = []"));
+        assert!([0.0, 100.0, 240.0, 244.0].iter().all(|&t| !empty.frames_wanted(t)));
     }
 
     /// Proves: `[output] precision` chooses the binary writer's precision (double by default),

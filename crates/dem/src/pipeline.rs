@@ -59,6 +59,26 @@ pub struct SimulationParams {
     pub periodic: Option<PeriodicBox>,
 }
 
+impl SimulationParams {
+    /// Checks Δt > 0, skin > 0 and finite gravity (the error names `dt`, `skin` or
+    /// `gravity`); the periodic box is checked against the particles by
+    /// [`Simulation::new`].
+    pub fn validate(&self) -> Result<(), DemError> {
+        for (name, v) in [("dt", self.dt), ("skin", self.skin)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(DemError::parameter(
+                    name,
+                    format!("expected a positive number, found {v}"),
+                ));
+            }
+        }
+        if !self.gravity.is_finite() {
+            return Err(DemError::parameter("gravity", "expected finite components"));
+        }
+        Ok(())
+    }
+}
+
 impl Default for SimulationParams {
     fn default() -> Self {
         SimulationParams {
@@ -149,11 +169,7 @@ impl Simulation {
                 ))
             }
         };
-        positive("dt", params.dt)?;
-        positive("skin", params.skin)?;
-        if !params.gravity.is_finite() {
-            return Err(DemError::parameter("gravity", "expected finite components"));
-        }
+        params.validate()?;
         if let Some(b) = params.periodic.filter(PeriodicBox::any_periodic) {
             b.check(2.0 * (2.0 * set.max_radius() + params.skin))?;
             if b.periodic[2] && sink.is_some() {
@@ -163,18 +179,7 @@ impl Simulation {
                 ));
             }
         }
-        if model.materials.is_empty() {
-            return Err(DemError::parameter("materials", "at least one material is needed"));
-        }
-        for (k, m) in model.materials.iter().enumerate() {
-            positive(&format!("materials[{k}].youngs_modulus"), m.youngs_modulus)?;
-            if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
-                return Err(DemError::parameter(
-                    format!("materials[{k}].poisson_ratio"),
-                    format!("expected a value in (−1, 0.5), found {}", m.poisson_ratio),
-                ));
-            }
-        }
+        model.validate()?;
         let nm = model.materials.len();
         for (k, w) in walls.iter().enumerate() {
             if w.material as usize >= nm {

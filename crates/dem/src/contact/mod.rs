@@ -36,6 +36,8 @@ pub mod tangential;
 
 use grainfield_core::Real;
 
+use crate::error::DemError;
+
 /// Elastic constants of one material.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
@@ -182,6 +184,75 @@ impl ContactModel {
     /// One material for particles and walls (the paper's case).
     pub fn single(material: Material, pair: Interaction, wall: Interaction, options: ContactOptions) -> Self {
         Self::new(vec![material], pair, wall, options)
+    }
+
+    /// Checks every parameter against its range: at least one material; for each material
+    /// E > 0 and ν in (−1, 0.5); for each interaction μ_s ≥ 0, μ_r ≥ 0, c_n and c_t in
+    /// [0, 1]; the prefactors, the slip factor and the rolling contact count > 0. The error
+    /// names the parameter as `materials[k].<field>`, `pair[a][b].<field>`,
+    /// `wall[particle][wall].<field>` or `options.<field>`. [`crate::pipeline::Simulation`]
+    /// checks its model with it; configs call it to report the key they read.
+    pub fn validate(&self) -> Result<(), DemError> {
+        let positive = |name: String, v: Real| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(DemError::parameter(
+                    name,
+                    format!("expected a positive number, found {v}"),
+                ))
+            }
+        };
+        if self.materials.is_empty() {
+            return Err(DemError::parameter("materials", "at least one material is needed"));
+        }
+        for (k, m) in self.materials.iter().enumerate() {
+            positive(format!("materials[{k}].youngs_modulus"), m.youngs_modulus)?;
+            if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
+                return Err(DemError::parameter(
+                    format!("materials[{k}].poisson_ratio"),
+                    format!("expected a value in (-1, 0.5), found {}", m.poisson_ratio),
+                ));
+            }
+        }
+        let n = self.materials.len();
+        for (kind, table) in [("pair", &self.pair), ("wall", &self.wall)] {
+            for (k, c) in table.iter().enumerate() {
+                let name = |field: &str| format!("{kind}[{}][{}].{field}", k / n, k % n);
+                for (field, v) in [("friction", c.friction), ("rolling_friction", c.rolling_friction)] {
+                    if !(v.is_finite() && v >= 0.0) {
+                        return Err(DemError::parameter(
+                            name(field),
+                            format!("expected a number >= 0, found {v}"),
+                        ));
+                    }
+                }
+                for (field, v) in [
+                    ("normal_damping", c.normal_damping),
+                    ("tangential_damping", c.tangential_damping),
+                ] {
+                    if !(0.0..=1.0).contains(&v) {
+                        return Err(DemError::parameter(
+                            name(field),
+                            format!("expected a value in [0, 1], found {v}"),
+                        ));
+                    }
+                }
+            }
+        }
+        let o = &self.options;
+        for (field, v) in [
+            ("hertz_prefactor", Some(o.hertz_prefactor)),
+            ("normal_damping_prefactor", Some(o.normal_damping_prefactor)),
+            ("tangential_damping_prefactor", Some(o.tangential_damping_prefactor)),
+            ("slip_factor", o.slip_factor),
+            ("rolling_max_contacts", Some(o.rolling_max_contacts)),
+        ] {
+            if let Some(v) = v {
+                positive(format!("options.{field}"), v)?;
+            }
+        }
+        Ok(())
     }
 
     /// Sets the particle–particle coefficients of materials `a` and `b` (both orders).
