@@ -68,10 +68,7 @@ pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, resta
     let fingerprint = cfg.physics_fingerprint()?;
     let mut sim = match restart {
         None => {
-            let insertion = cfg.insertion();
-            let specs = insertion
-                .generate(&[])
-                .with_context(|| format!("{}: inserting {} particles", config.display(), insertion.count))?;
+            let specs = cfg.initial_particles()?;
             let mut sim = Simulation::new(specs, walls, cfg.contact_model(), cfg.params(parallel), cfg.sink())
                 .with_context(|| format!("{}: setting up the simulation", config.display()))?;
             sim.set_checkpoint_tag(fingerprint);

@@ -9,7 +9,7 @@
 //! threads = 2                        # optional; default all cores (the CLI's --threads wins)
 //!
 //! [particles]
-//! count = 24000
+//! count = 24000                    # or from = "bed.gfb" (an earlier run's frame; no [insertion])
 //! diameter = 1.0                     # or { min = 0.9, max = 1.1 } (uniform)
 //! density = 1.9098593171027443       # 6/π (default)
 //!
@@ -63,6 +63,7 @@ use grainfield_core::Vec3;
 use grainfield_dem::contact::{ContactModel, ContactOptions, Interaction, Material, RollingMode};
 use grainfield_dem::error::DemError;
 use grainfield_dem::insert::{Insertion, InsertionRegion, RadiusDistribution};
+use grainfield_dem::particles::ParticleSpec;
 use grainfield_dem::periodic::PeriodicBox;
 use grainfield_dem::pipeline::SimulationParams;
 use grainfield_dem::wall::{Sink, Wall};
@@ -88,8 +89,10 @@ pub struct SimulateConfig {
     /// The vessel.
     #[serde(default)]
     pub walls: Vec<WallConfig>,
-    /// Where and how particles are inserted.
-    pub insertion: InsertionConfig,
+    /// Where and how particles are inserted (needed with `particles.count`, refused with
+    /// `particles.from`).
+    #[serde(default)]
+    pub insertion: Option<InsertionConfig>,
     /// The periodic box (default: no periodic axis).
     #[serde(default)]
     pub domain: Option<DomainConfig>,
@@ -109,12 +112,24 @@ pub struct SimulateConfig {
     pub output: OutputConfig,
 }
 
-/// `[particles]`.
+/// `[particles]`: either `count` particles inserted by `[insertion]`, or the bed of an
+/// earlier run read `from` a frame file.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParticlesConfig {
-    /// Number of particles (typical 10²–10⁵).
-    pub count: usize,
+    /// Number of particles to insert (typical 10²–10⁵); needs `[insertion]`, excludes `from`.
+    #[serde(default)]
+    pub count: Option<usize>,
+    /// Start from the particles of this frame file instead of inserting (relative to the
+    /// config file): a LAMMPS particle dump (a file, a glob or a folder) or a `.gfb` binary
+    /// frame file, the format told by the name. Its positions, velocities, spins, radii and
+    /// masses are used as they are (masses from `density` only when the file has none), ids
+    /// are kept; excludes `count` and `[insertion]`.
+    #[serde(default)]
+    pub from: Option<PathBuf>,
+    /// With `from`: the frame of this step (default: the last frame).
+    #[serde(default)]
+    pub step: Option<i64>,
     /// Diameter: a number (monodisperse, default 1) or `{ min, max }` (uniform).
     #[serde(default)]
     pub diameter: DiameterConfig,
@@ -570,8 +585,37 @@ impl LoadedSimulateConfig {
                 }
             }
         }
-        match &c.insertion.region {
-            RegionConfig::Box { lo, hi } => {
+        match (&c.particles.from, c.particles.count, &c.insertion) {
+            (Some(_), Some(_), _) => {
+                return Err(self.err(
+                    "particles.count",
+                    "`count` and `from` exclude each other: insert `count` particles, or start from the file",
+                ))
+            }
+            (Some(_), None, Some(_)) => {
+                return Err(self.err(
+                    "insertion",
+                    "[insertion] cannot be combined with particles.from (the particles come from the file)",
+                ))
+            }
+            (None, Some(_), None) => {
+                return Err(self.err("insertion", "particles.count needs an [insertion] table"));
+            }
+            (None, None, _) => {
+                return Err(self.err(
+                    "particles.count",
+                    "expected `count` (particles to insert, with [insertion]) or `from` (a frame file)",
+                ))
+            }
+            _ => {}
+        }
+        if c.particles.step.is_some() && c.particles.from.is_none() {
+            return Err(self.err("particles.step", "`step` chooses a frame of particles.from"));
+        }
+        let region = c.insertion.as_ref().map(|i| &i.region);
+        match region {
+            None => {}
+            Some(RegionConfig::Box { lo, hi }) => {
                 if (0..3).any(|a| hi[a] <= lo[a]) {
                     return Err(self.err(
                         "insertion.region",
@@ -579,7 +623,7 @@ impl LoadedSimulateConfig {
                     ));
                 }
             }
-            RegionConfig::Cylinder { radius, z, .. } => {
+            Some(RegionConfig::Cylinder { radius, z, .. }) => {
                 positive("insertion.region.radius", *radius)?;
                 if z[1] <= z[0] {
                     return Err(self.err(
@@ -713,10 +757,12 @@ impl LoadedSimulateConfig {
             .collect()
     }
 
-    /// The insertion (particles of material 0, ids from 1).
-    pub fn insertion(&self) -> Insertion {
+    /// The insertion (particles of material 0, ids from 1); `None` when the particles come
+    /// `from` a file.
+    pub fn insertion(&self) -> Option<Insertion> {
         let c = &self.config;
-        let region = match c.insertion.region {
+        let (insertion, count) = (c.insertion.as_ref()?, c.particles.count?);
+        let region = match insertion.region {
             RegionConfig::Box { lo, hi } => InsertionRegion::Box {
                 lo: Vec3::from_array(lo),
                 hi: Vec3::from_array(hi),
@@ -735,12 +781,78 @@ impl LoadedSimulateConfig {
                 max: 0.5 * max,
             },
         };
-        let mut ins = Insertion::new(region, c.particles.count, radius, c.particles.density, c.insertion.seed);
-        ins.velocity = Vec3::from_array(c.insertion.velocity);
-        if let Some(m) = c.insertion.max_attempts {
+        let mut ins = Insertion::new(region, count, radius, c.particles.density, insertion.seed);
+        ins.velocity = Vec3::from_array(insertion.velocity);
+        if let Some(m) = insertion.max_attempts {
             ins.max_attempts = m;
         }
-        ins
+        Some(ins)
+    }
+
+    /// The particles the run starts with: those of `[insertion]` (drawn here), or those of
+    /// the `particles.from` frame (material 0).
+    pub fn initial_particles(&self) -> Result<Vec<ParticleSpec>, IoError> {
+        if let Some(insertion) = self.insertion() {
+            return insertion
+                .generate(&[])
+                .map_err(|e| self.err("insertion", format!("inserting {} particles: {e}", insertion.count)));
+        }
+        let p = &self.config.particles;
+        let Some(from) = &p.from else {
+            return Err(self.err("particles", "expected `count` with [insertion], or `from`"));
+        };
+        let path = self.base_dir.join(from);
+        let key = "particles.from";
+        let opened = grainfield_formats::detect_format(&path).and_then(|format| {
+            // A binary frame always holds the masses; a dump may not.
+            let opts = grainfield_formats::ReadOptions {
+                density: (format == grainfield_formats::FrameFormat::Lammps).then_some(p.density),
+                ..Default::default()
+            };
+            grainfield_formats::open_path(&path, format, &opts)
+        });
+        let mut chosen = None;
+        let mut steps = Vec::new();
+        for frame in opened.map_err(|e| self.err(key, e.to_string()))? {
+            let frame = frame.map_err(|e| self.err(key, e.to_string()))?;
+            steps.push(frame.step);
+            let wanted = !matches!(p.step, Some(s) if s != frame.step);
+            if wanted {
+                chosen = Some(frame);
+                if p.step.is_some() {
+                    break;
+                }
+            }
+        }
+        let frame = match (chosen, p.step) {
+            (Some(f), _) => f,
+            (None, None) => return Err(self.err(key, format!("{}: no frame in the file", path.display()))),
+            (None, Some(s)) => {
+                return Err(self.err(
+                    "particles.step",
+                    format!(
+                        "{}: no frame has step {s} (steps {})",
+                        path.display(),
+                        match (steps.first(), steps.last()) {
+                            (Some(a), Some(b)) => format!("{a} to {b}"),
+                            _ => "none".into(),
+                        }
+                    ),
+                ))
+            }
+        };
+        let q = &frame.particles;
+        Ok((0..q.len())
+            .map(|i| ParticleSpec {
+                id: q.id[i],
+                position: q.position[i],
+                velocity: q.velocity[i],
+                spin: q.spin[i],
+                radius: q.radius[i],
+                mass: q.mass[i],
+                material: 0,
+            })
+            .collect())
     }
 
     /// The integration parameters (with the periodic box of `[domain]`, when it has a
@@ -798,8 +910,10 @@ impl LoadedSimulateConfig {
     /// The canonical text [`Self::physics_fingerprint`] hashes.
     fn physics_text(&self) -> Result<String, IoError> {
         let c = &self.config;
-        let mut insertion = c.insertion.clone();
-        insertion.max_attempts = Some(self.insertion().max_attempts);
+        let insertion = c.insertion.clone().map(|mut i| {
+            i.max_attempts = self.insertion().map(|ins| ins.max_attempts);
+            i
+        });
         let physics = Physics {
             dt: c.time.dt,
             skin: c.neighbor.skin,
@@ -855,7 +969,7 @@ struct Physics<'a> {
     gravity: [f64; 3],
     sink: Option<f64>,
     particles: &'a ParticlesConfig,
-    insertion: InsertionConfig,
+    insertion: Option<InsertionConfig>,
     contact: ContactConfig,
     walls: Vec<WallPhysics<'a>>,
     periodic: Option<PeriodicPhysics>,
@@ -887,7 +1001,7 @@ mod tests {
     fn documented_example_parses_and_bad_values_are_named() {
         let text = doc_example();
         let c = LoadedSimulateConfig::from_str(&text, Path::new("sim.toml")).unwrap();
-        assert_eq!(c.config.particles.count, 24000);
+        assert_eq!(c.config.particles.count, Some(24000));
         assert_eq!(c.walls().unwrap().len(), 1);
         let m = c.contact_model();
         assert_eq!(m.pair_interaction(0, 0).friction, 0.6);
