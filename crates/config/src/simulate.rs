@@ -612,16 +612,12 @@ impl LoadedSimulateConfig {
         if c.particles.step.is_some() && c.particles.from.is_none() {
             return Err(self.err("particles.step", "`step` chooses a frame of particles.from"));
         }
-        let region = c.insertion.as_ref().map(|i| &i.region);
-        match region {
-            None => {}
-            Some(RegionConfig::Box { lo, hi }) => {
-                if (0..3).any(|a| hi[a] <= lo[a]) {
-                    return Err(self.err(
-                        "insertion.region",
-                        format!("box hi {hi:?} must exceed lo {lo:?} on every axis"),
-                    ));
-                }
+        match c.insertion.as_ref().map(|i| &i.region) {
+            Some(RegionConfig::Box { lo, hi }) if (0..3).any(|a| hi[a] <= lo[a]) => {
+                return Err(self.err(
+                    "insertion.region",
+                    format!("box hi {hi:?} must exceed lo {lo:?} on every axis"),
+                ));
             }
             Some(RegionConfig::Cylinder { radius, z, .. }) => {
                 positive("insertion.region.radius", *radius)?;
@@ -632,6 +628,7 @@ impl LoadedSimulateConfig {
                     ));
                 }
             }
+            _ => {}
         }
         self.params(false).validate().map_err(|e| self.engine_error(e))?;
         let t = &c.time;
