@@ -638,15 +638,7 @@ mod tests {
 
     /// The module head's TOML block.
     fn doc_example() -> String {
-        let doc = include_str!("average.rs");
-        let start = doc.find("//! ```toml").unwrap();
-        let end = start + doc[start..].find("//! ```\n").unwrap();
-        doc[start..end]
-            .lines()
-            .skip(1)
-            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
-            .collect::<Vec<_>>()
-            .join("\n")
+        crate::doc_toml(include_str!("average.rs"))
     }
 
     fn load(text: &str) -> Result<LoadedConfig, IoError> {

@@ -34,3 +34,17 @@ pub(crate) fn from_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path)
         }
     })
 }
+
+/// The TOML block of a module head (`//! ```toml` … `//! ````), as the tests read the
+/// documented examples.
+#[cfg(test)]
+pub(crate) fn doc_toml(source: &str) -> String {
+    let start = source.find("//! ```toml").unwrap();
+    let end = start + source[start..].find("//! ```\n").unwrap();
+    source[start..end]
+        .lines()
+        .skip(1)
+        .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
+        .collect::<Vec<_>>()
+        .join("\n")
+}

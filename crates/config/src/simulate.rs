@@ -1186,15 +1186,7 @@ mod tests {
 
     /// The documented example config (the module head's TOML block).
     fn doc_example() -> String {
-        let doc = include_str!("simulate.rs");
-        let start = doc.find("//! ```toml").unwrap();
-        let end = start + doc[start..].find("//! ```\n").unwrap();
-        doc[start..end]
-            .lines()
-            .skip(1)
-            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
-            .collect::<Vec<_>>()
-            .join("\n")
+        crate::doc_toml(include_str!("simulate.rs"))
     }
 
     /// Proves: the physics fingerprint ignores what a restart may change (end time, outputs,

@@ -41,6 +41,18 @@ pub enum DemError {
 }
 
 impl DemError {
+    /// `Ok` for a finite `v > 0`, else a [`DemError::Parameter`] naming `name`.
+    pub(crate) fn check_positive(name: impl Into<String>, v: Real) -> Result<(), DemError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(DemError::parameter(
+                name,
+                format!("expected a positive number, found {v}"),
+            ))
+        }
+    }
+
     /// A [`DemError::Parameter`].
     pub fn parameter(name: impl Into<String>, message: impl Into<String>) -> Self {
         DemError::Parameter {

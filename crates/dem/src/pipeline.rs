@@ -64,14 +64,8 @@ impl SimulationParams {
     /// `gravity`); the periodic box is checked against the particles by
     /// [`Simulation::new`].
     pub fn validate(&self) -> Result<(), DemError> {
-        for (name, v) in [("dt", self.dt), ("skin", self.skin)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(DemError::parameter(
-                    name,
-                    format!("expected a positive number, found {v}"),
-                ));
-            }
-        }
+        DemError::check_positive("dt", self.dt)?;
+        DemError::check_positive("skin", self.skin)?;
         if !self.gravity.is_finite() {
             return Err(DemError::parameter("gravity", "expected finite components"));
         }
@@ -159,16 +153,6 @@ impl Simulation {
         params: &SimulationParams,
         sink: Option<&Sink>,
     ) -> Result<(), DemError> {
-        let positive = |name: &str, v: Real| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(DemError::parameter(
-                    name,
-                    format!("expected a positive number, found {v}"),
-                ))
-            }
-        };
         params.validate()?;
         if let Some(b) = params.periodic.filter(PeriodicBox::any_periodic) {
             b.check(2.0 * (2.0 * set.max_radius() + params.skin))?;
@@ -199,8 +183,8 @@ impl Simulation {
         }
         for i in 0..set.len() {
             let id = set.id[i];
-            positive(&format!("particle {id}: radius"), set.radius[i])?;
-            positive(&format!("particle {id}: mass"), set.mass[i])?;
+            DemError::check_positive(format!("particle {id}: radius"), set.radius[i])?;
+            DemError::check_positive(format!("particle {id}: mass"), set.mass[i])?;
             if set.material[i] as usize >= nm {
                 return Err(DemError::parameter(
                     format!("particle {id}: material"),

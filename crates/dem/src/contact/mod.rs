@@ -193,21 +193,11 @@ impl ContactModel {
     /// `wall[particle][wall].<field>` or `options.<field>`. [`crate::pipeline::Simulation`]
     /// checks its model with it; configs call it to report the key they read.
     pub fn validate(&self) -> Result<(), DemError> {
-        let positive = |name: String, v: Real| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(DemError::parameter(
-                    name,
-                    format!("expected a positive number, found {v}"),
-                ))
-            }
-        };
         if self.materials.is_empty() {
             return Err(DemError::parameter("materials", "at least one material is needed"));
         }
         for (k, m) in self.materials.iter().enumerate() {
-            positive(format!("materials[{k}].youngs_modulus"), m.youngs_modulus)?;
+            DemError::check_positive(format!("materials[{k}].youngs_modulus"), m.youngs_modulus)?;
             if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
                 return Err(DemError::parameter(
                     format!("materials[{k}].poisson_ratio"),
@@ -249,7 +239,7 @@ impl ContactModel {
             ("rolling_max_contacts", Some(o.rolling_max_contacts)),
         ] {
             if let Some(v) = v {
-                positive(format!("options.{field}"), v)?;
+                DemError::check_positive(format!("options.{field}"), v)?;
             }
         }
         Ok(())
