@@ -9,7 +9,7 @@
 //! threads = 2                        # optional; default all cores (the CLI's --threads wins)
 //!
 //! [particles]
-//! count = 24000
+//! count = 24000                    # or from = "bed.gfb" (an earlier run's frame; no [insertion])
 //! diameter = 1.0                     # or { min = 0.9, max = 1.1 } (uniform)
 //! density = 1.9098593171027443       # 6/π (default)
 //!
@@ -46,7 +46,7 @@
 //! dt = 0.001
 //! end = 244.0
 //! output_interval = 0.1
-//! output_windows = [[236.0, 244.0]]  # optional: frames only there
+//! output_windows = [[236.0, 244.0]]  # frames only there; absent: every interval; []: none
 //!
 //! [sink]
 //! z = -2.0
@@ -61,11 +61,14 @@ use std::path::{Path, PathBuf};
 
 use grainfield_core::Vec3;
 use grainfield_dem::contact::{ContactModel, ContactOptions, Interaction, Material, RollingMode};
+use grainfield_dem::error::DemError;
 use grainfield_dem::insert::{Insertion, InsertionRegion, RadiusDistribution};
+use grainfield_dem::particles::ParticleSpec;
 use grainfield_dem::periodic::PeriodicBox;
 use grainfield_dem::pipeline::SimulationParams;
 use grainfield_dem::wall::{Sink, Wall};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 use crate::walls::WallConfig;
 use grainfield_formats::IoError;
@@ -86,8 +89,10 @@ pub struct SimulateConfig {
     /// The vessel.
     #[serde(default)]
     pub walls: Vec<WallConfig>,
-    /// Where and how particles are inserted.
-    pub insertion: InsertionConfig,
+    /// Where and how particles are inserted (needed with `particles.count`, refused with
+    /// `particles.from`).
+    #[serde(default)]
+    pub insertion: Option<InsertionConfig>,
     /// The periodic box (default: no periodic axis).
     #[serde(default)]
     pub domain: Option<DomainConfig>,
@@ -107,12 +112,24 @@ pub struct SimulateConfig {
     pub output: OutputConfig,
 }
 
-/// `[particles]`.
-#[derive(Clone, Debug, Deserialize)]
+/// `[particles]`: either `count` particles inserted by `[insertion]`, or the bed of an
+/// earlier run read `from` a frame file.
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParticlesConfig {
-    /// Number of particles (typical 10²–10⁵).
-    pub count: usize,
+    /// Number of particles to insert (typical 10²–10⁵); needs `[insertion]`, excludes `from`.
+    #[serde(default)]
+    pub count: Option<usize>,
+    /// Start from the particles of this frame file instead of inserting (relative to the
+    /// config file): a LAMMPS particle dump (a file, a glob or a folder) or a `.gfb` binary
+    /// frame file, the format told by the name. Its positions, velocities, spins, radii and
+    /// masses are used as they are (masses from `density` only when the file has none), ids
+    /// are kept; excludes `count` and `[insertion]`.
+    #[serde(default)]
+    pub from: Option<PathBuf>,
+    /// With `from`: the frame of this step (default: the last frame).
+    #[serde(default)]
+    pub step: Option<i64>,
     /// Diameter: a number (monodisperse, default 1) or `{ min, max }` (uniform).
     #[serde(default)]
     pub diameter: DiameterConfig,
@@ -126,7 +143,7 @@ fn default_density() -> f64 {
 }
 
 /// A diameter or a uniform range of diameters.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum DiameterConfig {
     /// One diameter.
@@ -152,7 +169,7 @@ fn yes() -> bool {
 
 /// `[contact]`: docs/method.md §10 with per-kind coefficients (particle–particle and particle–wall).
 /// Every prefactor has the docs/method.md default.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactConfig {
     /// Young's modulus E of the particles (mg/d²; the paper 5e4; 1e4–1e7).
@@ -188,7 +205,7 @@ pub struct ContactConfig {
     pub wall_tangential_damping: Option<f64>,
     /// `"own"` (default, the paper: −μ_r|F_n|ω̂_i) or `"relative"` (ω_i − ω_j).
     #[serde(default)]
-    pub rolling_mode: RollingModeConfig,
+    pub rolling_mode: RollingMode,
     /// Clamp the normal force at ≥ 0 (default true).
     #[serde(default = "yes")]
     pub clamp_normal: bool,
@@ -215,19 +232,32 @@ pub struct ContactConfig {
     pub lever_arm: LeverArmConfig,
 }
 
-/// Rolling-friction mode.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum RollingModeConfig {
-    /// The particle's own spin.
-    #[default]
-    Own,
-    /// The relative spin.
-    Relative,
+impl ContactConfig {
+    /// The same contact with every default written out (the particle values for the wall
+    /// ones, docs/method.md §10 for the prefactors), so that equal physics reads equal.
+    fn resolved(&self) -> ContactConfig {
+        let d = ContactOptions::default();
+        ContactConfig {
+            wall_youngs_modulus: Some(self.wall_youngs_modulus.unwrap_or(self.youngs_modulus)),
+            wall_poisson_ratio: Some(self.wall_poisson_ratio.unwrap_or(self.poisson_ratio)),
+            wall_friction: Some(self.wall_friction.unwrap_or(self.friction)),
+            wall_rolling_friction: Some(self.wall_rolling_friction.unwrap_or(self.rolling_friction)),
+            wall_normal_damping: Some(self.wall_normal_damping.unwrap_or(self.normal_damping)),
+            wall_tangential_damping: Some(self.wall_tangential_damping.unwrap_or(self.tangential_damping)),
+            hertz_prefactor: Some(self.hertz_prefactor.unwrap_or(d.hertz_prefactor)),
+            normal_damping_prefactor: Some(self.normal_damping_prefactor.unwrap_or(d.normal_damping_prefactor)),
+            tangential_damping_prefactor: Some(
+                self.tangential_damping_prefactor
+                    .unwrap_or(d.tangential_damping_prefactor),
+            ),
+            rolling_max_contacts: Some(self.rolling_max_contacts.unwrap_or(d.rolling_max_contacts)),
+            ..self.clone()
+        }
+    }
 }
 
 /// Lever arm of the tangential force.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LeverArmConfig {
     /// R_i.
@@ -238,7 +268,7 @@ pub enum LeverArmConfig {
 }
 
 /// `[insertion]`.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct InsertionConfig {
     /// The region for the centres.
@@ -259,7 +289,7 @@ fn one() -> u64 {
 }
 
 /// An insertion region.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, PartialEq, Serialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum RegionConfig {
     /// Axis-aligned box.
@@ -346,10 +376,12 @@ pub struct TimeConfig {
     pub end: f64,
     /// Output interval Δs (frames and discharge rows; 0.1 for quantitative averaging).
     pub output_interval: f64,
-    /// Windows [from, to] outside which no frames are written (default: everywhere). The
-    /// discharge curve is written at every output time regardless.
+    /// Windows [from, to] (inclusive, in simulated time) outside which no frames are
+    /// written. Absent: frames at every output interval; `[]`: no frames at all (like
+    /// `[output] formats = []`). The discharge curve is written at every output time
+    /// regardless.
     #[serde(default)]
-    pub output_windows: Vec<[f64; 2]>,
+    pub output_windows: Option<Vec<[f64; 2]>>,
     /// Impact speed for the contact-time check (default 1).
     #[serde(default)]
     pub impact_speed: Option<f64>,
@@ -472,10 +504,7 @@ impl LoadedSimulateConfig {
 
     /// Parses config text as if read from `path`.
     pub fn from_str(text: &str, path: &Path) -> Result<Self, IoError> {
-        let config: SimulateConfig = toml::from_str(text).map_err(|e| {
-            let key = e.message().split('`').nth(1).unwrap_or("").to_string();
-            config_error(path, &key, e.to_string().trim_end().to_string())
-        })?;
+        let config: SimulateConfig = crate::from_toml(text, path)?;
         let loaded = LoadedSimulateConfig {
             config,
             path: path.to_path_buf(),
@@ -487,6 +516,31 @@ impl LoadedSimulateConfig {
 
     fn err(&self, key: &str, message: impl Into<String>) -> IoError {
         config_error(&self.path, key, message.into())
+    }
+
+    /// An engine error about a parameter, under the key it was read from: the contact
+    /// model's `materials[0].x` (particles) and `pair[..].x` are `contact.x`, `materials[1].x`
+    /// (walls) and `wall[..].x` are `contact.wall_x`, `options.x` is `contact.x`; the
+    /// integration's `dt`, `skin` and `gravity` are `time.dt`, `neighbor.skin` and
+    /// `gravity.acceleration`.
+    fn engine_error(&self, e: DemError) -> IoError {
+        let DemError::Parameter { name, message } = e else {
+            return self.err("", e.to_string());
+        };
+        let field = name.rsplit('.').next().unwrap_or(&name);
+        let key = if name.starts_with("materials[1].") || name.starts_with("wall[") {
+            format!("contact.wall_{field}")
+        } else if name.starts_with("materials[") || name.starts_with("pair[") || name.starts_with("options.") {
+            format!("contact.{field}")
+        } else {
+            match name.as_str() {
+                "dt" => "time.dt".to_string(),
+                "skin" => "neighbor.skin".to_string(),
+                "gravity" => "gravity.acceleration".to_string(),
+                _ => name.clone(),
+            }
+        };
+        self.err(&key, message)
     }
 
     fn validate(&self) -> Result<(), IoError> {
@@ -507,20 +561,6 @@ impl LoadedSimulateConfig {
                 Err(self.err(key, format!("expected a positive number, found {v}")))
             }
         };
-        let fraction = |key: &str, v: f64| {
-            if (0.0..=1.0).contains(&v) {
-                Ok(())
-            } else {
-                Err(self.err(key, format!("expected a value in [0, 1], found {v}")))
-            }
-        };
-        let non_negative = |key: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(self.err(key, format!("expected a number >= 0, found {v}")))
-            }
-        };
         positive("particles.density", c.particles.density)?;
         match c.particles.diameter {
             DiameterConfig::Fixed(d) => positive("particles.diameter", d)?,
@@ -532,51 +572,8 @@ impl LoadedSimulateConfig {
                 }
             }
         }
-        let k = &c.contact;
-        positive("contact.youngs_modulus", k.youngs_modulus)?;
-        positive(
-            "contact.wall_youngs_modulus",
-            k.wall_youngs_modulus.unwrap_or(k.youngs_modulus),
-        )?;
-        for (key, nu) in [
-            ("contact.poisson_ratio", k.poisson_ratio),
-            (
-                "contact.wall_poisson_ratio",
-                k.wall_poisson_ratio.unwrap_or(k.poisson_ratio),
-            ),
-        ] {
-            if nu.is_nan() || nu <= -1.0 || nu >= 0.5 {
-                return Err(self.err(key, format!("expected a value in (-1, 0.5), found {nu}")));
-            }
-        }
-        non_negative("contact.friction", k.friction)?;
-        non_negative("contact.wall_friction", k.wall_friction.unwrap_or(k.friction))?;
-        non_negative("contact.rolling_friction", k.rolling_friction)?;
-        non_negative(
-            "contact.wall_rolling_friction",
-            k.wall_rolling_friction.unwrap_or(k.rolling_friction),
-        )?;
-        fraction("contact.normal_damping", k.normal_damping)?;
-        fraction(
-            "contact.wall_normal_damping",
-            k.wall_normal_damping.unwrap_or(k.normal_damping),
-        )?;
-        fraction("contact.tangential_damping", k.tangential_damping)?;
-        fraction(
-            "contact.wall_tangential_damping",
-            k.wall_tangential_damping.unwrap_or(k.tangential_damping),
-        )?;
-        for (key, v) in [
-            ("contact.hertz_prefactor", k.hertz_prefactor),
-            ("contact.normal_damping_prefactor", k.normal_damping_prefactor),
-            ("contact.tangential_damping_prefactor", k.tangential_damping_prefactor),
-            ("contact.slip_factor", k.slip_factor),
-            ("contact.rolling_max_contacts", k.rolling_max_contacts),
-        ] {
-            if let Some(v) = v {
-                positive(key, v)?;
-            }
-        }
+        // The contact law's ranges are the engine's; its names map back to the keys.
+        self.contact_model().validate().map_err(|e| self.engine_error(e))?;
         for (n, w) in c.walls.iter().enumerate() {
             w.shape().map_err(|m| self.err(&format!("walls[{n}]"), m))?;
             if let (Some(a), Some(b)) = (w.active_from, w.active_until) {
@@ -588,16 +585,41 @@ impl LoadedSimulateConfig {
                 }
             }
         }
-        match &c.insertion.region {
-            RegionConfig::Box { lo, hi } => {
-                if (0..3).any(|a| hi[a] <= lo[a]) {
-                    return Err(self.err(
-                        "insertion.region",
-                        format!("box hi {hi:?} must exceed lo {lo:?} on every axis"),
-                    ));
-                }
+        match (&c.particles.from, c.particles.count, &c.insertion) {
+            (Some(_), Some(_), _) => {
+                return Err(self.err(
+                    "particles.count",
+                    "`count` and `from` exclude each other: insert `count` particles, or start from the file",
+                ))
             }
-            RegionConfig::Cylinder { radius, z, .. } => {
+            (Some(_), None, Some(_)) => {
+                return Err(self.err(
+                    "insertion",
+                    "[insertion] cannot be combined with particles.from (the particles come from the file)",
+                ))
+            }
+            (None, Some(_), None) => {
+                return Err(self.err("insertion", "particles.count needs an [insertion] table"));
+            }
+            (None, None, _) => {
+                return Err(self.err(
+                    "particles.count",
+                    "expected `count` (particles to insert, with [insertion]) or `from` (a frame file)",
+                ))
+            }
+            _ => {}
+        }
+        if c.particles.step.is_some() && c.particles.from.is_none() {
+            return Err(self.err("particles.step", "`step` chooses a frame of particles.from"));
+        }
+        match c.insertion.as_ref().map(|i| &i.region) {
+            Some(RegionConfig::Box { lo, hi }) if (0..3).any(|a| hi[a] <= lo[a]) => {
+                return Err(self.err(
+                    "insertion.region",
+                    format!("box hi {hi:?} must exceed lo {lo:?} on every axis"),
+                ));
+            }
+            Some(RegionConfig::Cylinder { radius, z, .. }) => {
                 positive("insertion.region.radius", *radius)?;
                 if z[1] <= z[0] {
                     return Err(self.err(
@@ -606,12 +628,10 @@ impl LoadedSimulateConfig {
                     ));
                 }
             }
+            _ => {}
         }
-        if !c.gravity.acceleration.iter().all(|g| g.is_finite()) {
-            return Err(self.err("gravity.acceleration", "expected finite components"));
-        }
+        self.params(false).validate().map_err(|e| self.engine_error(e))?;
         let t = &c.time;
-        positive("time.dt", t.dt)?;
         positive("time.end", t.end)?;
         positive("time.output_interval", t.output_interval)?;
         if t.output_interval < t.dt {
@@ -620,7 +640,7 @@ impl LoadedSimulateConfig {
                 format!("{} is shorter than the time step {}", t.output_interval, t.dt),
             ));
         }
-        for (n, [a, b]) in t.output_windows.iter().enumerate() {
+        for (n, [a, b]) in t.output_windows.iter().flatten().enumerate() {
             if a.is_nan() || b.is_nan() || b < a {
                 return Err(self.err(
                     &format!("time.output_windows[{n}]"),
@@ -634,7 +654,6 @@ impl LoadedSimulateConfig {
         if let Some(v) = t.checkpoint_interval {
             positive("time.checkpoint_interval", v)?;
         }
-        positive("neighbor.skin", c.neighbor.skin)?;
         if let Some(d) = &c.domain {
             let mut seen = [false; 3];
             for &axis in &d.periodic {
@@ -707,10 +726,7 @@ impl LoadedSimulateConfig {
         let d = ContactOptions::default();
         let options = ContactOptions {
             clamp_normal: k.clamp_normal,
-            rolling: match k.rolling_mode {
-                RollingModeConfig::Own => RollingMode::Own,
-                RollingModeConfig::Relative => RollingMode::Relative,
-            },
+            rolling: k.rolling_mode,
             hertz_prefactor: k.hertz_prefactor.unwrap_or(d.hertz_prefactor),
             normal_damping_prefactor: k.normal_damping_prefactor.unwrap_or(d.normal_damping_prefactor),
             tangential_damping_prefactor: k.tangential_damping_prefactor.unwrap_or(d.tangential_damping_prefactor),
@@ -738,10 +754,12 @@ impl LoadedSimulateConfig {
             .collect()
     }
 
-    /// The insertion (particles of material 0, ids from 1).
-    pub fn insertion(&self) -> Insertion {
+    /// The insertion (particles of material 0, ids from 1); `None` when the particles come
+    /// `from` a file.
+    pub fn insertion(&self) -> Option<Insertion> {
         let c = &self.config;
-        let region = match c.insertion.region {
+        let (insertion, count) = (c.insertion.as_ref()?, c.particles.count?);
+        let region = match insertion.region {
             RegionConfig::Box { lo, hi } => InsertionRegion::Box {
                 lo: Vec3::from_array(lo),
                 hi: Vec3::from_array(hi),
@@ -760,12 +778,78 @@ impl LoadedSimulateConfig {
                 max: 0.5 * max,
             },
         };
-        let mut ins = Insertion::new(region, c.particles.count, radius, c.particles.density, c.insertion.seed);
-        ins.velocity = Vec3::from_array(c.insertion.velocity);
-        if let Some(m) = c.insertion.max_attempts {
+        let mut ins = Insertion::new(region, count, radius, c.particles.density, insertion.seed);
+        ins.velocity = Vec3::from_array(insertion.velocity);
+        if let Some(m) = insertion.max_attempts {
             ins.max_attempts = m;
         }
-        ins
+        Some(ins)
+    }
+
+    /// The particles the run starts with: those of `[insertion]` (drawn here), or those of
+    /// the `particles.from` frame (material 0).
+    pub fn initial_particles(&self) -> Result<Vec<ParticleSpec>, IoError> {
+        if let Some(insertion) = self.insertion() {
+            return insertion
+                .generate(&[])
+                .map_err(|e| self.err("insertion", format!("inserting {} particles: {e}", insertion.count)));
+        }
+        let p = &self.config.particles;
+        let Some(from) = &p.from else {
+            return Err(self.err("particles", "expected `count` with [insertion], or `from`"));
+        };
+        let path = self.base_dir.join(from);
+        let key = "particles.from";
+        let opened = grainfield_formats::detect_format(&path).and_then(|format| {
+            // A binary frame always holds the masses; a dump may not.
+            let opts = grainfield_formats::ReadOptions {
+                density: (format == grainfield_formats::FrameFormat::Lammps).then_some(p.density),
+                ..Default::default()
+            };
+            grainfield_formats::open_path(&path, format, &opts)
+        });
+        let mut chosen = None;
+        let mut steps = Vec::new();
+        for frame in opened.map_err(|e| self.err(key, e.to_string()))? {
+            let frame = frame.map_err(|e| self.err(key, e.to_string()))?;
+            steps.push(frame.step);
+            let wanted = !matches!(p.step, Some(s) if s != frame.step);
+            if wanted {
+                chosen = Some(frame);
+                if p.step.is_some() {
+                    break;
+                }
+            }
+        }
+        let frame = match (chosen, p.step) {
+            (Some(f), _) => f,
+            (None, None) => return Err(self.err(key, format!("{}: no frame in the file", path.display()))),
+            (None, Some(s)) => {
+                return Err(self.err(
+                    "particles.step",
+                    format!(
+                        "{}: no frame has step {s} (steps {})",
+                        path.display(),
+                        match (steps.first(), steps.last()) {
+                            (Some(a), Some(b)) => format!("{a} to {b}"),
+                            _ => "none".into(),
+                        }
+                    ),
+                ))
+            }
+        };
+        let q = &frame.particles;
+        Ok((0..q.len())
+            .map(|i| ParticleSpec {
+                id: q.id[i],
+                position: q.position[i],
+                velocity: q.velocity[i],
+                spin: q.spin[i],
+                radius: q.radius[i],
+                mass: q.mass[i],
+                material: 0,
+            })
+            .collect())
     }
 
     /// The integration parameters (with the periodic box of `[domain]`, when it has a
@@ -797,39 +881,72 @@ impl LoadedSimulateConfig {
         self.config.sink.as_ref().map(|s| Sink { z: s.z })
     }
 
-    /// A fingerprint (64-bit FNV-1a) of everything that determines the simulated trajectory:
-    /// the particles and their insertion, the contact model, the walls (shapes, materials,
-    /// switching times; not their names), gravity, `time.dt`, the neighbour skin, the sink and
-    /// the periodic box (`[domain]` with a periodic axis; without one the fingerprint is the
-    /// one earlier versions computed, so their checkpoints still restart).
+    /// A fingerprint of everything that determines the simulated trajectory: the particles
+    /// and their insertion, the contact model (defaults filled in, so writing a default out
+    /// changes nothing), the walls (shapes, switching times; not their names), gravity,
+    /// `time.dt`, the neighbour skin, the sink and the periodic box (`[domain]` with a
+    /// periodic axis: the flags, lo and hi).
     /// Not included, so that a restart may change them: `threads`, `time.end`, the output
     /// interval and windows, `time.impact_speed`, `time.checkpoint_interval` and `[output]`.
     /// `grainfield simulate` saves it in its checkpoints and refuses to restart from a
     /// checkpoint with another one.
+    ///
+    /// The physics is serialised as TOML (serde, fields in declaration order, floats in
+    /// Rust's shortest round-trip form) after the line `grainfield simulate physics v2`;
+    /// the fingerprint is the first 8 bytes of that text's SHA-256, read big-endian (the
+    /// checkpoint keeps a 64-bit tag). Checkpoints of builds that hashed the `Debug` text
+    /// with FNV-1a carry other fingerprints and are refused.
     pub fn physics_fingerprint(&self) -> Result<u64, IoError> {
-        let walls: Vec<_> = self
-            .walls()?
-            .into_iter()
-            .map(|w| (w.shape, w.material, w.active_from, w.active_until))
-            .collect();
-        // Without a periodic box the parameters print as they did before it existed.
-        let params = format!("{:?}", self.params(false)).replace(", periodic: None", "");
-        let text = format!(
-            "grainfield simulate physics v1\n{:?}\n{:?}\n{:?}\n{}\n{:?}",
-            self.insertion(),
-            self.contact_model(),
-            walls,
-            params,
-            self.sink()
-        );
-        Ok(fnv1a(text.as_bytes()))
+        let text = self.physics_text()?;
+        let digest = Sha256::digest(text.as_bytes());
+        let mut first = [0u8; 8];
+        first.copy_from_slice(&digest[..8]);
+        Ok(u64::from_be_bytes(first))
     }
 
-    /// True when frames are wanted at time `t` (inside a window, or no windows given).
+    /// The canonical text [`Self::physics_fingerprint`] hashes.
+    fn physics_text(&self) -> Result<String, IoError> {
+        let c = &self.config;
+        let insertion = c.insertion.clone().map(|mut i| {
+            i.max_attempts = self.insertion().map(|ins| ins.max_attempts);
+            i
+        });
+        let physics = Physics {
+            dt: c.time.dt,
+            skin: c.neighbor.skin,
+            gravity: c.gravity.acceleration,
+            sink: c.sink.as_ref().map(|s| s.z),
+            particles: &c.particles,
+            insertion,
+            contact: c.contact.resolved(),
+            walls: c
+                .walls
+                .iter()
+                .map(|w| WallPhysics {
+                    active_from: w.active_from,
+                    active_until: w.active_until,
+                    shape: &w.shape,
+                })
+                .collect(),
+            periodic: self.periodic_box().map(|b| PeriodicPhysics {
+                axes: b.periodic,
+                lo: b.lo.to_array(),
+                hi: b.hi.to_array(),
+            }),
+        };
+        let body = toml::to_string(&physics).map_err(|e| self.err("", format!("cannot serialise the physics: {e}")))?;
+        Ok(format!("grainfield simulate physics v2\n{body}"))
+    }
+
+    /// True when frames are wanted at time `t`: inside a window of `time.output_windows`, or
+    /// at every time when that key is absent (an empty list wants none).
     pub fn frames_wanted(&self, t: f64) -> bool {
-        let w = &self.config.time.output_windows;
+        let Some(w) = &self.config.time.output_windows else {
+            return true;
+        };
+        // Output times are sums of Δt: a window edge on an output time still holds it.
         let eps = 1e-9 * self.config.time.output_interval;
-        w.is_empty() || w.iter().any(|[a, b]| t >= a - eps && t <= b + eps)
+        w.iter().any(|[a, b]| t >= a - eps && t <= b + eps)
     }
 
     /// The output folder: `--out` when given, else `output.dir` relative to the config.
@@ -841,11 +958,34 @@ impl LoadedSimulateConfig {
     }
 }
 
-/// 64-bit FNV-1a.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
+/// What [`LoadedSimulateConfig::physics_fingerprint`] serialises.
+#[derive(Serialize)]
+struct Physics<'a> {
+    dt: f64,
+    skin: f64,
+    gravity: [f64; 3],
+    sink: Option<f64>,
+    particles: &'a ParticlesConfig,
+    insertion: Option<InsertionConfig>,
+    contact: ContactConfig,
+    walls: Vec<WallPhysics<'a>>,
+    periodic: Option<PeriodicPhysics>,
+}
+
+/// A wall as the physics sees it (no name).
+#[derive(Serialize)]
+struct WallPhysics<'a> {
+    active_from: Option<f64>,
+    active_until: Option<f64>,
+    shape: &'a crate::walls::WallShapeConfig,
+}
+
+/// The periodic box of the physics.
+#[derive(Serialize)]
+struct PeriodicPhysics {
+    axes: [bool; 3],
+    lo: [f64; 3],
+    hi: [f64; 3],
 }
 
 #[cfg(test)]
@@ -858,7 +998,7 @@ mod tests {
     fn documented_example_parses_and_bad_values_are_named() {
         let text = doc_example();
         let c = LoadedSimulateConfig::from_str(&text, Path::new("sim.toml")).unwrap();
-        assert_eq!(c.config.particles.count, 24000);
+        assert_eq!(c.config.particles.count, Some(24000));
         assert_eq!(c.walls().unwrap().len(), 1);
         let m = c.contact_model();
         assert_eq!(m.pair_interaction(0, 0).friction, 0.6);
@@ -885,6 +1025,31 @@ mod tests {
                 "normal_damping = 0.1",
                 "normal_damping = 1.5",
                 "sim.toml: contact.normal_damping: expected a value in [0, 1], found 1.5",
+            ),
+            (
+                "friction = 0.6",
+                "friction = -0.6",
+                "sim.toml: contact.friction: expected a number >= 0, found -0.6",
+            ),
+            (
+                "wall_friction = 0.3",
+                "wall_friction = 0.3\nwall_normal_damping = 2",
+                "sim.toml: contact.wall_normal_damping: expected a value in [0, 1], found 2",
+            ),
+            (
+                "clamp_normal = true",
+                "clamp_normal = true\nhertz_prefactor = 0",
+                "sim.toml: contact.hertz_prefactor: expected a positive number, found 0",
+            ),
+            (
+                "acceleration = [0.0, 0.0, -1.0]",
+                "acceleration = [0.0, 0.0, nan]",
+                "sim.toml: gravity.acceleration: expected finite components",
+            ),
+            (
+                "[sink]",
+                "[neighbor]\nskin = 0.0\n[sink]",
+                "sim.toml: neighbor.skin: expected a positive number, found 0",
             ),
             (
                 "normal = [0.0, 0.0, 1.0]",
@@ -914,6 +1079,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("unknown field `colour`"), "{e}");
+    }
+
+    /// Proves: without `time.output_windows` frames are wanted at every time, with `[]` at
+    /// none, with windows only inside them (edges included).
+    #[test]
+    fn output_windows_absent_means_every_time_and_empty_means_none() {
+        let text = doc_example();
+        let line = "output_windows = [[236.0, 244.0]]";
+        assert!(text.contains(line));
+        let load = |t: &str| LoadedSimulateConfig::from_str(t, Path::new("sim.toml")).unwrap();
+        let windows = load(&text);
+        assert!(windows.frames_wanted(236.0) && windows.frames_wanted(244.0));
+        assert!(!windows.frames_wanted(235.9) && !windows.frames_wanted(0.0));
+        let absent = load(&text.replace(line, ""));
+        assert!([0.0, 100.0, 240.0, 244.0].iter().all(|&t| absent.frames_wanted(t)));
+        let empty = load(&text.replace(line, "output_windows = []"));
+        assert!([0.0, 100.0, 240.0, 244.0].iter().all(|&t| !empty.frames_wanted(t)));
     }
 
     /// Proves: `[output] precision` chooses the binary writer's precision (double by default),
@@ -1004,20 +1186,12 @@ mod tests {
 
     /// The documented example config (the module head's TOML block).
     fn doc_example() -> String {
-        let doc = include_str!("simulate.rs");
-        let start = doc.find("//! ```toml").unwrap();
-        let end = start + doc[start..].find("//! ```\n").unwrap();
-        doc[start..end]
-            .lines()
-            .skip(1)
-            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
-            .collect::<Vec<_>>()
-            .join("\n")
+        crate::doc_toml(include_str!("simulate.rs"))
     }
 
     /// Proves: the physics fingerprint ignores what a restart may change (end time, outputs,
-    /// checkpoints, threads, wall names) and changes with the physics (friction, a wall's
-    /// switching time, the insertion seed, Δt).
+    /// checkpoints, threads, wall names) and defaults written out, and changes with the
+    /// physics (friction, a wall's switching time, the insertion seed, Δt, the sink, the box).
     #[test]
     fn physics_fingerprint_follows_the_physics_only() {
         let text = doc_example();
@@ -1028,9 +1202,16 @@ mod tests {
                 .unwrap()
         };
         let base = fp(&text);
-        // Regression: without a periodic axis the fingerprint is the one grainfield computed
-        // before `[domain]` existed (for this very example), so older checkpoints restart.
-        assert_eq!(base, 0x4917_55b0_c59f_c0a8);
+        // Pinned: the first 8 bytes of the SHA-256 of this example's physics text. A change
+        // here makes every existing checkpoint refuse to restart.
+        assert_eq!(base, 0x7e2a_ccce_dd16_e2fd);
+        let c = LoadedSimulateConfig::from_str(&text, Path::new("sim.toml")).unwrap();
+        let physics = c.physics_text().unwrap();
+        assert!(
+            physics.starts_with("grainfield simulate physics v2\ndt = 0.001\n"),
+            "{physics}"
+        );
+        assert!(!physics.contains("threads") && !physics.contains("end ="), "{physics}");
         let start = text.find("[domain]").unwrap();
         let end = start + text[start..].find("\n\n").unwrap();
         assert_eq!(fp(&format!("{}{}", &text[..start], &text[end..])), base);
@@ -1043,6 +1224,12 @@ mod tests {
             ("threads = 2", "threads = 1"),
             ("dir = \"out\"", "dir = \"elsewhere\""),
             ("active_until = 80.0", "active_until = 80.0\nname = \"plug\""),
+            ("poisson_ratio = 0.3", "poisson_ratio = 0.3\nwall_poisson_ratio = 0.3"),
+            (
+                "clamp_normal = true",
+                "clamp_normal = true\nnormal_damping_prefactor = 8",
+            ),
+            ("seed = 2002", "seed = 2002\nmax_attempts = 10000"),
         ] {
             assert!(text.contains(a), "{a}");
             assert_eq!(fp(&text.replace(a, b)), base, "{a} -> {b}");
@@ -1053,9 +1240,16 @@ mod tests {
             ("seed = 2002", "seed = 2003"),
             ("dt = 0.001", "dt = 0.0005"),
             ("periodic = []", "periodic = [\"x\"]"),
+            ("wall_friction = 0.3", "wall_friction = 0.3\nwall_youngs_modulus = 1e5"),
+            ("z = -2.0", "z = -3.0"),
         ] {
             assert!(text.contains(a), "{a}");
             assert_ne!(fp(&text.replace(a, b)), base, "{a} -> {b}");
         }
+        // The periodic box by its flags: the order the axes are listed in is not physics.
+        assert_eq!(
+            fp(&text.replace("periodic = []", "periodic = [\"x\", \"y\"]")),
+            fp(&text.replace("periodic = []", "periodic = [\"y\", \"x\"]"))
+        );
     }
 }

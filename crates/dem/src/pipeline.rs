@@ -59,6 +59,20 @@ pub struct SimulationParams {
     pub periodic: Option<PeriodicBox>,
 }
 
+impl SimulationParams {
+    /// Checks Δt > 0, skin > 0 and finite gravity (the error names `dt`, `skin` or
+    /// `gravity`); the periodic box is checked against the particles by
+    /// [`Simulation::new`].
+    pub fn validate(&self) -> Result<(), DemError> {
+        DemError::check_positive("dt", self.dt)?;
+        DemError::check_positive("skin", self.skin)?;
+        if !self.gravity.is_finite() {
+            return Err(DemError::parameter("gravity", "expected finite components"));
+        }
+        Ok(())
+    }
+}
+
 impl Default for SimulationParams {
     fn default() -> Self {
         SimulationParams {
@@ -139,21 +153,7 @@ impl Simulation {
         params: &SimulationParams,
         sink: Option<&Sink>,
     ) -> Result<(), DemError> {
-        let positive = |name: &str, v: Real| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(DemError::parameter(
-                    name,
-                    format!("expected a positive number, found {v}"),
-                ))
-            }
-        };
-        positive("dt", params.dt)?;
-        positive("skin", params.skin)?;
-        if !params.gravity.is_finite() {
-            return Err(DemError::parameter("gravity", "expected finite components"));
-        }
+        params.validate()?;
         if let Some(b) = params.periodic.filter(PeriodicBox::any_periodic) {
             b.check(2.0 * (2.0 * set.max_radius() + params.skin))?;
             if b.periodic[2] && sink.is_some() {
@@ -163,18 +163,7 @@ impl Simulation {
                 ));
             }
         }
-        if model.materials.is_empty() {
-            return Err(DemError::parameter("materials", "at least one material is needed"));
-        }
-        for (k, m) in model.materials.iter().enumerate() {
-            positive(&format!("materials[{k}].youngs_modulus"), m.youngs_modulus)?;
-            if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
-                return Err(DemError::parameter(
-                    format!("materials[{k}].poisson_ratio"),
-                    format!("expected a value in (−1, 0.5), found {}", m.poisson_ratio),
-                ));
-            }
-        }
+        model.validate()?;
         let nm = model.materials.len();
         for (k, w) in walls.iter().enumerate() {
             if w.material as usize >= nm {
@@ -194,8 +183,8 @@ impl Simulation {
         }
         for i in 0..set.len() {
             let id = set.id[i];
-            positive(&format!("particle {id}: radius"), set.radius[i])?;
-            positive(&format!("particle {id}: mass"), set.mass[i])?;
+            DemError::check_positive(format!("particle {id}: radius"), set.radius[i])?;
+            DemError::check_positive(format!("particle {id}: mass"), set.mass[i])?;
             if set.material[i] as usize >= nm {
                 return Err(DemError::parameter(
                     format!("particle {id}: material"),
