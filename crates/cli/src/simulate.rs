@@ -427,12 +427,24 @@ fn write_average_config(
         0.5 * d
     );
     use grainfield_config::simulate::RegionConfig;
-    let (mut lo, mut hi) = match cfg.config.insertion.region {
-        RegionConfig::Box { lo, hi } => (lo, hi),
-        RegionConfig::Cylinder { center, radius, z } => (
+    let (mut lo, mut hi) = match cfg.config.insertion.as_ref().map(|i| &i.region) {
+        Some(RegionConfig::Box { lo, hi }) => (*lo, *hi),
+        Some(RegionConfig::Cylinder { center, radius, z }) => (
             [center[0] - radius, center[1] - radius, z[0]],
             [center[0] + radius, center[1] + radius, z[1]],
         ),
+        // A run started from an existing bed: the extent of its particles at the end.
+        None => sim
+            .particles()
+            .position
+            .iter()
+            .fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(lo, hi), p| {
+                let p = p.to_array();
+                (
+                    [lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])],
+                    [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])],
+                )
+            }),
     };
     let mut periodic = [false; 3];
     if let Some(b) = cfg.periodic_box() {
