@@ -348,7 +348,7 @@ fn keep_discharge_rows(path: &Path, t_max: f64) -> Result<()> {
         kept += line;
         kept.push('\n');
     }
-    grainfield_formats::csv::write_atomically(path, |f| f.write_all(kept.as_bytes()))?;
+    grainfield_formats::atomic::write_atomically(path, |f| f.write_all(kept.as_bytes()))?;
     Ok(())
 }
 
@@ -371,6 +371,6 @@ fn write_input_snippet(out_dir: &Path, sim: &Simulation, what: DumpSelection) ->
         text += "]\n";
     }
     let path = out_dir.join("average-input.toml");
-    grainfield_formats::csv::write_atomically(&path, |f| f.write_all(text.as_bytes()))?;
+    grainfield_formats::atomic::write_atomically(&path, |f| f.write_all(text.as_bytes()))?;
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! grainfield-core: the types every grainfield engine shares.
 //!
+//! - [`atomic`]: the atomic file writer every writer uses (temporary file, sync, rename).
 //! - [`math`]: the scalar and vector types (f64, [`glam::DVec3`]) and the tensor helpers.
 //! - [`frame`]: one DEM snapshot stored as structure-of-arrays: particles, pair contacts and
 //!   wall contacts, with the sign conventions of docs/method.md §1–§2 stated once.
@@ -10,6 +11,7 @@
 //!   averaging: distances, closest points, normals, contacts, mirror images.
 #![warn(missing_docs)]
 
+pub mod atomic;
 pub mod field_table;
 pub mod frame;
 pub mod math;

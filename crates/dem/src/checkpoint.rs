@@ -15,13 +15,12 @@
 //! vectors as three f64); version 2 added the tag (`u64`) after the step, version 3 the
 //! periodic box after the start time: a `u64` of axis flags (bit 0 x, bit 1 y, bit 2 z; 0
 //! for none) and the corners lo, hi (zero without a periodic axis). Version 1 files (no tag:
-//! tag 0) and version 2 files (no box: no periodic axis) are still read. Files are written to
-//! a temporary name and renamed into place.
+//! tag 0) and version 2 files (no box: no periodic axis) are still read. Files are written
+//! atomically ([`grainfield_core::atomic`]).
 
-use std::io::Write;
 use std::path::Path;
 
-use grainfield_core::{Real, Vec3};
+use grainfield_core::{atomic, Real, Vec3};
 
 use crate::contact::ContactModel;
 use crate::error::DemError;
@@ -163,28 +162,14 @@ impl Simulation {
         w.0
     }
 
-    /// Writes a checkpoint atomically (temporary file, then rename).
+    /// Writes a checkpoint atomically ([`grainfield_core::atomic`]: temporary file, sync,
+    /// rename).
     pub fn save_checkpoint(&self, path: &Path) -> Result<(), DemError> {
-        let io = |e| DemError::Io {
+        let bytes = self.checkpoint_bytes();
+        atomic::write_atomically(path, |w| w.write_all(&bytes)).map_err(|e| DemError::Io {
             path: path.to_path_buf(),
             source: e,
-        };
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-        let bytes = self.checkpoint_bytes();
-        let result = (|| {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(&bytes)?;
-            f.sync_all()
-        })();
-        if let Err(e) = result {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(io(e));
-        }
-        std::fs::rename(&tmp, path).map_err(io)
+        })
     }
 
     /// Restores a simulation from checkpoint bytes and the static description (which must be

@@ -7,7 +7,6 @@
 
 use crate::error::IoError;
 use grainfield_core::FieldTable;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Writes `table` with the given comment lines (without the leading `# `).
@@ -126,35 +125,9 @@ pub fn read_fields_csv(path: &Path) -> Result<CsvTable, IoError> {
     Ok(table)
 }
 
-/// Runs `body` on a buffered temporary file next to `path`, then renames it to `path`.
-pub fn write_atomically(path: &Path, body: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), IoError> {
-    let io_err = |e: std::io::Error| IoError::Io {
-        path: path.to_path_buf(),
-        line: None,
-        source: e,
-    };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io_err)?;
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let file = std::fs::File::create(&tmp)?;
-        let mut w = std::io::BufWriter::new(file);
-        body(&mut w)?;
-        w.flush()?;
-        w.get_ref().sync_all()?;
-        Ok(())
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io_err(e));
-    }
-    std::fs::rename(&tmp, path).map_err(io_err)
-}
+/// The one atomic writer, here too because callers of the `fields.csv` writer use it for
+/// their own tables.
+pub use crate::atomic::write_atomically;
 
 #[cfg(test)]
 mod tests {

@@ -31,8 +31,9 @@ use std::path::{Path, PathBuf};
 
 use grainfield_core::{Frame, PairContacts, Particles, SimBox, Vec3, WallContacts};
 
+use crate::atomic::TextFile;
 use crate::error::IoError;
-use crate::mercury::text::{fmt_f64, parse_f64, parse_i64, parse_u64, shorten, AtomicFile, LineSource};
+use crate::mercury::text::{fmt_f64, parse_f64, parse_i64, parse_u64, shorten, LineSource};
 
 /// One input of a table: a file, or named in-memory text (tests, fuzzing).
 pub enum CsvInput {
@@ -889,9 +890,9 @@ impl Iterator for CsvFrames {
 /// Writes frames as three CSV tables with a `frame` column (frame = 0, 1, … in write order).
 /// The optional columns are those of the first frame; a later frame that lacks one is an error.
 pub struct CsvFrameWriter {
-    particles: AtomicFile,
-    contacts: Option<AtomicFile>,
-    walls: Option<AtomicFile>,
+    particles: TextFile,
+    contacts: Option<TextFile>,
+    walls: Option<TextFile>,
     layout: Option<Layout>,
     count: usize,
 }
@@ -929,9 +930,9 @@ impl CsvFrameWriter {
     /// Creates the writer (files are renamed into place by [`CsvFrameWriter::finish`]).
     pub fn create(particles: &Path, contacts: Option<&Path>, walls: Option<&Path>) -> Result<Self, IoError> {
         Ok(CsvFrameWriter {
-            particles: AtomicFile::create(particles)?,
-            contacts: contacts.map(AtomicFile::create).transpose()?,
-            walls: walls.map(AtomicFile::create).transpose()?,
+            particles: TextFile::create(particles)?,
+            contacts: contacts.map(TextFile::create).transpose()?,
+            walls: walls.map(TextFile::create).transpose()?,
             layout: None,
             count: 0,
         })

@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 
 use grainfield_core::{Frame, Vec3};
 
-use crate::csv::write_atomically;
+use crate::atomic::write_atomically;
 use crate::error::IoError;
 
 /// Which tables to write.

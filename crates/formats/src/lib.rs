@@ -3,7 +3,8 @@
 //! - [`lammps`]: LAMMPS text dumps (`dump custom` particles, `dump local` contacts, per-particle
 //!   wall-contact dumps), column mappings and presets, frames matched by step.
 //! - [`error`]: typed errors that name the file, the line and the column or key.
-//! - [`csv`]: the `fields.csv` writer (atomic: temporary file, then rename).
+//! - [`atomic`]: the atomic writer every writer here uses (temporary file, sync, rename).
+//! - [`csv`]: the `fields.csv` writer and reader.
 //! - [`field_output`]: the field writers by name (`csv`, `vtk`, `mercury-stat`), as
 //!   `[output] formats` selects them.
 //! - [`mercury`]: MercuryDPM `.data`/`.fstat` readers and writers, MercuryCG `.stat` output.
@@ -19,6 +20,7 @@
 //! - [`lammps_writer`]: LAMMPS-style dumps of DEM frames.
 #![warn(missing_docs)]
 
+pub mod atomic;
 pub mod binary;
 pub mod convert;
 pub mod csv;

@@ -1,7 +1,6 @@
 //! What every figure kind shares: the embedded font, atomic PNG/SVG writing, the title and
 //! caption frame, tick formatting, axis ranges, the colour map and the colour bar.
 
-use std::io::Write;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -115,37 +114,12 @@ pub(crate) fn write_svg<T: Draw>(item: &T, path: &Path, width: u32, height: u32)
     write_atomic(path, text.as_bytes())
 }
 
-/// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
+/// Writes `bytes` to `path` atomically ([`grainfield_core::atomic`]).
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
-    let io_err = |source: std::io::Error| PlotError::Io {
+    grainfield_core::atomic::write_atomically(path, |w| w.write_all(bytes)).map_err(|source| PlotError::Io {
         path: path.to_path_buf(),
         source,
-    };
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let mut tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}."))
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(io_err)?;
-    tmp.write_all(bytes).map_err(io_err)?;
-    // tempfile creates files readable by the owner only; an image is for everyone to read
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(io_err)?;
-    }
-    tmp.as_file().sync_all().map_err(io_err)?;
-    tmp.persist(path).map_err(|e| io_err(e.error))?;
-    Ok(())
+    })
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -5,6 +5,10 @@
 //! - [`BinaryFrameWriter`] appends frames to a temporary file beside the target and, on
 //!   [`BinaryFrameWriter::finish`], writes the index and the footer and renames the file into
 //!   place (an interrupted run leaves only the temporary file, which is still readable).
+//!   The temporary file is `.<name>.<random>.tmp` beside `<name>`
+//!   ([`grainfield_core::atomic`]) and is kept when the writer is dropped unfinished (an
+//!   error or a panic mid-run): `simulate --restart` carries the frames of the newest
+//!   `.<name>.*.tmp` into the new file when the interrupted run left no `<name>`.
 //! - [`BinaryFrames`] opens a file: with a valid footer it reads the index (O(1) per frame);
 //!   without one (an interrupted run) it scans the frame headers from the start. A trailing
 //!   frame that is cut short is reported as an error after the complete frames.
@@ -31,7 +35,7 @@ mod v1;
 mod v2;
 
 use std::fs::File;
-use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
+use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use grainfield_core::{Frame, SimBox, Vec3};
@@ -257,8 +261,7 @@ impl Default for BinaryOptions {
 #[derive(Debug)]
 pub struct BinaryFrameWriter {
     path: PathBuf,
-    tmp: PathBuf,
-    out: BufWriter<File>,
+    out: grainfield_core::atomic::AtomicFile,
     offsets: Vec<u64>,
     pos: u64,
     buf: Vec<u8>,
@@ -268,8 +271,8 @@ pub struct BinaryFrameWriter {
 
 impl BinaryFrameWriter {
     /// Starts a file that will be named `path` on [`finish`](Self::finish); until then the
-    /// frames go to `.<name>.<pid>.tmp` beside it (folders are created as needed). Writes
-    /// version 3, lossless ([`BinaryOptions::default`]).
+    /// frames go to `.<name>.<random>.tmp` beside it (folders are created as needed), which an
+    /// unfinished writer leaves behind. Writes version 3, lossless ([`BinaryOptions::default`]).
     pub fn create(path: &Path) -> Result<Self, IoError> {
         Self::create_with(path, BinaryOptions::default())
     }
@@ -287,16 +290,9 @@ impl BinaryFrameWriter {
         if options.level > 10 {
             return bad(format!("deflate level {} is above 10", options.level));
         }
-        let io = |e| IoError::io(path, None, e);
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(io)?;
-        }
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-        let mut out = BufWriter::with_capacity(1 << 20, File::create(&tmp).map_err(|e| IoError::io(&tmp, None, e))?);
+        let mut out = crate::atomic::create(path, 1 << 20)?;
+        out.keep_on_drop();
+        let tmp = out.temp_path().to_path_buf();
         let mut head = Vec::with_capacity(16);
         head.extend_from_slice(&MAGIC);
         head.extend_from_slice(&options.version.to_le_bytes());
@@ -305,7 +301,6 @@ impl BinaryFrameWriter {
         out.write_all(&head).map_err(|e| IoError::io(&tmp, None, e))?;
         Ok(BinaryFrameWriter {
             path: path.to_path_buf(),
-            tmp,
             out,
             offsets: Vec::new(),
             pos: FILE_HEADER_LEN,
@@ -323,7 +318,7 @@ impl BinaryFrameWriter {
 
     /// The temporary file the frames are written to until [`finish`](Self::finish).
     pub fn temp_path(&self) -> &Path {
-        &self.tmp
+        self.out.temp_path()
     }
 
     /// Appends one frame. Arrays of inconsistent lengths are an error naming the field.
@@ -341,7 +336,7 @@ impl BinaryFrameWriter {
         }
         self.out
             .write_all(&self.buf)
-            .map_err(|e| IoError::io(&self.tmp, None, e))?;
+            .map_err(|e| IoError::io(self.out.temp_path(), None, e))?;
         self.offsets.push(self.pos);
         self.pos += self.buf.len() as u64;
         Ok(())
@@ -354,7 +349,7 @@ impl BinaryFrameWriter {
 
     /// Writes the index and the footer, syncs and renames the file to its final name.
     pub fn finish(mut self) -> Result<PathBuf, IoError> {
-        let tmp = self.tmp.clone();
+        let tmp = self.out.temp_path().to_path_buf();
         let io = |e| IoError::io(&tmp, None, e);
         let mut tail = Vec::with_capacity(8 * self.offsets.len() + FOOTER_LEN as usize);
         for o in &self.offsets {
@@ -364,9 +359,7 @@ impl BinaryFrameWriter {
         tail.extend_from_slice(&(self.offsets.len() as u64).to_le_bytes());
         tail.extend_from_slice(&FOOTER_MAGIC);
         self.out.write_all(&tail).map_err(io)?;
-        self.out.flush().map_err(io)?;
-        self.out.get_ref().sync_all().map_err(io)?;
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| IoError::io(&self.path, None, e))?;
+        self.out.commit().map_err(|e| IoError::io(&self.path, None, e))?;
         Ok(self.path)
     }
 }

@@ -36,7 +36,8 @@ use std::path::Path;
 
 use grainfield_core::FieldTable;
 
-use super::text::{fmt_f64, AtomicFile};
+use super::text::fmt_f64;
+use crate::atomic::TextFile;
 use crate::error::IoError;
 
 /// The grid and kernel description written in the first header line.
@@ -124,7 +125,7 @@ pub fn write_stat(path: &Path, table: &FieldTable, grid: &StatGrid) -> Result<()
         resolved.iter().map(|&a| ["X", "Y", "Z"][a]).collect()
     };
 
-    let mut out = AtomicFile::create(path)?;
+    let mut out = TextFile::create(path)?;
     let mut s = String::new();
     let _ = write!(
         s,

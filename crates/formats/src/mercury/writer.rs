@@ -14,14 +14,15 @@ use std::path::Path;
 use grainfield_core::{Frame, Vec3};
 
 use super::data::DataDimension;
-use super::text::{fmt_f64, AtomicFile};
+use super::text::fmt_f64;
+use crate::atomic::TextFile;
 use crate::error::IoError;
 
 /// Streams frames into a `.data` file and, optionally, a `.fstat` file (both written under
 /// temporary names and renamed by [`MercuryWriter::finish`]).
 pub struct MercuryWriter {
-    data: AtomicFile,
-    fstat: Option<AtomicFile>,
+    data: TextFile,
+    fstat: Option<TextFile>,
     dim: DataDimension,
     line: String,
 }
@@ -30,8 +31,8 @@ impl MercuryWriter {
     /// Creates the writer for `data` and, when given, `fstat`.
     pub fn create(data: &Path, fstat: Option<&Path>, dim: DataDimension) -> Result<Self, IoError> {
         Ok(MercuryWriter {
-            data: AtomicFile::create(data)?,
-            fstat: fstat.map(AtomicFile::create).transpose()?,
+            data: TextFile::create(data)?,
+            fstat: fstat.map(TextFile::create).transpose()?,
             dim,
             line: String::with_capacity(256),
         })

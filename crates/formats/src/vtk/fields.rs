@@ -17,8 +17,8 @@ use grainfield_core::Vec3;
 
 use super::xml::{data_array, open_file, time_field, triple, Values};
 use super::{unstructured_points, write_pvd};
+use crate::atomic::TextFile;
 use crate::error::IoError;
-use crate::mercury::text::AtomicFile;
 
 /// A Cartesian probe grid ([`grainfield_cg::ProbeSet::grid`]): probes at the centres of n cells
 /// per axis over [min, max], x fastest.
@@ -274,7 +274,7 @@ pub fn write_fields(path: &Path, table: &FieldTable, time: f64, grid: &FieldGrid
             s.push_str("</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
         }
     }
-    let mut f = AtomicFile::create(path)?;
+    let mut f = TextFile::create(path)?;
     f.write_str(&s)?;
     f.commit()
 }

@@ -19,11 +19,11 @@ use grainfield_core::Frame;
 
 use super::xml::{data_array, open_file, time_field, Values};
 use super::{cells, unstructured_points, write_pvd};
+use crate::atomic::TextFile;
 use crate::error::IoError;
-use crate::mercury::text::AtomicFile;
 
 fn write_text(path: &Path, s: &str) -> Result<(), IoError> {
-    let mut f = AtomicFile::create(path)?;
+    let mut f = TextFile::create(path)?;
     f.write_str(s)?;
     f.commit()
 }

@@ -22,8 +22,9 @@ use std::path::Path;
 pub use fields::{table_times, write_field_series, write_fields, CartesianGrid, CylindricalGrid, FieldGrid};
 pub use frames::{write_contacts_vtu, write_particles_vtu, FrameVtkSeries};
 
+use crate::atomic::TextFile;
 use crate::error::IoError;
-use crate::mercury::text::{fmt_f64, AtomicFile};
+use crate::mercury::text::fmt_f64;
 use xml::{data_array, escape, Values};
 
 /// Writes a `.pvd` collection: one `DataSet` per (time, file name relative to the `.pvd`).
@@ -40,7 +41,7 @@ pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), IoError> 
         );
     }
     s.push_str("</Collection>\n</VTKFile>\n");
-    let mut f = AtomicFile::create(path)?;
+    let mut f = TextFile::create(path)?;
     f.write_str(&s)?;
     f.commit()
 }
