@@ -44,6 +44,7 @@ use grainfield_cg::kernel::SB_PANEL_FRACTION;
 use grainfield_cg::{Averager, AveragerOptions, Field, FieldTable, ProbeSet, SpaceKernel, TimeKernel, Traversal};
 use grainfield_core::{Frame, Vec3};
 use grainfield_formats::lammps::{ColumnMap, ContactLayout, FrameStream};
+use grainfield_testkit::{Rng, RngExt};
 
 /// Lattice sites per axis.
 const N: [usize; 3] = [20, 20, 25];
@@ -69,32 +70,6 @@ const PROBES: usize = 40;
 const T_OUT: f64 = 0.2;
 const HALF_WIDTH: f64 = 0.25;
 const SEED: u64 = 0x6772_6169_6e66;
-
-/// A small deterministic generator (the LCG of `crates/cg/tests/common.rs`): no rand crate.
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-    fn box_vec(&mut self, half: f64) -> Vec3 {
-        Vec3::new(self.uniform() - 0.5, self.uniform() - 0.5, self.uniform() - 0.5) * (2.0 * half)
-    }
-    fn vec(&mut self, scale: f64) -> Vec3 {
-        Vec3::new(self.normal(), self.normal(), self.normal()) * scale
-    }
-}
 
 /// One frame of the scene, as generated (before the text round trip).
 struct FrameData {
@@ -215,9 +190,9 @@ impl Scene {
         }
         let frames: Vec<FrameData> = (0..FRAMES)
             .map(|k| {
-                let pos: Vec<Vec3> = sites.iter().map(|s| *s + rng.box_vec(JITTER)).collect();
-                let vel = (0..n).map(|_| rng.vec(SIGMA_V)).collect();
-                let spin = (0..n).map(|_| rng.vec(SIGMA_OMEGA)).collect();
+                let pos: Vec<Vec3> = sites.iter().map(|s| *s + rng.cube_vec(JITTER)).collect();
+                let vel = (0..n).map(|_| rng.normal_vec(SIGMA_V)).collect();
+                let spin = (0..n).map(|_| rng.normal_vec(SIGMA_OMEGA)).collect();
                 let mut force = Vec::with_capacity(pairs.len());
                 let (mut t1, mut t2) = (Vec::with_capacity(pairs.len()), Vec::with_capacity(pairs.len()));
                 for &(i, j, _) in &pairs {
@@ -226,11 +201,11 @@ impl Scene {
                     let nhat = d / len;
                     let f_n = K_N * (2.0 * RADIUS - len);
                     assert!(f_n > 0.0, "every lattice contact overlaps");
-                    let mut ft = rng.vec(SIGMA_FT);
+                    let mut ft = rng.normal_vec(SIGMA_FT);
                     ft -= nhat * ft.dot(nhat);
                     force.push(-f_n * nhat + ft);
-                    t1.push(rng.vec(SIGMA_TORQUE));
-                    t2.push(rng.vec(SIGMA_TORQUE));
+                    t1.push(rng.normal_vec(SIGMA_TORQUE));
+                    t2.push(rng.normal_vec(SIGMA_TORQUE));
                 }
                 FrameData {
                     step: k as i64 * STEPS_PER_FRAME,
@@ -705,10 +680,8 @@ fn cpu_rounds(scene: &Scene, gauss: &SpaceKernel, rounds: usize, wants: &dyn Fn(
             let (c0, t0) = (cpu_now(), Instant::now());
             let table = black_box(average_by(scene, gauss, *parallel, *traversal));
             let (c, t) = (cpu_now() - c0, t0.elapsed().as_secs_f64());
-            // FNV-1a over the bits of the table: equal for two builds that compute the same.
-            let digest = table.rows.iter().flatten().fold(0xcbf2_9ce4_8422_2325u64, |h, v| {
-                (h ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3)
-            });
+            // equal for two builds that compute the same table
+            let digest = grainfield_testkit::digest(table.rows.iter().flatten().copied());
             eprintln!(
                 "cpu round {}/{rounds} {name}: cpu {c:.3} s, wall {t:.3} s, result digest {digest:016x}",
                 round + 1

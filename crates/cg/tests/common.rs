@@ -6,28 +6,7 @@ use grainfield_cg::kernel::{SpaceKernel, TimeKernel};
 use grainfield_cg::{Averager, AveragerOptions, FieldTable, Fluctuation, ProbeSet};
 use grainfield_core::{Frame, Particles, Vec3};
 
-/// A small deterministic generator (PCG-like LCG) so tests need no extra crate.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(0x9E3779B97F4A7C15) | 1)
-    }
-    pub fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    pub fn normal(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-    pub fn vec(&mut self, scale: f64) -> Vec3 {
-        Vec3::new(self.normal(), self.normal(), self.normal()) * scale
-    }
-}
+pub use grainfield_testkit::{Rng, RngExt};
 
 pub fn sb() -> SpaceKernel {
     SpaceKernel::johnson_sb(4.0, 1.0).unwrap()

@@ -174,8 +174,8 @@ fn random_frame(seed: u64, n: usize, box_len: f64) -> Frame {
         .collect();
     let mut p = particles_at(&pts);
     for i in 0..n {
-        p.velocity[i] = rng.vec(1.0);
-        p.spin[i] = rng.vec(2.0);
+        p.velocity[i] = rng.normal_vec(1.0);
+        p.spin[i] = rng.normal_vec(2.0);
     }
     let mut pairs = PairContacts {
         torque_i: Some(Vec::new()),
@@ -187,9 +187,9 @@ fn random_frame(seed: u64, n: usize, box_len: f64) -> Frame {
             if (pts[j] - pts[i]).length() < 1.0 {
                 pairs.i.push(i as u32);
                 pairs.j.push(j as u32);
-                pairs.force.push(rng.vec(1.0));
-                pairs.torque_i.as_mut().unwrap().push(rng.vec(0.2));
-                pairs.torque_j.as_mut().unwrap().push(rng.vec(0.2));
+                pairs.force.push(rng.normal_vec(1.0));
+                pairs.torque_i.as_mut().unwrap().push(rng.normal_vec(0.2));
+                pairs.torque_j.as_mut().unwrap().push(rng.normal_vec(0.2));
             }
         }
     }
@@ -558,7 +558,7 @@ fn ideal_gas_kinetic_stress() {
     let mut base = frame(particles_at(&pts));
     for _ in 0..draws {
         for i in 0..n {
-            base.particles.velocity[i] = rng.vec(theta.sqrt());
+            base.particles.velocity[i] = rng.normal_vec(theta.sqrt());
         }
         let t = average(
             vec![base.clone()],

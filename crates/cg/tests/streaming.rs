@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{frame, particles_at, simple_cubic, Rng};
+use common::{frame, particles_at, simple_cubic, Rng, RngExt};
 use grainfield_cg::averager::RunError;
 use grainfield_cg::field::Field;
 use grainfield_cg::kernel::{SpaceKernel, TimeKernel};
@@ -20,8 +20,8 @@ fn frames() -> Vec<Frame> {
         .map(|k| {
             let mut ps = particles_at(&simple_cubic(5, 1.0));
             for (x, v) in ps.position.iter_mut().zip(ps.velocity.iter_mut()) {
-                *x += rng.vec(0.01);
-                *v = rng.vec(0.1);
+                *x += rng.normal_vec(0.01);
+                *v = rng.normal_vec(0.1);
             }
             let mut f = frame(ps);
             f.step = k;

@@ -207,9 +207,9 @@ fn static_bed_with_floor(seed: u64) -> Frame {
             if (pts[j] - pts[i]).length() < 1.0 {
                 pairs.i.push(i as u32);
                 pairs.j.push(j as u32);
-                pairs.force.push(rng.vec(1.0));
-                pairs.torque_i.as_mut().unwrap().push(rng.vec(0.2));
-                pairs.torque_j.as_mut().unwrap().push(rng.vec(0.2));
+                pairs.force.push(rng.normal_vec(1.0));
+                pairs.torque_i.as_mut().unwrap().push(rng.normal_vec(0.2));
+                pairs.torque_j.as_mut().unwrap().push(rng.normal_vec(0.2));
             }
         }
     }
@@ -226,7 +226,7 @@ fn static_bed_with_floor(seed: u64) -> Frame {
                 .push(Vec3::new(rng.normal() * 0.3, rng.normal() * 0.3, 1.0 + rng.uniform()));
             walls.point.push(Vec3::new(x.x, x.y, 0.0));
             walls.normal.push(-Vec3::Z);
-            walls.torque.as_mut().unwrap().push(rng.vec(0.1));
+            walls.torque.as_mut().unwrap().push(rng.normal_vec(0.1));
         }
     }
     f.pairs = pairs;
@@ -505,8 +505,8 @@ fn dynamic_balance_converges_in_frame_spacing() {
     let g = Vec3::new(0.0, 0.0, -1.0);
     let n = base.particles.len();
     let mut rng = Rng::new(5);
-    let v0: Vec<Vec3> = (0..n).map(|_| rng.vec(0.05)).collect();
-    let w0: Vec<Vec3> = (0..n).map(|_| rng.vec(0.05)).collect();
+    let v0: Vec<Vec3> = (0..n).map(|_| rng.normal_vec(0.05)).collect();
+    let w0: Vec<Vec3> = (0..n).map(|_| rng.normal_vec(0.05)).collect();
     let accel: Vec<Vec3> = (0..n).map(|i| force[i] / base.particles.mass[i] + g).collect();
     let alpha: Vec<Vec3> = (0..n).map(|i| torque[i] / base.particles.inertia[i]).collect();
     // Keep the accelerations small so the particles move little over the window.
@@ -679,8 +679,8 @@ fn traversals_agree() {
             let mut f = static_bed_with_floor(60 + k);
             let mut rng = Rng::new(90 + k);
             for i in 0..f.particles.len() {
-                f.particles.velocity[i] = rng.vec(0.5);
-                f.particles.spin[i] = rng.vec(0.5);
+                f.particles.velocity[i] = rng.normal_vec(0.5);
+                f.particles.spin[i] = rng.normal_vec(0.5);
             }
             f.step = k as i64;
             f.time = 0.5 * k as f64;

@@ -33,13 +33,8 @@ use grainfield_formats::lammps_writer::{write_frame, DumpSelection};
 use grainfield_formats::{open_path, FrameFormat, ReadOptions};
 
 fn frame() -> Frame {
-    let mut s = 0x2545_f491_4f6c_dd1du64;
-    let mut u = move |a: f64, b: f64| {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        a + (b - a) * ((s >> 11) as f64 / (1u64 << 53) as f64)
-    };
+    let mut rng = grainfield_testkit::Rng::new(0x2545_f491_4f6c_dd1d);
+    let mut u = move |a: f64, b: f64| rng.range(a, b);
     let (np, nc, nw) = (10_000usize, 28_000usize, 600usize);
     let mut p = Particles::default();
     let v = |u: &mut dyn FnMut(f64, f64) -> f64, x: f64| Vec3::new(u(-x, x), u(-x, x), u(-x, x));

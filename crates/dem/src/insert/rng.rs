@@ -77,4 +77,66 @@ mod tests {
         let mean = (0..100_000).map(|_| r.uniform()).sum::<f64>() / 1e5;
         assert!((mean - 0.5).abs() < 0.01);
     }
+
+    /// Proves: the generator is xoshiro256** seeded by SplitMix64 as published. SplitMix64 from
+    /// 1477776061723855037 gives 1985237415132408290, 2979275885539914483, … (Vigna's
+    /// `splitmix64.c`, the vector rand_xoshiro's tests record); xoshiro256** from the state
+    /// [1, 2, 3, 4] gives 11520, 0, 1509978240, … (Blackman & Vigna's `xoshiro256starstar.c`,
+    /// likewise). The first output, rotl(2·5, 7)·9 = 11520, can be checked by hand.
+    #[test]
+    fn matches_the_published_reference_outputs() {
+        let seeded = [
+            1985237415132408290,
+            2979275885539914483,
+            13511426838097143398,
+            8488337342461049707,
+        ];
+        assert_eq!(Rng::new(1477776061723855037).s, seeded);
+        let mut r = Rng { s: [1, 2, 3, 4] };
+        let expected: [u64; 10] = [
+            11520,
+            0,
+            1509978240,
+            1215971899390074240,
+            1216172134540287360,
+            607988272756665600,
+            16172922978634559625,
+            8476171486693032832,
+            10595114339597558777,
+            2904607092377533576,
+        ];
+        for want in expected {
+            assert_eq!(r.next_u64(), want);
+        }
+    }
+
+    /// Proves: the stream the DEM's insertion draws from is pinned (insertion positions are
+    /// part of the results). The values are what the algorithm gives for seed 0, as the first
+    /// word of the seeded state (SplitMix64's first output from 0, 0xe220a8397b1dcdaf) is;
+    /// a change here changes every inserted packing.
+    #[test]
+    fn seed_0_stream_is_pinned() {
+        assert_eq!(Rng::new(0).s[0], 0xe220_a839_7b1d_cdaf);
+        let mut r = Rng::new(0);
+        let words: Vec<u64> = (0..6).map(|_| r.next_u64()).collect();
+        assert_eq!(
+            words,
+            [
+                11091344671253066420,
+                13793997310169335082,
+                1900383378846508768,
+                7684712102626143532,
+                13521403990117723737,
+                18442103541295991498,
+            ]
+        );
+        let mut r = Rng::new(0);
+        let uniform = [r.uniform(), r.uniform(), r.uniform()].map(f64::to_bits);
+        assert_eq!(
+            uniform,
+            [0x3fe3_3d8b_e6d9_6ebe, 0x3fe7_edc3_ef09_2ac8, 0x3fba_5f84_9d49_33e0]
+        );
+        let normal = [r.normal(), r.normal()].map(f64::to_bits);
+        assert_eq!(normal, [0xbfbc_56b0_e7b9_e2e6, 0xc00c_c1ce_4477_231c]);
+    }
 }

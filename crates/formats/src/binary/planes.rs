@@ -646,18 +646,9 @@ mod tests {
 
     #[test]
     fn unshuffle_matches_the_definition_for_every_length() {
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rng = grainfield_testkit::Rng::new(77);
         let planes: Vec<Vec<u8>> = (0..8)
-            .map(|_| {
-                (0..77)
-                    .map(|_| {
-                        s ^= s << 13;
-                        s ^= s >> 7;
-                        s ^= s << 17;
-                        s as u8
-                    })
-                    .collect()
-            })
+            .map(|_| (0..77).map(|_| rng.next_u64() as u8).collect())
             .collect();
         for width in [4, 8] {
             for n in 0..77 {
@@ -762,12 +753,10 @@ mod tests {
         // Plane 7 constant, plane 6 skewed (rANS), plane 5 uniform (stored), plane 4 one value
         // but at about 1 row in 1000 (sparse), plane 0 one value but vouching (neither zero
         // nor constant).
-        let mut s = 0x2545_f491_4f6c_dd1du64;
+        let mut rng = grainfield_testkit::Rng::new(0x2545_f491_4f6c_dd1d);
         let words: Vec<u64> = (0..5000u64)
             .map(|_| {
-                s ^= s << 13;
-                s ^= s >> 7;
-                s ^= s << 17;
+                let s = rng.next_u64();
                 let skew = match s % 40 {
                     0..=27 => 0x40,
                     k => 0x41 + (k - 28) / 3,

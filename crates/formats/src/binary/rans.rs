@@ -263,13 +263,9 @@ pub fn decode(data: &[u8], n: usize, table: &mut Table, out: &mut Vec<u8>) -> Re
 mod tests {
     use super::*;
 
-    fn rng(mut s: u64) -> impl FnMut() -> u64 {
-        move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        }
+    fn rng(seed: u64) -> impl FnMut() -> u64 {
+        let mut r = grainfield_testkit::Rng::new(seed);
+        move || r.next_u64()
     }
 
     /// Planes of many shapes: two symbols, one dominant symbol, skewed, uniform over 256, a
