@@ -15,7 +15,7 @@
 //!   (viridis, see [`viridis`]); `values` are row-major with `y` outer
 //!   (`values[j * x.len() + i]` is the cell at `(x[i], y[j])`); non-finite cells are blank.
 //! - [`ScatterPlot`] — filled circles with radii in data units coloured by a value, e.g.
-//!   particle side views; tens of thousands of circles render in a few tens of milliseconds.
+//!   particle side views of tens of thousands of circles (timed by `benches/scatter.rs`).
 //!
 //! Every type has
 //!
@@ -57,14 +57,19 @@
 //! ```
 #![warn(missing_docs)]
 
-mod common;
+mod axes;
+mod colorbar;
+mod colors;
 mod error;
+mod font;
 mod glyphs;
 mod line;
 mod map;
+mod render;
 mod scatter;
+mod text;
 
-pub use common::viridis;
+pub use colors::viridis;
 pub use error::PlotError;
 pub use line::{Figure, LegendPosition, LinePlot, LineStyle, Series};
 pub use map::MapPlot;

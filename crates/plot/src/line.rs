@@ -7,7 +7,11 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::series::DashedLineSeries;
 
-use crate::common::{self, de, font, DrawResult, Metrics, TickFmt};
+use crate::axes::{self, TickFmt};
+use crate::colors;
+use crate::font::font;
+use crate::render::{self, de, DrawResult};
+use crate::text::{self, Metrics};
 use crate::PlotError;
 
 /// How a [`Series`] is drawn.
@@ -142,30 +146,30 @@ pub struct LinePlot {
 impl LinePlot {
     /// Renders the plot as a `width × height` PNG at `path`, atomically.
     pub fn write_png(&self, path: impl AsRef<Path>, width: u32, height: u32) -> Result<(), PlotError> {
-        common::write_png(self, path.as_ref(), width, height)
+        render::write_png(self, path.as_ref(), width, height)
     }
 
     /// Renders the plot as a `width × height` SVG at `path`, atomically.
     pub fn write_svg(&self, path: impl AsRef<Path>, width: u32, height: u32) -> Result<(), PlotError> {
-        common::write_svg(self, path.as_ref(), width, height)
+        render::write_svg(self, path.as_ref(), width, height)
     }
 
     /// Draws the plot, with its title and caption, on `area`.
     fn draw_in<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, m: Metrics) -> DrawResult<()> {
-        let inner = common::frame(area, &self.title, &self.caption, m)?;
+        let inner = text::frame(area, &self.title, &self.caption, m)?;
         let points = || self.series.iter().flat_map(|s| s.segments().into_iter().flatten());
-        let xr = common::axis_range(self.x_range, common::finite_extent(points().map(|p| p.0)), 0.05);
+        let xr = axes::axis_range(self.x_range, axes::finite_extent(points().map(|p| p.0)), 0.05);
         // with a fixed x range, the y range fits the points inside it (and vice versa)
         let in_x = |v: f64| self.x_range.is_none() || (v >= xr.0 && v <= xr.1);
-        let yr = common::axis_range(
+        let yr = axes::axis_range(
             self.y_range,
-            common::finite_extent(points().filter(|p| in_x(p.0)).map(|p| p.1)),
+            axes::finite_extent(points().filter(|p| in_x(p.0)).map(|p| p.1)),
             0.05,
         );
         let xr = if self.x_range.is_none() && self.y_range.is_some() {
-            common::axis_range(
+            axes::axis_range(
                 None,
-                common::finite_extent(points().filter(|p| p.1 >= yr.0 && p.1 <= yr.1).map(|p| p.0)),
+                axes::finite_extent(points().filter(|p| p.1 >= yr.0 && p.1 <= yr.1).map(|p| p.0)),
                 0.05,
             )
         } else {
@@ -173,7 +177,7 @@ impl LinePlot {
         };
         let (nx, ny) = (8, 8);
         let (fx, fy) = (TickFmt::new(xr, nx), TickFmt::new(yr, ny));
-        let yla = common::y_label_area(&inner, yr, &fy, m, !self.y_label.trim().is_empty());
+        let yla = axes::y_label_area(&inner, yr, &fy, m, !self.y_label.trim().is_empty());
         let mut chart = ChartBuilder::on(&inner)
             .margin(m.margin())
             .x_label_area_size(m.x_label_area())
@@ -195,7 +199,7 @@ impl LinePlot {
             .bold_line_style(RGBColor(225, 225, 225))
             .draw()
             .map_err(de)?;
-        common::draw_frame(&chart)?;
+        axes::draw_frame(&chart)?;
 
         let lw = m.line_width();
         let mr = m.marker_radius();
@@ -203,7 +207,7 @@ impl LinePlot {
         let gap = (m.fs * 0.45).round() as i32;
         let mut any_label = false;
         for (k, s) in self.series.iter().enumerate() {
-            let [r, g, b] = s.color.unwrap_or(common::PALETTE[k % common::PALETTE.len()]);
+            let [r, g, b] = s.color.unwrap_or(colors::PALETTE[k % colors::PALETTE.len()]);
             let color = RGBColor(r, g, b);
             let line_style = color.stroke_width(lw);
             let segs = s.segments();
@@ -364,7 +368,7 @@ fn validate_line(p: &LinePlot) -> Result<(), String> {
     Ok(())
 }
 
-impl common::Draw for LinePlot {
+impl render::Draw for LinePlot {
     fn validate(&self) -> Result<(), String> {
         validate_line(self)
     }
@@ -395,16 +399,16 @@ pub struct Figure {
 impl Figure {
     /// Renders the figure as a `width × height` PNG at `path`, atomically.
     pub fn write_png(&self, path: impl AsRef<Path>, width: u32, height: u32) -> Result<(), PlotError> {
-        common::write_png(self, path.as_ref(), width, height)
+        render::write_png(self, path.as_ref(), width, height)
     }
 
     /// Renders the figure as a `width × height` SVG at `path`, atomically.
     pub fn write_svg(&self, path: impl AsRef<Path>, width: u32, height: u32) -> Result<(), PlotError> {
-        common::write_svg(self, path.as_ref(), width, height)
+        render::write_svg(self, path.as_ref(), width, height)
     }
 }
 
-impl common::Draw for Figure {
+impl render::Draw for Figure {
     fn validate(&self) -> Result<(), String> {
         if self.rows == 0 || self.cols == 0 {
             return Err(format!(
@@ -425,7 +429,7 @@ impl common::Draw for Figure {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<()> {
         let m = Metrics::for_dim(root.dim_in_pixel());
-        let inner = common::frame(root, &self.title, &self.caption, m)?;
+        let inner = text::frame(root, &self.title, &self.caption, m)?;
         let pm = Metrics {
             fs: (m.fs * 0.8).max(10.0),
         };

@@ -5,8 +5,12 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::common::{self, de, font, DrawResult, Metrics, TickFmt};
+use crate::axes::{self, TickFmt};
+use crate::font::font;
+use crate::render::{self, de, DrawResult};
+use crate::text::{self, Metrics};
 use crate::PlotError;
+use crate::{colorbar, colors};
 
 /// A heat map with a colour bar, e.g. an r–z map of a coarse-grained field.
 ///
@@ -42,12 +46,12 @@ pub struct MapPlot {
 impl MapPlot {
     /// Renders the map as a `width × height` PNG at `path`, atomically.
     pub fn write_png(&self, path: impl AsRef<Path>, width: u32, height: u32) -> Result<(), PlotError> {
-        common::write_png(self, path.as_ref(), width, height)
+        render::write_png(self, path.as_ref(), width, height)
     }
 
     /// Renders the map as a `width × height` SVG at `path`, atomically.
     pub fn write_svg(&self, path: impl AsRef<Path>, width: u32, height: u32) -> Result<(), PlotError> {
-        common::write_svg(self, path.as_ref(), width, height)
+        render::write_svg(self, path.as_ref(), width, height)
     }
 }
 
@@ -76,7 +80,7 @@ fn check_axis(name: &str, c: &[f64]) -> Result<(), String> {
     Ok(())
 }
 
-impl common::Draw for MapPlot {
+impl render::Draw for MapPlot {
     fn validate(&self) -> Result<(), String> {
         check_axis("x", &self.x)?;
         check_axis("y", &self.y)?;
@@ -94,23 +98,23 @@ impl common::Draw for MapPlot {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<()> {
         let m = Metrics::for_dim(root.dim_in_pixel());
-        let inner = common::frame(root, &self.title, &self.caption, m)?;
+        let inner = text::frame(root, &self.title, &self.caption, m)?;
         let (ex, ey) = (edges(&self.x), edges(&self.y));
-        let crange = common::axis_range(self.range, common::finite_extent(self.values.iter().copied()), 0.0);
+        let crange = axes::axis_range(self.range, axes::finite_extent(self.values.iter().copied()), 0.0);
 
         let (iw, ih) = inner.dim_in_pixel();
-        let cbw = common::colorbar_width(&inner, crange, &self.colorbar_label, m);
+        let cbw = colorbar::colorbar_width(&inner, crange, &self.colorbar_label, m);
         let (main, bar) = inner.split_horizontally((iw as i32 - cbw).max(iw as i32 / 2));
 
-        let mut xr = common::axis_range(None, common::finite_extent(ex.iter().copied()), 0.0);
-        let mut yr = common::axis_range(None, common::finite_extent(ey.iter().copied()), 0.0);
+        let mut xr = axes::axis_range(None, axes::finite_extent(ex.iter().copied()), 0.0);
+        let mut yr = axes::axis_range(None, axes::finite_extent(ey.iter().copied()), 0.0);
         let fy0 = TickFmt::new(yr, 8);
-        let yla = common::y_label_area(&main, yr, &fy0, m, !self.y_label.trim().is_empty());
+        let yla = axes::y_label_area(&main, yr, &fy0, m, !self.y_label.trim().is_empty());
         if self.equal_aspect {
             let (mw, _) = main.dim_in_pixel();
             let pw = mw as i32 - 2 * m.margin() - yla;
             let ph = ih as i32 - 2 * m.margin() - m.x_label_area();
-            (xr, yr) = common::equalize(xr, yr, pw, ph);
+            (xr, yr) = axes::equalize(xr, yr, pw, ph);
         }
         let (fx, fy) = (TickFmt::new(xr, 8), TickFmt::new(yr, 8));
         let mut chart = ChartBuilder::on(&main)
@@ -129,7 +133,7 @@ impl common::Draw for MapPlot {
                 let (i, j) = (k % nx, k / nx);
                 Rectangle::new(
                     [(ex[i], ey[j]), (ex[i + 1], ey[j + 1])],
-                    common::value_color(v, crange).filled(),
+                    colors::value_color(v, crange).filled(),
                 )
             });
         chart.draw_series(cells).map_err(de)?;
@@ -147,8 +151,8 @@ impl common::Draw for MapPlot {
             .axis_desc_style(font(m.fs))
             .draw()
             .map_err(de)?;
-        common::draw_frame(&chart)?;
-        common::draw_colorbar(&bar, crange, &self.colorbar_label, m)
+        axes::draw_frame(&chart)?;
+        colorbar::draw_colorbar(&bar, crange, &self.colorbar_label, m)
     }
 }
 

@@ -6,8 +6,12 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::common::{self, de, font, DrawResult, Metrics, TickFmt};
+use crate::axes::{self, TickFmt};
+use crate::font::font;
+use crate::render::{self, de, DrawResult};
+use crate::text::{self, Metrics};
 use crate::PlotError;
+use crate::{colorbar, colors};
 
 /// Circles at `points` with radii `radius` (data units) coloured by `value` (viridis), with a
 /// colour bar.
@@ -44,12 +48,12 @@ pub struct ScatterPlot {
 impl ScatterPlot {
     /// Renders the plot as a `width × height` PNG at `path`, atomically.
     pub fn write_png(&self, path: impl AsRef<Path>, width: u32, height: u32) -> Result<(), PlotError> {
-        common::write_png(self, path.as_ref(), width, height)
+        render::write_png(self, path.as_ref(), width, height)
     }
 
     /// Renders the plot as a `width × height` SVG at `path`, atomically.
     pub fn write_svg(&self, path: impl AsRef<Path>, width: u32, height: u32) -> Result<(), PlotError> {
-        common::write_svg(self, path.as_ref(), width, height)
+        render::write_svg(self, path.as_ref(), width, height)
     }
 
     fn radius_of(&self, k: usize) -> f64 {
@@ -70,7 +74,7 @@ impl ScatterPlot {
     }
 }
 
-impl common::Draw for ScatterPlot {
+impl render::Draw for ScatterPlot {
     fn validate(&self) -> Result<(), String> {
         let n = self.points.len();
         if !self.radius.is_empty() && self.radius.len() != n {
@@ -84,13 +88,13 @@ impl common::Draw for ScatterPlot {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<()> {
         let m = Metrics::for_dim(root.dim_in_pixel());
-        let inner = common::frame(root, &self.title, &self.caption, m)?;
+        let inner = text::frame(root, &self.title, &self.caption, m)?;
         let has_values = !self.value.is_empty();
-        let crange = common::axis_range(self.range, common::finite_extent(self.value.iter().copied()), 0.0);
+        let crange = axes::axis_range(self.range, axes::finite_extent(self.value.iter().copied()), 0.0);
 
         let (iw, ih) = inner.dim_in_pixel();
         let (main, bar) = if has_values {
-            let cbw = common::colorbar_width(&inner, crange, &self.colorbar_label, m);
+            let cbw = colorbar::colorbar_width(&inner, crange, &self.colorbar_label, m);
             let (a, b) = inner.split_horizontally((iw as i32 - cbw).max(iw as i32 / 2));
             (a, Some(b))
         } else {
@@ -98,7 +102,7 @@ impl common::Draw for ScatterPlot {
         };
 
         let ext = |lo: bool, axis: usize| {
-            common::finite_extent(self.drawable().map(|k| {
+            axes::finite_extent(self.drawable().map(|k| {
                 let p = self.points[k];
                 let c = if axis == 0 { p.0 } else { p.1 };
                 let r = self.radius_of(k).abs();
@@ -113,15 +117,15 @@ impl common::Draw for ScatterPlot {
             (Some((lo, _)), Some((_, hi))) => Some((lo, hi)),
             _ => None,
         };
-        let mut xr = common::axis_range(None, span(0), 0.02);
-        let mut yr = common::axis_range(None, span(1), 0.02);
+        let mut xr = axes::axis_range(None, span(0), 0.02);
+        let mut yr = axes::axis_range(None, span(1), 0.02);
         let fy0 = TickFmt::new(yr, 8);
-        let yla = common::y_label_area(&main, yr, &fy0, m, !self.y_label.trim().is_empty());
+        let yla = axes::y_label_area(&main, yr, &fy0, m, !self.y_label.trim().is_empty());
         if self.equal_aspect {
             let (mw, _) = main.dim_in_pixel();
             let pw = mw as i32 - 2 * m.margin() - yla;
             let ph = ih as i32 - 2 * m.margin() - m.x_label_area();
-            (xr, yr) = common::equalize(xr, yr, pw, ph);
+            (xr, yr) = axes::equalize(xr, yr, pw, ph);
         }
         let (fx, fy) = (TickFmt::new(xr, 8), TickFmt::new(yr, 8));
         let mut chart = ChartBuilder::on(&main)
@@ -163,16 +167,16 @@ impl common::Draw for ScatterPlot {
                 return None;
             }
             let color = if has_values {
-                common::value_color(self.value[k], crange)
+                colors::value_color(self.value[k], crange)
             } else {
                 single
             };
             Some(Circle::new((x, y), r.round().max(1.0) as i32, color.filled()))
         });
         chart.draw_series(circles).map_err(de)?;
-        common::draw_frame(&chart)?;
+        axes::draw_frame(&chart)?;
         if let Some(bar) = bar {
-            common::draw_colorbar(&bar, crange, &self.colorbar_label, m)?;
+            colorbar::draw_colorbar(&bar, crange, &self.colorbar_label, m)?;
         }
         Ok(())
     }

@@ -94,6 +94,27 @@ fn text_is_rasterised() {
     assert!(tb > ta + 300, "title glyphs rasterised: {ta} -> {tb} pixels");
 }
 
+/// Proves: a plot with nothing to draw still draws its axes, at the size asked for. The frame
+/// around the plotting area is a dark line across most of the image (at least half its width
+/// in one row), and most of the image stays white (not filled by a failed render).
+fn assert_axes_drawn(path: &Path, (w, h): (u32, u32)) {
+    let (pw, ph, rows) = decode_rows(path);
+    assert_eq!((pw, ph), (w, h), "{}", path.display());
+    let widest = rows.iter().copied().max().unwrap_or(0);
+    assert!(
+        widest >= w as usize / 2,
+        "{}: no axis line (widest row {widest})",
+        path.display()
+    );
+    let ink: usize = rows.iter().sum();
+    assert!(
+        ink < (w * h / 2) as usize,
+        "{}: {ink} of {} pixels inked",
+        path.display(),
+        w * h
+    );
+}
+
 #[test]
 fn empty_and_all_nan_plots_render() {
     let dir = tempfile::tempdir().unwrap();
@@ -103,6 +124,12 @@ fn empty_and_all_nan_plots_render() {
     };
     empty.write_png(dir.path().join("e.png"), 300, 200).unwrap();
     empty.write_svg(dir.path().join("e.svg"), 300, 200).unwrap();
+    assert_axes_drawn(&dir.path().join("e.png"), (300, 200));
+    let svg = std::fs::read_to_string(dir.path().join("e.svg")).unwrap();
+    assert!(
+        svg.contains("<svg") && svg.contains("<text") && svg.contains("empty"),
+        "{svg}"
+    );
     let nan = LinePlot {
         series: vec![Series::line("nan", vec![f64::NAN; 3], vec![1.0, f64::NAN, 2.0])],
         y_range: Some((0.0, 1.0)),
@@ -110,11 +137,14 @@ fn empty_and_all_nan_plots_render() {
         ..Default::default()
     };
     nan.write_png(dir.path().join("n.png"), 300, 200).unwrap();
+    assert_axes_drawn(&dir.path().join("n.png"), (300, 200));
     let one = LinePlot {
         series: vec![Series::markers("one", vec![2.0], vec![3.0])],
         ..Default::default()
     };
     one.write_svg(dir.path().join("o.svg"), 300, 200).unwrap();
+    let svg = std::fs::read_to_string(dir.path().join("o.svg")).unwrap();
+    assert!(svg.contains("<circle"), "the one marker is drawn: {svg}");
 }
 
 #[test]
@@ -353,13 +383,14 @@ fn scatter_png_and_svg() {
         .unwrap();
 }
 
+/// Proves: a large scatter plot (24 000 circles) renders completely; its timing is the
+/// criterion bench `benches/scatter.rs`.
 #[test]
-fn scatter_24k_is_fast() {
+fn scatter_24k_renders() {
     let dir = tempfile::tempdir().unwrap();
     let s = pile(24_000);
-    let t = std::time::Instant::now();
     s.write_png(dir.path().join("big.png"), 1600, 1000).unwrap();
-    let dt = t.elapsed();
-    eprintln!("24 000-circle ScatterPlot PNG 1600×1000: {dt:?}");
-    assert!(dt.as_secs_f64() < 5.0, "{dt:?}");
+    let (w, h, ink) = decode(&dir.path().join("big.png"));
+    assert_eq!((w, h), (1600, 1000));
+    assert!(ink > 400_000, "{ink}");
 }
