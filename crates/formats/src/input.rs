@@ -46,7 +46,7 @@ fn yes() -> bool {
 
 /// The `[input]` table: where the DEM frames are and how to read them. Unknown keys are errors.
 ///
-/// Paths are relative to the config file's folder (the `base_dir` of [`open_frames`]).
+/// Paths are relative to the config file's folder (the `base_dir` of [`crate::open_frames`]).
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InputConfig {

@@ -7,7 +7,7 @@
 //!   frame conventions (f_ij on i from j; wall normals from the particle into the wall; wall force
 //!   on the particle = −(fn n + ft t)).
 //! - [`writer`]: [`MercuryWriter`], frames back to `.data`/`.fstat`.
-//! - [`stat`]: [`write_stat`], a [`grainfield_cg::FieldTable`] as a MercuryCG `.stat` file
+//! - [`stat`]: [`write_stat`], a [`grainfield_core::FieldTable`] as a MercuryCG `.stat` file
 //!   (compression-positive stress −Tᵀ, MercuryCG's header lines and column order).
 //!
 //! The conventions were taken from MercuryDPM's source (`DPMBase::outputXBallsData`,

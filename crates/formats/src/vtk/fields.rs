@@ -20,7 +20,7 @@ use super::{unstructured_points, write_pvd};
 use crate::atomic::TextFile;
 use crate::error::IoError;
 
-/// A Cartesian probe grid ([`grainfield_cg::ProbeSet::grid`]): probes at the centres of n cells
+/// A Cartesian probe grid (`grainfield_cg::ProbeSet::grid`): probes at the centres of n cells
 /// per axis over [min, max], x fastest.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CartesianGrid {
@@ -32,7 +32,7 @@ pub struct CartesianGrid {
     pub n: [usize; 3],
 }
 
-/// A cylindrical probe set ([`grainfield_cg::ProbeSet::cylindrical`]): rings at every (r, z),
+/// A cylindrical probe set (`grainfield_cg::ProbeSet::cylindrical`): rings at every (r, z),
 /// r fastest; with `n_theta` (sectors mode) every ring has n_θ probes at θ = 2πk/n_θ, θ fastest.
 /// θ = 0 lies along the first vector of [`basis_from_axis`].
 #[derive(Clone, Debug, PartialEq)]
