@@ -3,7 +3,9 @@
 //! The scene (fixed; do not change it, or the numbers in docs/benchmarks.md stop being comparable):
 //! - a simple-cubic lattice of 20 × 20 × 25 spheres, d = 1, m = 1, spacing 0.99 (overlap 0.01),
 //!   positions jittered per frame (uniform in ±0.002 per coordinate), random velocities and
-//!   spins (normal, std 0.1 per component) from a seeded generator written here;
+//!   spins (normal, std 0.1 per component) from the seeded generator of `grainfield_testkit`
+//!   (the project's one RNG; the scene's distributions are those of every earlier version,
+//!   its particular values and the result digest changed when the bench moved to it);
 //! - nearest-neighbour contacts only, pairs at lattice distance 1 along x, y, z: 28 600 per
 //!   frame. f_ij (on i from j) = −K_N (1 − |d_ij|) d̂_ij (K_N = 100, so ≈ 1) plus a random
 //!   tangential part (std 0.05, projected ⊥ d̂); torques t1, t2 random (std 0.01);
