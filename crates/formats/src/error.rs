@@ -229,8 +229,9 @@ pub enum IoError {
         message: String,
     },
 
-    /// A config value is wrong.
-    #[error("{}: {key}: {message}", file.display())]
+    /// A config value is wrong (or the config cannot be read: then the key is empty and left
+    /// out of the message).
+    #[error("{}: {}{message}", file.display(), KeyNote(key))]
     Config {
         /// The config file (or, when not known, the folder it was read from).
         file: PathBuf,
@@ -257,6 +258,19 @@ pub enum IoError {
 }
 
 /// `frame K, ` when the frame is known.
+/// `key: `, or nothing for an empty key.
+struct KeyNote<'a>(&'a str);
+
+impl fmt::Display for KeyNote<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0.is_empty() {
+            Ok(())
+        } else {
+            write!(f, "{}: ", self.0)
+        }
+    }
+}
+
 struct FrameNote(Option<usize>);
 
 impl fmt::Display for FrameNote {

@@ -51,8 +51,8 @@ const DEFLATE_MIN_GAIN: usize = 4;
 /// (a small stream costs more to set up, Huffman tables and all, than it saves).
 const DEFLATE_MIN_SAVING: usize = 512;
 /// A rANS or sparse plane (version 3) is kept only when it is at most this many tenths of the
-/// plane stored, packed (or, for rANS, sparse): decoding rANS costs about 1 ns a byte, more
-/// than it saves on planes that are close to random.
+/// plane stored, packed (or, for rANS, sparse): decoding rANS costs more time than it saves
+/// on planes that are close to random.
 const RANS_MAX_TENTHS: usize = 7;
 /// A sparse plane (version 3) is kept over rANS unless rANS is smaller by this factor (a
 /// sparse plane decodes many times faster).

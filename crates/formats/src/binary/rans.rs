@@ -3,8 +3,8 @@
 //! the plane codec [`super::planes::PLANE_RANS`] of version 3. Written for this format (no
 //! crate): it codes a byte plane close to its order-0 entropy (deflate's Huffman codes cannot
 //! go below 1 bit per byte, and the sign/exponent planes of DEM output are that skewed) and
-//! decodes about twice as fast as inflating (1.0 against 2.1 ns a byte on a plane of ~2.7 bits
-//! a byte), with one 16 KiB table per plane instead of Huffman tables.
+//! decodes faster than inflating, with one 16 KiB table per plane instead of Huffman tables
+//! (docs/formats.md compares it with deflate and zstd on real planes).
 //!
 //! Payload (the byte layout is also in `docs/formats.md`):
 //!
