@@ -9,34 +9,17 @@
 //! fn n + ft t); VTU output writes the particle and contact series with their .pvd files; and
 //! formats are detected from the file names.
 
+mod reference;
+
 use std::path::{Path, PathBuf};
 
 use grainfield_core::{Frame, Vec3};
 use grainfield_formats::convert::convert;
 use grainfield_formats::csv_frames::CsvFrameWriter;
-use grainfield_formats::lammps::{ColumnMap, ContactLayout, FrameStream, WallLayout};
 use grainfield_formats::{detect_format, open_path, FrameFormat, ReadOptions, WriteOptions};
 
 fn ref_frames() -> Vec<Frame> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/lammps-small-hopper");
-    FrameStream::builder(vec![d.join("particles.dump")])
-        .contacts(
-            vec![d.join("contacts.dump")],
-            ColumnMap::contacts(ContactLayout::LammpsPairLocal),
-        )
-        .wall(
-            vec![d.join("wall_side.dump")],
-            ColumnMap::walls(WallLayout::LammpsWallGran),
-        )
-        .wall(
-            vec![d.join("wall_bottom.dump")],
-            ColumnMap::walls(WallLayout::LammpsWallGran).with_fix("bot"),
-        )
-        .timestep(0.001)
-        .open()
-        .unwrap()
-        .collect::<Result<Vec<_>, _>>()
-        .unwrap()
+    reference::reference_frames("particles.dump")
 }
 
 fn read_all(path: &Path, format: FrameFormat, opts: &ReadOptions) -> Vec<Frame> {

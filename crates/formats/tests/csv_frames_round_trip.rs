@@ -6,37 +6,16 @@
 //! quantity present or absent as before); per-frame files without a `frame` column, columns in
 //! any order, mass from a density and time from a timestep are read as documented.
 
-use std::path::{Path, PathBuf};
+mod reference;
+
+use std::path::PathBuf;
 
 use grainfield_core::{Frame, Vec3};
 use grainfield_formats::csv_frames::{CsvFrameWriter, CsvFrames, CsvInput, CsvOptions};
-use grainfield_formats::lammps::{ColumnMap, ContactLayout, FrameStream, WallLayout};
-
-fn ref_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/lammps-small-hopper")
-}
 
 /// The reference LAMMPS frames (two frames, 100 particles, pair and wall contacts).
-pub fn reference_frames() -> Vec<Frame> {
-    let d = ref_dir();
-    FrameStream::builder(vec![d.join("particles.dump")])
-        .contacts(
-            vec![d.join("contacts.dump")],
-            ColumnMap::contacts(ContactLayout::LammpsPairLocal),
-        )
-        .wall(
-            vec![d.join("wall_side.dump")],
-            ColumnMap::walls(WallLayout::LammpsWallGran),
-        )
-        .wall(
-            vec![d.join("wall_bottom.dump")],
-            ColumnMap::walls(WallLayout::LammpsWallGran).with_fix("bot"),
-        )
-        .timestep(0.001)
-        .open()
-        .unwrap()
-        .collect::<Result<Vec<_>, _>>()
-        .unwrap()
+fn reference_frames() -> Vec<Frame> {
+    reference::reference_frames("particles.dump")
 }
 
 // Proves: reference frames → CSV (frame column) → frames is the identity (Frame equality).
