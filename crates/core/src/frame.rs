@@ -139,7 +139,15 @@ impl WallContacts {
     }
 }
 
-/// The simulation box: bounds and which directions are periodic.
+/// The simulation box: bounds and which directions are periodic. One type for the frames the
+/// readers produce, the averaging and the DEM engine's periodic box.
+///
+/// Along a periodic axis a the box spans [lo_a, hi_a) with length L_a = hi_a − lo_a. Two minimum
+/// images, for two kinds of input: [`SimBox::minimum_image`] takes any displacement (frames read
+/// from files may hold unwrapped positions) and computes d − L round(d/L); [`MinimumImage`]
+/// serves the DEM's pair loop, where both centres are wrapped into the box (|d_a| < L_a), with
+/// one compare-and-shift and no division. The two round differently where |d_a| = L_a/2 exactly
+/// (or where d_a/L_a rounds to ½); each is the one implementation of its contract.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimBox {
     /// Lower corner.
@@ -151,12 +159,32 @@ pub struct SimBox {
 }
 
 impl SimBox {
+    /// A box from `lo` to `hi`, periodic along the axes flagged.
+    pub fn new(lo: Vec3, hi: Vec3, periodic: [bool; 3]) -> Self {
+        SimBox { lo, hi, periodic }
+    }
+
+    /// True when at least one axis is periodic.
+    pub fn any_periodic(&self) -> bool {
+        self.periodic.iter().any(|&p| p)
+    }
+
     /// Box edge lengths.
     pub fn lengths(&self) -> Vec3 {
         self.hi - self.lo
     }
 
-    /// Minimum-image form of a displacement `d` across the periodic directions.
+    /// Periodic lengths L_a (0 along axes that are not periodic).
+    pub fn periodic_lengths(&self) -> Vec3 {
+        let l = self.lengths();
+        Vec3::new(
+            if self.periodic[0] { l.x } else { 0.0 },
+            if self.periodic[1] { l.y } else { 0.0 },
+            if self.periodic[2] { l.z } else { 0.0 },
+        )
+    }
+
+    /// Minimum-image form of any displacement `d` across the periodic directions.
     #[inline]
     pub fn minimum_image(&self, mut d: Vec3) -> Vec3 {
         let len = self.lengths();
@@ -166,6 +194,75 @@ impl SimBox {
             }
         }
         d
+    }
+
+    /// `x` wrapped into [lo_a, hi_a) along the periodic axes; unchanged (bit for bit) when it
+    /// is inside already.
+    #[inline]
+    pub fn wrap(&self, mut x: Vec3) -> Vec3 {
+        for a in 0..3 {
+            if self.periodic[a] {
+                let (lo, hi) = (self.lo[a], self.hi[a]);
+                let v = x[a];
+                if v < lo || v >= hi {
+                    let l = hi - lo;
+                    let w = v - l * ((v - lo) / l).floor();
+                    // Rounding can land a value just outside; it then belongs at lo.
+                    x[a] = if (lo..hi).contains(&w) { w } else { lo };
+                }
+            }
+        }
+        x
+    }
+}
+
+/// The minimum image of a displacement between two centres wrapped into a [`SimBox`]
+/// (|d_a| < L_a): per axis the length L and L/2 precomputed (0 and ∞ along axes that are not
+/// periodic, which then pass unchanged), one shift of ±L_a where |d_a| > L_a/2.
+#[derive(Clone, Copy, Debug)]
+pub struct MinimumImage {
+    len: [Real; 3],
+    half: [Real; 3],
+}
+
+impl MinimumImage {
+    /// No periodic axis: every displacement passes unchanged.
+    pub const NONE: MinimumImage = MinimumImage {
+        len: [0.0; 3],
+        half: [Real::INFINITY; 3],
+    };
+
+    /// The image of `b`'s periodic axes.
+    pub fn new(b: &SimBox) -> Self {
+        let l = b.periodic_lengths();
+        let mut m = MinimumImage::NONE;
+        for a in 0..3 {
+            if b.periodic[a] {
+                m.len[a] = l[a];
+                m.half[a] = 0.5 * l[a];
+            }
+        }
+        m
+    }
+
+    /// The minimum-image form of `d`.
+    #[inline(always)]
+    pub fn apply(&self, d: Vec3) -> Vec3 {
+        #[inline(always)]
+        fn one(d: Real, l: Real, h: Real) -> Real {
+            if d > h {
+                d - l
+            } else if d < -h {
+                d + l
+            } else {
+                d
+            }
+        }
+        Vec3::new(
+            one(d.x, self.len[0], self.half[0]),
+            one(d.y, self.len[1], self.half[1]),
+            one(d.z, self.len[2], self.half[2]),
+        )
     }
 }
 

@@ -155,7 +155,7 @@ impl Simulation {
     ) -> Result<(), DemError> {
         params.validate()?;
         if let Some(b) = params.periodic.filter(PeriodicBox::any_periodic) {
-            b.check(2.0 * (2.0 * set.max_radius() + params.skin))?;
+            crate::periodic::check(&b, 2.0 * (2.0 * set.max_radius() + params.skin))?;
             if b.periodic[2] && sink.is_some() {
                 return Err(DemError::parameter(
                     format!("periodic box, axis {}", AXES[2]),

@@ -17,7 +17,7 @@
 //! recorded per-contact torques include their own −f ω terms.
 //!
 //! In a periodic box the branch d = r_j − r_i is the minimum image
-//! ([`crate::periodic::PeriodicBox::minimum_image`]) in the select and gather passes, so
+//! ([`crate::periodic::MinimumImage`]) in the select and gather passes, so
 //! forces, torques, contact points (r_i + (R_i − δ_n/2) n, possibly outside the box) and
 //! branches are those of the nearest image. The chunk loop is compiled twice (a const
 //! generic): without a periodic axis it does no periodic work at all.
