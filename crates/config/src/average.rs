@@ -7,8 +7,10 @@
 //! particles = "run/particles.*.dump"
 //! timestep = 0.001
 //! [kernel]
-//! space = { type = "johnson-sb", L = 4.0, sigma = 1.0 }  # gaussian {w}, lucy {c}, heaviside {c}
-//! time = { type = "johnson-sb", L = 4.0, sigma = 1.0 }   # none, gaussian {w}, uniform {half_width}
+//! space = { type = "johnson-sb", L = 4.0, sigma = 1.0 }  # or { type = "gaussian", w = 0.5 },
+//!                               # { type = "lucy", c = 2.0 }, { type = "heaviside", c = 1.5 }
+//! time = { type = "johnson-sb", L = 4.0, sigma = 1.0 }   # or { type = "none" },
+//!                               # { type = "gaussian", w = 0.1 }, { type = "uniform", half_width = 0.5 }
 //! [probes]
 //! type = "grid"                 # "grid" | "points" | "cylindrical"
 //! min = [0.0, 0.0, 0.0]
@@ -19,6 +21,7 @@
 //! dir = "out"
 //! fields = ["rho", "phi", "u", "T"]
 //! units = "reduced"             # "reduced" | "si" | "paper"
+//! formats = ["csv"]             # and/or "vtk", "mercury-stat"
 //! ```
 //!
 //! Lengths, times and densities in the config are in the input's units (see [`UnitsConfig`]).
