@@ -88,7 +88,7 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
             }
         }
     }
-    let layout = cfg.field_layout(averager.space_kernel());
+    let layout = cfg.field_layout(averager.space_kernel())?;
     // One call per format, so that each writer is timed on its own.
     let mut files = Vec::new();
     for format in &cfg.config.output.formats {

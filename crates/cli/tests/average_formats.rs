@@ -75,15 +75,12 @@ formats = {formats}
     )
 }
 
-/// (header, rows) of a fields.csv, the `#` lines dropped.
+/// (header, rows) of a fields.csv, read with the library's reader.
 fn read_fields(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
-    let header = lines.next().expect("header").split(',').map(str::to_string).collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|v| v.parse::<f64>().expect("number")).collect())
-        .collect();
-    (header, rows)
+    let t = grainfield_formats::csv::read_fields_csv(path)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .table;
+    (t.columns, t.rows)
 }
 
 fn average(dir: &Path, name: &str, input: &str, formats: &str) -> PathBuf {

@@ -65,8 +65,14 @@ fn presets(kind: &str) -> Vec<String> {
 }
 
 fn row_count(csv: &Path) -> usize {
-    let text = std::fs::read_to_string(csv).unwrap();
-    text.lines().filter(|l| !l.starts_with('#')).count() - 1
+    fields(csv).rows.len()
+}
+
+/// A fields.csv, read with the library's reader.
+fn fields(csv: &Path) -> grainfield_core::FieldTable {
+    grainfield_formats::csv::read_fields_csv(csv)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .table
 }
 
 #[test]
@@ -135,20 +141,10 @@ fn every_simulate_preset_runs_and_its_average_config_runs_as_written() {
         let rows = row_count(&dir.path().join(name).join("fields/fields.csv"));
         assert!(rows > 0, "{name}: empty fields.csv");
         // Some probe holds grains at the last time: the grid covers the particles.
-        let fields = std::fs::read_to_string(dir.path().join(name).join("fields/fields.csv")).unwrap();
-        let header: Vec<&str> = fields
-            .lines()
-            .find(|l| !l.starts_with('#'))
-            .unwrap()
-            .split(',')
-            .collect();
-        let rho = header.iter().position(|c| *c == "rho").unwrap();
-        let max_rho = fields
-            .lines()
-            .filter(|l| !l.starts_with('#'))
-            .skip(1)
-            .map(|l| l.split(',').nth(rho).unwrap().parse::<f64>().unwrap())
-            .fold(0.0f64, f64::max);
+        let rho = fields(&dir.path().join(name).join("fields/fields.csv"))
+            .values("rho")
+            .unwrap();
+        let max_rho = rho.into_iter().fold(0.0f64, f64::max);
         assert!(max_rho > 0.3, "{name}: max rho {max_rho}");
     }
     ok(

@@ -521,22 +521,29 @@ impl LoadedConfig {
                 n_theta,
                 ..
             } => {
-                let count = |v: &[f64; 3], key: &str| -> Result<usize, IoError> {
-                    if v[2] >= 1.0 && v[2].fract() == 0.0 {
-                        Ok(v[2] as usize)
-                    } else {
-                        Err(self.err(
-                            key,
-                            format!("expected [first, last, count] with a whole count >= 1, got {v:?}"),
-                        ))
-                    }
-                };
-                let radii = linspace(r[0], r[1], count(r, "probes.r")?);
-                let heights = linspace(z[0], z[1], count(z, "probes.z")?);
+                let (radii, heights) = self.ring_positions(r, z)?;
                 ProbeSet::cylindrical(*origin, *axis, &radii, &heights, *mode, *n_theta)
             }
         };
         p.map_err(|e| self.err("probes", e.to_string()))
+    }
+
+    /// The radii and heights of cylindrical probes from `r` and `z` = [first, last, count].
+    fn ring_positions(&self, r: &[f64; 3], z: &[f64; 3]) -> Result<(Vec<f64>, Vec<f64>), IoError> {
+        let count = |v: &[f64; 3], key: &str| -> Result<usize, IoError> {
+            if v[2] >= 1.0 && v[2].fract() == 0.0 {
+                Ok(v[2] as usize)
+            } else {
+                Err(self.err(
+                    key,
+                    format!("expected [first, last, count] with a whole count >= 1, got {v:?}"),
+                ))
+            }
+        };
+        Ok((
+            linspace(r[0], r[1], count(r, "probes.r")?),
+            linspace(z[0], z[1], count(z, "probes.z")?),
+        ))
     }
 
     /// The output times (input units).
@@ -581,7 +588,7 @@ impl LoadedConfig {
 
     /// Where the probes are, as the field writers need it; `kernel` is the space kernel (its
     /// width and description go into the `.stat` header).
-    pub fn field_layout(&self, kernel: &SpaceKernel) -> FieldLayout {
+    pub fn field_layout(&self, kernel: &SpaceKernel) -> Result<FieldLayout, IoError> {
         let grid = match &self.config.probes {
             ProbeConfig::Grid { min, max, n, .. } => FieldGrid::Cartesian(CartesianGrid {
                 min: *min,
@@ -597,13 +604,16 @@ impl LoadedConfig {
                 mode,
                 n_theta,
                 ..
-            } => FieldGrid::Cylindrical(CylindricalGrid {
-                origin: *origin,
-                axis: *axis,
-                radii: linspace(r[0], r[1], r[2] as usize),
-                heights: linspace(z[0], z[1], z[2] as usize),
-                n_theta: (*mode == CylindricalMode::Sectors).then_some(*n_theta),
-            }),
+            } => {
+                let (radii, heights) = self.ring_positions(r, z)?;
+                FieldGrid::Cylindrical(CylindricalGrid {
+                    origin: *origin,
+                    axis: *axis,
+                    radii,
+                    heights,
+                    n_theta: (*mode == CylindricalMode::Sectors).then_some(*n_theta),
+                })
+            }
         };
         let stat = match &self.config.probes {
             ProbeConfig::Grid { min, max, n, .. } => Some(StatGrid {
@@ -615,7 +625,7 @@ impl LoadedConfig {
             }),
             _ => None,
         };
-        FieldLayout { grid, stat }
+        Ok(FieldLayout { grid, stat })
     }
 
     /// The output folder: `--out` if given, else `output.dir` relative to the config.

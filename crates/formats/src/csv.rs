@@ -38,28 +38,14 @@ pub fn write_fields_csv(path: &Path, table: &FieldTable, comments: &[String]) ->
 }
 
 /// A table read back from a file of the `fields.csv` layout: the `#` comment lines (without
-/// the leading `# `), the column names and the rows of numbers (`nan` for NaN).
+/// the leading `# `) and the table of columns and rows (`nan` for NaN). The file does not say
+/// which columns form a field, so `table.fields` is empty; look columns up by name.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CsvTable {
     /// The comment lines, in file order, without the leading `# ` (or `#`).
     pub comments: Vec<String>,
-    /// The column names of the header line, trimmed.
-    pub columns: Vec<String>,
-    /// The rows, each as long as `columns`.
-    pub rows: Vec<Vec<f64>>,
-}
-
-impl CsvTable {
-    /// Index of a column by name (the first one of that name).
-    pub fn column(&self, name: &str) -> Option<usize> {
-        self.columns.iter().position(|c| c == name)
-    }
-
-    /// The values of one column.
-    pub fn values(&self, name: &str) -> Option<Vec<f64>> {
-        let k = self.column(name)?;
-        Some(self.rows.iter().map(|r| r[k]).collect())
-    }
+    /// The header's column names (trimmed) and the rows, each as long as the header.
+    pub table: FieldTable,
 }
 
 /// Reads a table of the layout [`write_fields_csv`] writes: `#` comment lines, one header line
@@ -68,10 +54,11 @@ impl CsvTable {
 pub fn read_fields_csv(path: &Path) -> Result<CsvTable, IoError> {
     let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, None, e))?;
     let file = || PathBuf::from(path);
-    let mut table = CsvTable {
-        comments: Vec::new(),
+    let mut comments = Vec::new();
+    let mut table = FieldTable {
         columns: Vec::new(),
         rows: Vec::new(),
+        fields: Vec::new(),
     };
     let mut header_line = None;
     let mut last_line = 0;
@@ -79,7 +66,7 @@ pub fn read_fields_csv(path: &Path) -> Result<CsvTable, IoError> {
         let n = k + 1;
         last_line = n;
         if let Some(c) = line.strip_prefix('#') {
-            table.comments.push(c.strip_prefix(' ').unwrap_or(c).to_string());
+            comments.push(c.strip_prefix(' ').unwrap_or(c).to_string());
             continue;
         }
         if line.trim().is_empty() {
@@ -122,7 +109,7 @@ pub fn read_fields_csv(path: &Path) -> Result<CsvTable, IoError> {
             message: "no header line of column names: the file holds only comments or blank lines".into(),
         });
     }
-    Ok(table)
+    Ok(CsvTable { comments, table })
 }
 
 /// The one atomic writer, here too because callers of the `fields.csv` writer use it for
@@ -159,16 +146,16 @@ mod tests {
         write_fields_csv(&path, &table, &comments).unwrap();
         let back = read_fields_csv(&path).unwrap();
         assert_eq!(back.comments, comments);
-        assert_eq!(back.columns, table.columns);
-        assert_eq!(back.rows.len(), table.rows.len());
-        for (a, b) in back.rows.iter().zip(&table.rows) {
+        assert_eq!(back.table.columns, table.columns);
+        assert_eq!(back.table.rows.len(), table.rows.len());
+        for (a, b) in back.table.rows.iter().zip(&table.rows) {
             assert_eq!(a.len(), b.len());
             for (x, y) in a.iter().zip(b) {
                 assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()), "{x} vs {y}");
             }
         }
-        assert_eq!(back.values("rho").unwrap()[0], 1.0 / 3.0);
-        assert_eq!(back.values("T"), None);
+        assert_eq!(back.table.values("rho").unwrap()[0], 1.0 / 3.0);
+        assert_eq!(back.table.values("T"), None);
     }
 
     /// Bad rows are errors that name the file and the line, never panics.

@@ -16,13 +16,13 @@ impl Table {
     }
 
     pub(super) fn len(&self) -> usize {
-        self.0.rows.len()
+        self.0.table.rows.len()
     }
 
     /// A column's values; NaNs for a column the table does not have, so that a figure or a
     /// report line shows the gap instead of failing the whole run.
     pub(super) fn col(&self, name: &str) -> Vec<f64> {
-        self.0.values(name).unwrap_or_else(|| vec![f64::NAN; self.len()])
+        self.0.table.values(name).unwrap_or_else(|| vec![f64::NAN; self.len()])
     }
 
     /// (r, value) of the rows at height z.
