@@ -1,19 +1,19 @@
 //! Size and read time of LAMMPS text dumps against binary `.gfb` (version 1: raw arrays;
-//! version 2: predicted, byte-planed, packed or deflated; version 3, the default: version 2
-//! with constant, sparse and rANS planes; version 3 single precision), side by side in one
-//! run, on two data sets:
+//! version 2: predicted, byte-planed, packed or deflated; version 3: version 2 with constant,
+//! sparse and rANS planes; version 4, the default: version 3 with zstd in place of rANS and a
+//! CRC-32 per frame; version 4 single precision), side by side in one run, on two data sets:
 //!
 //! 1. one synthetic frame (10 000 particles, 28 000 pair contacts with points, torques and
 //!    powers, 600 wall contacts on 3 walls), every value an independent full-precision random
 //!    number: no structure for a predictor to find, the worst case;
 //! 2. a real run when `GFB_BENCH_RUN` names a `grainfield simulate` output folder written with
 //!    `[output] formats = ["lammps", "binary"]` (e.g. `examples/hopper-quick.toml` with that
-//!    line, `--out /tmp/gfb-quick`): its text dumps, re-encoded here as v1, v2, v3 and v3 single.
+//!    line, `--out /tmp/gfb-quick`): its text dumps, re-encoded here as v1, v2, v3, v4 and v4 single.
 //!
-//! Run with `GFB_BENCH_RUN=/tmp/gfb-quick cargo bench -p grainfield-io --bench binary_read`;
+//! Run with `GFB_BENCH_RUN=/tmp/gfb-quick cargo bench -p grainfield-formats --bench binary_read`;
 //! prints sizes, best-of-N read times of every frame (text and binary reads interleaved in
 //! rounds, so that they see the same load), and the ratios. Every binary read is
-//! checked against the text frames (bit for bit for v1, v2 and v3).
+//! checked against the text frames (bit for bit for every lossless version).
 //!
 //! `GFB_BENCH_PROFILE=x.gfb` instead reads that one file 100 times and prints the fastest and
 //! the median read (several files separated by `:` are read in turn, to compare them under
@@ -21,7 +21,7 @@
 //! shared machine the CPU time it reports moves far less than the wall time).
 //! With `GFB_BENCH_RECODE=y.gfb` it first re-encodes the frames of x.gfb (any version) with
 //! the default writer to y.gfb and reads that. `GFB_BENCH_KEEP=dir` keeps the `.gfb` files a
-//! bench run writes (`run-1.gfb` is the run as v2, `run-2.gfb` as v3) in `dir`, e.g. to
+//! bench run writes (`run-1.gfb` is the run as v2, `run-2.gfb` as v3, `run-3.gfb` as v4) in `dir`, e.g. to
 //! profile them.
 
 use std::path::Path;
@@ -124,7 +124,8 @@ fn same_bits(a: &[Frame], b: &[Frame]) -> bool {
             .all(|(a, b)| a == b && format!("{a:?}") == format!("{b:?}"))
 }
 
-/// Sizes and read times of the text folder `text` and of its frames as v1, v2, v3 and v3 single.
+/// Sizes and read times of the text folder `text` and of its frames as v1, v2, v3, v4 and v4
+/// single.
 fn compare(name: &str, text: &Path, scratch: &Path, runs: usize) {
     let frames = read_text(text);
     let count = |f: fn(&Frame) -> usize| frames.iter().map(f).sum::<usize>();
@@ -150,9 +151,16 @@ fn compare(name: &str, text: &Path, scratch: &Path, runs: usize) {
                 ..Default::default()
             },
         ),
-        ("v3 (lossless)", BinaryOptions::default()),
         (
-            "v3 single (lossy)",
+            "v3 (lossless)",
+            BinaryOptions {
+                version: 3,
+                ..Default::default()
+            },
+        ),
+        ("v4 (lossless)", BinaryOptions::default()),
+        (
+            "v4 single (lossy)",
             BinaryOptions {
                 precision: Precision::Single,
                 ..Default::default()

@@ -725,7 +725,11 @@ fn version_3_constant_and_rans_planes_round_trip_and_refuse_corruption() {
     for f in &mut frames {
         f.particles.mass.iter_mut().for_each(|m| *m = 1.0);
     }
-    binary::write_frames(&good, &frames).unwrap();
+    let v3 = BinaryOptions {
+        version: 3,
+        ..BinaryOptions::default()
+    };
+    binary::write_frames_with(&good, &frames, v3).unwrap();
     let bytes = std::fs::read(&good).unwrap();
     let mut r = BinaryFrames::open(&good).unwrap();
     assert_eq!(r.version(), 3);
@@ -823,6 +827,86 @@ fn version_3_constant_and_rans_planes_round_trip_and_refuse_corruption() {
             }
         }
     }
+}
+
+/// Replaces the CRC-32 at the end of the version 4 frame `b[o0..o1]` by the checksum of its
+/// bytes, as a writer that made the same bytes would.
+fn reseal(b: &mut [u8], o0: usize, o1: usize) {
+    let crc = crc32fast::hash(&b[o0..o1 - 4]);
+    b[o1 - 4..o1].copy_from_slice(&crc.to_le_bytes());
+}
+
+// Proves (version 4, the default): DEM-like frames get constant and zstd planes and read back
+// bit for bit; every single-bit flip inside a frame is refused (by the checksum, or by the
+// header check when the flip changes the length) instead of giving a frame with other
+// numbers, which versions 2 and 3 cannot promise for a flipped mantissa byte; a corrupt zstd
+// plane behind a matching checksum names the array and the plane; the version 4 bytes
+// claiming version 3 are refused.
+#[test]
+fn version_4_zstd_planes_and_checksums_refuse_every_flipped_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.gfb");
+    let mut rng = Rng(0x5eed_0004);
+    let mut frames: Vec<Frame> = (0..2).map(|_| dem_like_frame(&mut rng, 300, 800, 40)).collect();
+    for f in &mut frames {
+        f.particles.mass.iter_mut().for_each(|m| *m = 1.0);
+    }
+    binary::write_frames(&good, &frames).unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+    let mut r = BinaryFrames::open(&good).unwrap();
+    assert_eq!(r.version(), 4);
+    for (k, f) in frames.iter().enumerate() {
+        assert!(same_bits(&r.frame(k).unwrap(), f), "frame {k}");
+    }
+    let (o0, o1) = (r.offset(0).unwrap() as usize, r.offset(1).unwrap() as usize);
+    let planes = planes_of(&bytes[o0..o1 - 4]);
+    let codecs: std::collections::BTreeSet<u8> = planes.iter().map(|p| p.1).collect();
+    assert!(codecs.contains(&4) && codecs.contains(&7), "{codecs:?}");
+    assert!(!codecs.contains(&5), "no rANS in version 4: {codecs:?}");
+
+    // One bit of every byte of frame 0 flipped in turn (bit at mod 8, so every bit position
+    // is met on every kind of byte): frame 0 never comes back.
+    let bad = dir.path().join("bad.gfb");
+    let mut b = bytes[..o1].to_vec();
+    for at in o0..o1 {
+        let bit = at % 8;
+        b[at] ^= 1 << bit;
+        std::fs::write(&bad, &b).unwrap();
+        let read = BinaryFrames::open(&bad).and_then(|mut r| r.frame(0));
+        assert!(read.is_err(), "bit {bit} of byte {at} flipped, frame 0 still read");
+        b[at] ^= 1 << bit;
+    }
+    // A payload byte flipped: the checksum names the frame and where the checksum is.
+    let mut b = bytes.clone();
+    b[o0 + 200] ^= 0x10;
+    std::fs::write(&bad, &b).unwrap();
+    expect_err(
+        &bad,
+        &bad,
+        &["frame 0", &format!("byte {}", o1 - 4), "checksum", "does not match"],
+    );
+
+    // A corrupt zstd plane whose checksum matches: the plane decoder names it.
+    let (d, _) = *planes.iter().find(|p| p.1 == 7).unwrap();
+    let blocks = v2_blocks(&bytes[o0..o1 - 4]);
+    let block = blocks.iter().rposition(|&x| x < d).unwrap();
+    let plane = planes.iter().filter(|p| p.0 > blocks[block] && p.0 < d).count();
+    let mut b = bytes.clone();
+    // The zstd magic number of the plane's frame.
+    b[o0 + d + 5] ^= 0xff;
+    reseal(&mut b, o0, o1);
+    std::fs::write(&bad, &b).unwrap();
+    expect_err(
+        &bad,
+        &bad,
+        &["frame 0", &format!("plane {plane}"), "zstd frame", "corrupt"],
+    );
+
+    // The same bytes claiming version 3: zstd planes are unknown there.
+    let mut b = bytes.clone();
+    b[4] = 3;
+    std::fs::write(&bad, &b).unwrap();
+    expect_err(&bad, &bad, &["frame 0", "unknown plane codec", "5 rANS, 6 sparse)"]);
 }
 
 // Proves: flipping any single byte of a version 2 file (each of several values at every

@@ -13,15 +13,17 @@
 //!   without one (an interrupted run) it scans the frame headers from the start. A trailing
 //!   frame that is cut short is reported as an error after the complete frames.
 //!
-//! Three frame encodings, chosen per file by the version in the file header (the reader takes
-//! all three): version 1 (`v1.rs`) stores every array raw; version 2 (`v2.rs`) stores each
+//! Four frame encodings, chosen per file by the version in the file header (the reader takes
+//! all four): version 1 (`v1.rs`) stores every array raw; version 2 (`v2.rs`) stores each
 //! array as byte planes (`planes.rs`), packed or deflated where that pays, after subtracting a
 //! prediction from the arrays already decoded (`predict.rs`: contact points from the two
 //! centres and radii, torques from the lever arm and the force, powers from force, velocity,
 //! torque and spin, wall normals from centre and contact point, deltas of ids and indices);
-//! version 3 (written by default) is version 2 with three more plane codecs: constant planes,
+//! version 3 is version 2 with three more plane codecs: constant planes,
 //! sparse planes and order-0 rANS (`rans.rs`), smaller than deflate on the sign/exponent
-//! planes and about twice as fast to decode.
+//! planes and about twice as fast to decode; version 4 (written by default) replaces rANS by
+//! zstd, which decodes those planes faster still, and ends every frame with a CRC-32 of its
+//! bytes (`crc32fast`), so a flipped bit is refused instead of read as a wrong number.
 //!
 //! Lossless by default: every number comes back with its exact bits. [`Precision::Single`]
 //! stores floats as f32 (lossy, opt-in). Corrupt or truncated data gives [`IoError::Binary`]
@@ -47,11 +49,13 @@ use planes::Codecs;
 pub const MAGIC: [u8; 4] = *b"GFBF";
 /// Footer magic, the last 8 bytes of a finished file.
 pub const FOOTER_MAGIC: [u8; 8] = *b"GFBFEND\0";
-/// Format version written by default (versions 1 and 2 are still read, and written on
+/// Format version written by default (versions 1 to 3 are still read, and written on
 /// request).
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 /// The versions this reader reads.
-pub const VERSIONS_READ: [u32; 3] = [1, 2, 3];
+pub const VERSIONS_READ: [u32; 4] = [1, 2, 3, 4];
+/// Bytes of the CRC-32 that ends every frame of version 4 (the frame length counts them).
+pub const FRAME_CHECKSUM_LEN: u64 = 4;
 /// Bytes of the file header (magic, version, flags, reserved).
 pub const FILE_HEADER_LEN: u64 = 16;
 /// Bytes of a frame header.
@@ -207,6 +211,28 @@ fn write_header(f: &Frame, opt: u32, out: &mut Vec<u8>) {
     }
 }
 
+/// Appends the CRC-32 of a version 4 frame: the length field counts the checksum, and the
+/// checksum covers every byte before it, the length field included.
+fn seal(frame: &mut Vec<u8>) {
+    let total = frame.len() as u64 + FRAME_CHECKSUM_LEN;
+    frame[0..8].copy_from_slice(&total.to_le_bytes());
+    let crc = crc32fast::hash(frame);
+    frame.extend_from_slice(&crc.to_le_bytes());
+}
+
+/// The bytes of a version 4 frame `b` before its checksum, when the checksum matches; else
+/// (stored, computed).
+fn unseal(b: &[u8]) -> Result<&[u8], (u32, u32)> {
+    let (body, tail) = b.split_at(b.len() - FRAME_CHECKSUM_LEN as usize);
+    let stored = u32::from_le_bytes(tail.try_into().expect("4 bytes"));
+    let computed = crc32fast::hash(body);
+    if stored == computed {
+        Ok(body)
+    } else {
+        Err((stored, computed))
+    }
+}
+
 /// The box of a frame header that has passed [`check_header`].
 fn read_box(b: &[u8]) -> Option<SimBox> {
     let box_flags = u32_at(b, 52);
@@ -232,9 +258,9 @@ pub enum Precision {
 /// Options of [`BinaryFrameWriter::create_with`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BinaryOptions {
-    /// Format version to write: [`VERSION`] (3, default), 2 (no constant or rANS planes, for
-    /// readers that know only versions 1 and 2) or 1 (raw arrays, for readers that know only
-    /// version 1).
+    /// Format version to write: [`VERSION`] (4, default), 3 (rANS planes, no checksums, for
+    /// readers that know only versions 1 to 3), 2 (no constant, sparse or entropy-coded planes)
+    /// or 1 (raw arrays, for readers that know only version 1).
     pub version: u32,
     /// Float precision (versions 2 and 3; version 1 is always double).
     pub precision: Precision,
@@ -272,7 +298,7 @@ pub struct BinaryFrameWriter {
 impl BinaryFrameWriter {
     /// Starts a file that will be named `path` on [`finish`](Self::finish); until then the
     /// frames go to `.<name>.<random>.tmp` beside it (folders are created as needed), which an
-    /// unfinished writer leaves behind. Writes version 3, lossless ([`BinaryOptions::default`]).
+    /// unfinished writer leaves behind. Writes version 4, lossless ([`BinaryOptions::default`]).
     pub fn create(path: &Path) -> Result<Self, IoError> {
         Self::create_with(path, BinaryOptions::default())
     }
@@ -282,7 +308,7 @@ impl BinaryFrameWriter {
     pub fn create_with(path: &Path, options: BinaryOptions) -> Result<Self, IoError> {
         let bad = |m: String| Err(err(path, None, 0, "options", m));
         if !VERSIONS_READ.contains(&options.version) {
-            return bad(format!("version {} cannot be written (1, 2 or 3)", options.version));
+            return bad(format!("version {} cannot be written (1, 2, 3 or 4)", options.version));
         }
         if options.version == 1 && options.precision != Precision::Double {
             return bad("version 1 stores every float in double precision".into());
@@ -310,7 +336,7 @@ impl BinaryFrameWriter {
                 level: options.level,
                 single: options.precision == Precision::Single,
                 predict: options.predict,
-                codecs: if options.version >= 3 { Codecs::V3 } else { Codecs::V2 },
+                codecs: Codecs::of_version(options.version),
                 ..Default::default()
             },
         })
@@ -333,6 +359,9 @@ impl BinaryFrameWriter {
             v1::encode(frame, &mut self.buf).map_err(fail)?;
         } else {
             self.encoder.encode(frame, &mut self.buf);
+        }
+        if self.version >= 4 {
+            seal(&mut self.buf);
         }
         self.out
             .write_all(&self.buf)
@@ -364,7 +393,7 @@ impl BinaryFrameWriter {
     }
 }
 
-/// Writes `frames` to `path` in one go (atomically), version 3, lossless.
+/// Writes `frames` to `path` in one go (atomically), version 4, lossless.
 pub fn write_frames<'a>(path: &Path, frames: impl IntoIterator<Item = &'a Frame>) -> Result<usize, IoError> {
     write_frames_with(path, frames, BinaryOptions::default())
 }
@@ -396,7 +425,7 @@ pub struct BinaryFrames {
     tail_error: Option<(usize, u64, String, String)>,
     /// End of the frame region (start of the index, or the file length when scanned).
     frame_end: u64,
-    /// Format version of the file (1, 2 or 3).
+    /// Format version of the file (1 to 4).
     version: u32,
     buf: Vec<u8>,
     decoder: v2::Decoder,
@@ -434,10 +463,11 @@ fn check_header(version: u32, h: &[u8], remaining: u64) -> Result<u64, (&'static
     if box_flags & 1 == 0 && box_flags != 0 {
         return Err(("box_flags", "periodic flags set without a box".into()));
     }
-    if len < FRAME_HEADER_LEN {
+    let least = FRAME_HEADER_LEN + if version >= 4 { FRAME_CHECKSUM_LEN } else { 0 };
+    if len < least {
         return Err((
             "length",
-            format!("frame length {len} is shorter than the {FRAME_HEADER_LEN}-byte frame header"),
+            format!("frame length {len} is shorter than the {least}-byte frame header and checksum"),
         ));
     }
     if version == 1 {
@@ -488,7 +518,7 @@ impl BinaryFrames {
                 None,
                 4,
                 "version",
-                format!("version {version} is not supported (this reader reads versions 1, 2 and 3)"),
+                format!("version {version} is not supported (this reader reads versions 1 to 4)"),
             ));
         }
         let mut me = BinaryFrames {
@@ -597,7 +627,7 @@ impl BinaryFrames {
         Ok(())
     }
 
-    /// Format version of the file (1, 2 or 3).
+    /// Format version of the file (1 to 4).
     pub fn version(&self) -> u32 {
         self.version
     }
@@ -657,11 +687,23 @@ impl BinaryFrames {
         self.file
             .read_exact(&mut self.buf[FRAME_HEADER_LEN as usize..])
             .map_err(|e| IoError::io(&self.path, None, e))?;
-        let frame = if self.version == 1 {
-            v1::decode(&self.buf)
+        let bytes = if self.version >= 4 {
+            unseal(&self.buf).map_err(|(stored, computed)| {
+                err(
+                    &self.path,
+                    Some(k),
+                    at + len - FRAME_CHECKSUM_LEN,
+                    "checksum",
+                    format!("stored CRC-32 {stored:#010x} does not match the frame's bytes ({computed:#010x}): the file is corrupt"),
+                )
+            })?
         } else {
-            let codecs = if self.version >= 3 { Codecs::V3 } else { Codecs::V2 };
-            v2::decode(&self.buf, &mut self.decoder, codecs)
+            &self.buf[..]
+        };
+        let frame = if self.version == 1 {
+            v1::decode(bytes)
+        } else {
+            v2::decode(bytes, &mut self.decoder, Codecs::of_version(self.version))
         };
         frame.map_err(|(f, o, m)| err(&self.path, Some(k), at + o as u64, f, m))
     }

@@ -1,4 +1,4 @@
-//! Byte planes (versions 2 and 3): an array of W-byte words is stored as W planes, plane b
+//! Byte planes (versions 2 to 4): an array of W-byte words is stored as W planes, plane b
 //! holding byte b (b = 0 least significant) of every word in word order, each plane stored as
 //! it is, zero, packed or as a raw deflate stream (RFC 1951, no zlib header). Sign, exponent
 //! and the high mantissa bytes of similar floats sit together in the high planes and compress;
@@ -38,6 +38,12 @@ pub const PLANE_RANS: u8 = 5;
 /// filling memory; for planes where one value is almost everywhere (the sign/exponent bytes of
 /// torque residuals). Limits as [`PLANE_RANS`].
 pub const PLANE_SPARSE: u8 = 6;
+/// Plane codec byte (version 4): one zstd frame (RFC 8878) that decompresses to exactly
+/// `words` bytes. Limits as [`PLANE_RANS`].
+pub const PLANE_ZSTD: u8 = 7;
+/// zstd level of the version 4 writer: the sign/exponent planes come out as small as at
+/// level 19 within a percent or two, and writing stays cheap next to a DEM step.
+const ZSTD_LEVEL: i32 = 3;
 /// Bytes of a plane descriptor: codec (u8), stored length (u32).
 pub const PLANE_DESCRIPTOR_LEN: usize = 5;
 /// Deflate cannot expand more than 1032:1 (a 258-byte match in at least 2 bits); a plane
@@ -63,34 +69,88 @@ const SPARSE_OVER_RANS: usize = 2;
 pub enum Codecs {
     /// Version 2: stored, deflate, zero, packed.
     V2,
-    /// Version 3: those and constant, rANS.
-    #[default]
+    /// Version 3: those and constant, sparse, rANS.
     V3,
+    /// Version 4: version 3's with zstd in place of rANS.
+    #[default]
+    V4,
 }
 
-/// Reusable buffers of the plane decoder: the decoded planes (`bufs[8]` zeros), the inflater
-/// and the rANS table.
+impl Codecs {
+    /// The plane codecs of format `version` (2, 3 or 4).
+    pub fn of_version(version: u32) -> Codecs {
+        match version {
+            0..=2 => Codecs::V2,
+            3 => Codecs::V3,
+            _ => Codecs::V4,
+        }
+    }
+
+    /// Constant and sparse planes (versions 3 and 4).
+    fn constant_and_sparse(self) -> bool {
+        self != Codecs::V2
+    }
+
+    /// The codecs a plane descriptor may name, for error messages.
+    fn known(self) -> &'static str {
+        match self {
+            Codecs::V2 => "0 stored, 1 deflate, 2 zero, 3 packed",
+            Codecs::V3 => "0 stored, 1 deflate, 2 zero, 3 packed, 4 constant, 5 rANS, 6 sparse",
+            Codecs::V4 => "0 stored, 1 deflate, 2 zero, 3 packed, 4 constant, 6 sparse, 7 zstd",
+        }
+    }
+}
+
+/// Reusable buffers of the plane decoder: the decoded planes (`bufs[8]` zeros), the inflater,
+/// the rANS table and the zstd context (made on first use).
 #[derive(Default)]
 pub struct Scratch {
     bufs: [Vec<u8>; 9],
     inflater: Box<DecompressorOxide>,
     rans: rans::Table,
+    zstd: Option<zstd::bulk::Decompressor<'static>>,
+}
+
+/// Reusable state of the plane encoder: the plane being built and the zstd context (made on
+/// first use).
+#[derive(Default)]
+pub struct PlaneEncoder {
+    plane: Vec<u8>,
+    zstd: Option<zstd::bulk::Compressor<'static>>,
+}
+
+impl std::fmt::Debug for PlaneEncoder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PlaneEncoder").finish_non_exhaustive()
+    }
+}
+
+impl PlaneEncoder {
+    /// The zstd frame of `plane`, None when the library fails (then the plane is stored
+    /// another way).
+    fn zstd(zstd: &mut Option<zstd::bulk::Compressor<'static>>, plane: &[u8]) -> Option<Vec<u8>> {
+        if zstd.is_none() {
+            *zstd = zstd::bulk::Compressor::new(ZSTD_LEVEL).ok();
+        }
+        zstd.as_mut()?.compress(plane).ok()
+    }
 }
 
 /// Appends the `width` planes of `words` (the low `width` bytes of each) to `out`, each with
 /// its descriptor, using the codecs of `codecs`; `level` is the deflate level (0: no packing,
-/// constant, rANS or deflate, every plane stored or zero). With `vouch`, plane 0 is never
-/// written as [`PLANE_ZERO`] or [`PLANE_CONSTANT`].
+/// constant, rANS, zstd or deflate, every plane stored or zero). With `vouch`, plane 0 is
+/// never written as [`PLANE_ZERO`] or [`PLANE_CONSTANT`].
 pub fn put_planes(
     out: &mut Vec<u8>,
     words: &[u64],
     width: usize,
     level: u8,
-    plane: &mut Vec<u8>,
+    encoder: &mut PlaneEncoder,
     vouch: bool,
     codecs: Codecs,
 ) {
-    let v3 = codecs == Codecs::V3 && level > 0;
+    let PlaneEncoder { plane, zstd } = encoder;
+    let v3 = codecs.constant_and_sparse() && level > 0;
     for b in 0..width {
         plane.clear();
         plane.extend(words.iter().map(|w| (w >> (8 * b)) as u8));
@@ -126,16 +186,22 @@ pub fn put_planes(
         if let Some(c) = sparse.filter(|c| c.len() < len(&best)) {
             best = (PLANE_SPARSE, Some(c));
         }
-        let ans = v3
-            .then(|| rans::encode(plane))
-            .flatten()
-            .filter(|c| match best.0 {
+        // The entropy coder of the version: rANS (version 3) or zstd (version 4), chosen by
+        // the same rule.
+        let entropy = match codecs {
+            _ if !v3 => None,
+            Codecs::V3 => rans::encode(plane).map(|c| (PLANE_RANS, c)),
+            Codecs::V4 => PlaneEncoder::zstd(zstd, plane).map(|c| (PLANE_ZSTD, c)),
+            Codecs::V2 => None,
+        };
+        let ans = entropy
+            .filter(|(_, c)| match best.0 {
                 PLANE_SPARSE => c.len() * SPARSE_OVER_RANS < len(&best),
                 _ => c.len() * 10 <= len(&best) * RANS_MAX_TENTHS,
             })
-            .filter(vouched);
-        if let Some(c) = ans {
-            best = (PLANE_RANS, Some(c));
+            .filter(|(_, c)| vouched(c));
+        if let Some((codec, c)) = ans {
+            best = (codec, Some(c));
         }
         let deflated = (level > 0 && !plane.is_empty())
             .then(|| miniz_oxide::deflate::compress_to_vec(plane, level))
@@ -148,6 +214,34 @@ pub fn put_planes(
         out.push(codec);
         out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
         out.extend_from_slice(payload);
+    }
+}
+
+/// Decodes a [`PLANE_ZSTD`] payload `data` of `n` rows into `out`. The output buffer holds
+/// at most `n` bytes (or what an earlier plane left as capacity), so a frame that claims more
+/// is refused without allocating for it.
+fn unzstd(
+    data: &[u8],
+    n: usize,
+    zstd: &mut Option<zstd::bulk::Decompressor<'static>>,
+    out: &mut Vec<u8>,
+) -> Result<(), String> {
+    if zstd.is_none() {
+        *zstd = Some(zstd::bulk::Decompressor::new().map_err(|e| format!("zstd: {e}"))?);
+    }
+    let z = zstd.as_mut().expect("made above");
+    out.clear();
+    out.reserve(n);
+    match z.decompress_to_buffer(data, out) {
+        Ok(made) if made == n => Ok(()),
+        Ok(made) => Err(format!(
+            "zstd frame of {} bytes decompresses to {made} bytes, expected {n}",
+            data.len()
+        )),
+        Err(e) => Err(format!(
+            "zstd frame of {} bytes is corrupt or does not decompress to {n} bytes ({e})",
+            data.len()
+        )),
     }
 }
 
@@ -322,7 +416,12 @@ pub fn get_planes(
     vouch: bool,
     codecs: Codecs,
 ) -> Result<(), (usize, String)> {
-    let Scratch { bufs, inflater, rans } = scratch;
+    let Scratch {
+        bufs,
+        inflater,
+        rans,
+        zstd,
+    } = scratch;
     // Where each plane's bytes are: (true, index into bufs) or (false, offset into b).
     let mut place = [(false, 0usize); 8];
     for p in 0..width {
@@ -395,7 +494,7 @@ pub fn get_planes(
                 }
                 place[p] = (true, 8);
             }
-            PLANE_CONSTANT if codecs == Codecs::V3 => {
+            PLANE_CONSTANT if codecs.constant_and_sparse() => {
                 if len != 1 {
                     return Err((d, format!("plane {p}: constant plane with length {len}, expected 1")));
                 }
@@ -419,7 +518,7 @@ pub fn get_planes(
                 rans::decode(data, n, rans, &mut bufs[p]).map_err(|(o, m)| (data_at + o, format!("plane {p}: {m}")))?;
                 place[p] = (true, p);
             }
-            PLANE_SPARSE if codecs == Codecs::V3 => {
+            PLANE_SPARSE if codecs.constant_and_sparse() => {
                 if vouch && p == 0 && n as u64 > MAX_INFLATE_RATIO * len as u64 + 64 {
                     return Err((
                         d,
@@ -429,11 +528,18 @@ pub fn get_planes(
                 unsparse(data, n, &mut bufs[p]).map_err(|(o, m)| (data_at + o, format!("plane {p}: {m}")))?;
                 place[p] = (true, p);
             }
+            PLANE_ZSTD if codecs == Codecs::V4 => {
+                if vouch && p == 0 && n as u64 > MAX_INFLATE_RATIO * len as u64 + 64 {
+                    return Err((
+                        d,
+                        format!("plane {p}: {n} rows cannot be vouched for by a {len}-byte zstd plane (at most {MAX_INFLATE_RATIO} rows a byte)"),
+                    ));
+                }
+                unzstd(data, n, zstd, &mut bufs[p]).map_err(|m| (data_at, format!("plane {p}: {m}")))?;
+                place[p] = (true, p);
+            }
             c => {
-                let known = match codecs {
-                    Codecs::V2 => "0 stored, 1 deflate, 2 zero, 3 packed",
-                    Codecs::V3 => "0 stored, 1 deflate, 2 zero, 3 packed, 4 constant, 5 rANS, 6 sparse",
-                };
+                let known = codecs.known();
                 return Err((d, format!("plane {p}: unknown plane codec {c} ({known})")));
             }
         }
@@ -679,18 +785,18 @@ mod tests {
     #[test]
     fn planes_round_trip_and_refuse_lies() {
         // Random high bytes, zero bytes 5..: stored, deflated and zero planes; with version 3
-        // codecs also rANS, and constant planes.
+        // codecs also rANS, and constant planes; with version 4 zstd instead of rANS.
         let words: Vec<u64> = (0..1000u64)
             .map(|k| (k.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (k % 7)) & 0x0000_00ff_ffff_ffff)
             .collect();
         let mut scratch = Scratch::default();
-        for codecs in [Codecs::V2, Codecs::V3] {
+        for codecs in [Codecs::V2, Codecs::V3, Codecs::V4] {
             for width in [8, 4] {
                 for constant in [0u64, 0x0301_0000_0000_0000] {
                     let words: Vec<u64> = words.iter().map(|w| (w | constant) & mask(8 * width as u32)).collect();
                     for n in [0, 1, 7, 8, 9, 1000] {
                         let words = &words[..n];
-                        let (mut out, mut plane, mut back) = (Vec::new(), Vec::<u8>::new(), Vec::<u64>::new());
+                        let (mut out, mut plane, mut back) = (Vec::new(), PlaneEncoder::default(), Vec::<u64>::new());
                         put_planes(&mut out, words, width, 6, &mut plane, true, codecs);
                         let mut at = 0;
                         get_planes(&out, &mut at, n, width, &mut back, &mut scratch, true, codecs).unwrap();
@@ -765,7 +871,7 @@ mod tests {
                 0x3f00_0000_0000_0000 | skew << 48 | (s >> 8) & 0xff << 40 | rare << 32 | 5
             })
             .collect();
-        let (mut out, mut plane, mut back) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut out, mut plane, mut back) = (Vec::new(), PlaneEncoder::default(), Vec::new());
         put_planes(&mut out, &words, 8, 6, &mut plane, true, Codecs::V3);
         let mut codecs = Vec::new();
         let mut at = 0;
@@ -810,5 +916,74 @@ mod tests {
         let mut at = 0;
         let e = get_planes(&bad, &mut at, 1 << 30, 8, &mut back, &mut scratch, true, Codecs::V3).unwrap_err();
         assert!(e.1.contains("cannot be vouched for"), "{e:?}");
+
+        // Version 4: the same planes with zstd where version 3 has rANS; codec 7 is unknown
+        // to version 3 and codec 5 to version 4; a zstd plane 0 cannot vouch for more rows
+        // than 1032 a byte, and a zstd frame that decompresses to other than n bytes is refused.
+        let mut out4 = Vec::new();
+        put_planes(&mut out4, &words, 8, 6, &mut plane, true, Codecs::V4);
+        let mut codecs4 = Vec::new();
+        let mut at = 0;
+        while at < out4.len() {
+            codecs4.push(out4[at]);
+            at += PLANE_DESCRIPTOR_LEN + u32::from_le_bytes(out4[at + 1..at + 5].try_into().unwrap()) as usize;
+        }
+        // Plane 0 (vouching, one value, deflate in version 3) goes to zstd too: deflate must be
+        // 512 bytes smaller than the entropy coder's payload to be chosen.
+        assert_eq!(
+            codecs4,
+            [
+                PLANE_ZSTD,
+                2,
+                2,
+                2,
+                PLANE_SPARSE,
+                PLANE_STORED,
+                PLANE_ZSTD,
+                PLANE_CONSTANT
+            ]
+        );
+        let mut at = 0;
+        get_planes(
+            &out4,
+            &mut at,
+            words.len(),
+            8,
+            &mut back,
+            &mut scratch,
+            true,
+            Codecs::V4,
+        )
+        .unwrap();
+        assert_eq!(back, words);
+        let mut at = 0;
+        let e = get_planes(
+            &out4,
+            &mut at,
+            words.len(),
+            8,
+            &mut back,
+            &mut scratch,
+            true,
+            Codecs::V3,
+        )
+        .unwrap_err();
+        assert!(e.1.contains("unknown plane codec 7"), "{e:?}");
+        let mut at = 0;
+        let e = get_planes(&out, &mut at, words.len(), 8, &mut back, &mut scratch, true, Codecs::V4).unwrap_err();
+        assert!(e.1.contains("unknown plane codec 5") && e.1.contains("7 zstd"), "{e:?}");
+        let z = zstd::bulk::compress(&[0u8, 1, 0, 0], 3).unwrap();
+        let mut bad = vec![PLANE_ZSTD];
+        bad.extend_from_slice(&(z.len() as u32).to_le_bytes());
+        bad.extend_from_slice(&z);
+        let mut at = 0;
+        let e = get_planes(&bad, &mut at, 1 << 30, 8, &mut back, &mut scratch, true, Codecs::V4).unwrap_err();
+        assert!(e.1.contains("cannot be vouched for"), "{e:?}");
+        for n in [3, 5] {
+            let mut at = 0;
+            let e = get_planes(&bad, &mut at, n, 8, &mut back, &mut scratch, false, Codecs::V4).unwrap_err();
+            let says_n = e.1.contains(&format!("expected {n}")) || e.1.contains(&format!("to {n} bytes"));
+            assert!(e.1.contains("zstd frame") && says_n, "{e:?}");
+        }
     }
 }

@@ -10,7 +10,7 @@
 
 use grainfield_core::{Frame, PairContacts, Particles, Vec3, WallContacts};
 
-use super::planes::{get_planes, put_planes, unzigzag, zigzag, Codecs, Scratch, MAX_INFLATE_RATIO};
+use super::planes::{get_planes, put_planes, unzigzag, zigzag, Codecs, PlaneEncoder, Scratch, MAX_INFLATE_RATIO};
 use super::{
     bits, f64_at, optional_bits, predict, read_box, u32_at, u64_at, write_header, DecodeError, FRAME_HEADER_LEN,
 };
@@ -29,7 +29,7 @@ pub(super) struct Encoder {
     pub predict: bool,
     /// The plane codecs of the file's version.
     pub codecs: Codecs,
-    pub plane: Vec<u8>,
+    pub planes: PlaneEncoder,
     pub words: Vec<u64>,
 }
 
@@ -123,7 +123,7 @@ impl Encoder {
         }
         out.push(8);
         out.push(u8::from(self.predict));
-        put_planes(out, &self.words, 8, self.level, &mut self.plane, vouch, self.codecs);
+        put_planes(out, &self.words, 8, self.level, &mut self.planes, vouch, self.codecs);
     }
 
     /// A float array; `preds` is its prediction when it has a predictor.
@@ -152,7 +152,7 @@ impl Encoder {
         };
         out.push(width as u8);
         out.push(u8::from(predicted));
-        put_planes(out, &words, width, self.level, &mut self.plane, false, self.codecs);
+        put_planes(out, &words, width, self.level, &mut self.planes, false, self.codecs);
         self.words = words;
     }
 
