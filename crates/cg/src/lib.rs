@@ -28,7 +28,7 @@ pub mod quadrature;
 mod simd;
 pub mod time;
 
-pub use averager::{Averager, AveragerOptions, Fluctuation, Traversal};
+pub use averager::{Averager, AveragerOptions, ContactWeight, Fluctuation, Traversal};
 pub use error::CgError;
 pub use field::{Field, FieldTable, FieldTableExt};
 pub use kernel::{SpaceKernel, TimeKernel};

@@ -6,6 +6,7 @@ use grainfield_cg::kernel::{SpaceKernel, TimeKernel};
 use grainfield_cg::{Averager, AveragerOptions, FieldTable, Fluctuation, ProbeSet};
 use grainfield_core::{Frame, Particles, Vec3};
 
+#[allow(unused_imports)]
 pub use grainfield_testkit::{Rng, RngExt};
 
 pub fn sb() -> SpaceKernel {

@@ -40,6 +40,7 @@ fn run(
         boundary,
         gravity: g,
         traversal: Default::default(),
+        contact_weight: Default::default(),
     };
     Averager::new(sb(), time, probes, options)
         .unwrap()

@@ -31,7 +31,7 @@ use grainfield_cg::boundary::{BoundaryOptions, ImageVelocity, MirrorMode, Treatm
 use grainfield_cg::field::Field;
 use grainfield_cg::kernel::{SpaceKernel, TimeKernel};
 use grainfield_cg::probe::{linspace, CylindricalMode, ProbeSet};
-use grainfield_cg::{AveragerOptions, Fluctuation};
+use grainfield_cg::{AveragerOptions, ContactWeight, Fluctuation};
 use grainfield_core::units::UnitScales;
 use grainfield_core::{SimBox, Vec3};
 use grainfield_formats::field_output::{FieldFormat, FieldLayout};
@@ -313,6 +313,10 @@ pub struct AveragingConfig {
     pub particle_density: Option<f64>,
     /// Worker threads (default: all cores).
     pub threads: Option<usize>,
+    /// "kernel" (default: the line integral of the kernel, which keeps the balance exact) or
+    /// "mercury-cg" (MercuryCG's cylinder-cut weight, Gaussian kernel only; docs/method.md §4).
+    #[serde(default)]
+    pub contact_weight: ContactWeight,
 }
 
 /// `[units]`: what the input is in, and the SI size of the reduced units.
@@ -571,6 +575,7 @@ impl LoadedConfig {
                 None => Vec3::new(0.0, 0.0, -1.0),
             },
             traversal: Default::default(),
+            contact_weight: self.config.averaging.contact_weight,
         })
     }
 
@@ -670,6 +675,7 @@ mod tests {
         let b = c.boundary_options().unwrap();
         assert_eq!((b.treatment, b.mirror, b.image_velocity), Default::default());
         assert_eq!(c.averager_options().unwrap().fluctuation, Fluctuation::AtProbe);
+        assert_eq!(c.averager_options().unwrap().contact_weight, ContactWeight::Kernel);
         let plane = "[[walls]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n";
         let other = text
             .replace(
@@ -681,8 +687,10 @@ mod tests {
                 "time = { type = \"uniform\", half_width = 2.0 }",
             )
             + "\n[boundary]\ntreatment = \"weinhart\"\nmirror = \"volume-preserving\"\nimage_velocity = \"unchanged\"\n"
-            + "[averaging]\nfluctuation = \"at-particle\"\n" + plane;
+            + "[averaging]\nfluctuation = \"at-particle\"\ncontact_weight = \"mercury-cg\"\n"
+            + plane;
         let c = load(&other).unwrap();
+        assert_eq!(c.averager_options().unwrap().contact_weight, ContactWeight::MercuryCg);
         assert_eq!(c.space_kernel().unwrap(), SpaceKernel::gaussian(0.5).unwrap());
         assert_eq!(c.time_kernel().unwrap(), TimeKernel::uniform(2.0).unwrap());
         let b = c.boundary_options().unwrap();
@@ -731,6 +739,13 @@ mod tests {
                 e => panic!("{e}"),
             }
         }
+        let e = load(&(text.clone() + "\n[averaging]\ncontact_weight = \"mercury\"\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("averaging.contact_weight") && e.contains("`kernel` or `mercury-cg`"),
+            "{e}"
+        );
         let e = load(&(text.clone() + "\n[averaging]\nfluctuation = \"at-wall\"\n"))
             .unwrap_err()
             .to_string();

@@ -35,7 +35,7 @@
 
 use crate::error::CgError;
 use crate::field::{Field, FieldTable};
-use crate::kernel::{SpaceKernel, TimeKernel};
+use crate::kernel::{MercuryCgWeight, SpaceKernel, TimeKernel};
 use crate::probe::ProbeSet;
 use grainfield_core::{Frame, Vec3};
 
@@ -48,7 +48,7 @@ mod run;
 mod scatter;
 mod terms;
 
-pub use options::{AveragerOptions, Fluctuation, Traversal};
+pub use options::{AveragerOptions, ContactWeight, Fluctuation, Traversal};
 pub use prepare::{PreparedFrame, WALL_CONTACT_TOLERANCE};
 pub use run::{Progress, RunError, READ_AHEAD};
 
@@ -64,6 +64,34 @@ pub struct Averager {
     domain: (Vec3, Vec3),
     /// The binned samples of the item-major traversal (point probes, unless probe-major is asked).
     samples: Option<scatter::SampleIndex>,
+    /// MercuryCG's contact weight, when [`ContactWeight::MercuryCg`] is asked.
+    mercury: Option<MercuryCgWeight>,
+}
+
+/// MercuryCG's contact weight for `space`, or why it cannot be used here.
+fn mercury_weight(space: &SpaceKernel, needs: &needs::Needs, item_major: bool) -> Result<MercuryCgWeight, CgError> {
+    let SpaceKernel::Gaussian(g) = space else {
+        return Err(CgError::Probes(
+            "contact_weight = \"mercury-cg\" is MercuryCG's weight for its Gaussian kernel; choose \
+             kernel = { type = \"gaussian\", w = ... }"
+                .into(),
+        ));
+    };
+    if needs.balance {
+        return Err(CgError::Probes(
+            "balance residuals hold for the kernel's own contact weight, not for contact_weight = \"mercury-cg\" \
+             (drop res_mass, res_mom and res_ang, or the option)"
+                .into(),
+        ));
+    }
+    if !item_major {
+        return Err(CgError::Probes(
+            "contact_weight = \"mercury-cg\" needs point probes visited item-major (a grid with n > 1 on every \
+             axis, points or cylindrical rings, and the default traversal)"
+                .into(),
+        ));
+    }
+    Ok(MercuryCgWeight::new(g.w()))
 }
 
 impl Averager {
@@ -92,6 +120,10 @@ impl Averager {
         } else {
             None
         };
+        let mercury = match options.contact_weight {
+            ContactWeight::Kernel => None,
+            ContactWeight::MercuryCg => Some(mercury_weight(&space, &needs, samples.is_some())?),
+        };
         Ok(Averager {
             space,
             time,
@@ -100,6 +132,7 @@ impl Averager {
             needs,
             domain,
             samples,
+            mercury,
         })
     }
 

@@ -1,5 +1,5 @@
 //! What an averager is asked to do beyond its kernels and probes: [`AveragerOptions`], the
-//! fluctuation reference and the traversal choice.
+//! fluctuation reference, the traversal choice and the contact weight.
 
 use crate::boundary::BoundaryOptions;
 use crate::field::Field;
@@ -31,6 +31,21 @@ pub enum Traversal {
     ItemMajor,
 }
 
+/// How a pair contact (and a Weinhart wall branch) is weighted at a probe sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "kebab-case"))]
+pub enum ContactWeight {
+    /// The line integral of the space kernel along the branch vector (docs/method.md §5):
+    /// the weight that makes the momentum balance exact (default).
+    #[default]
+    Kernel,
+    /// MercuryCG's weight for its Gaussian kernel ([`crate::kernel::MercuryCgWeight`]): the
+    /// uncut Gaussian integrated along the contact, cut as a cylinder. Gaussian kernel, point
+    /// probes and the item-major traversal only, and no balance residuals (they hold for the
+    /// kernel's own weight).
+    MercuryCg,
+}
+
 /// Options of an [`Averager`](super::Averager) beyond its kernels and probes.
 #[derive(Clone, Debug)]
 pub struct AveragerOptions {
@@ -49,6 +64,8 @@ pub struct AveragerOptions {
     pub gravity: Vec3,
     /// Probe-major or item-major evaluation.
     pub traversal: Traversal,
+    /// The weight of pair contacts and Weinhart wall branches.
+    pub contact_weight: ContactWeight,
 }
 
 impl Default for AveragerOptions {
@@ -61,6 +78,7 @@ impl Default for AveragerOptions {
             boundary: BoundaryOptions::default(),
             gravity: Vec3::new(0.0, 0.0, -1.0),
             traversal: Traversal::Auto,
+            contact_weight: ContactWeight::Kernel,
         }
     }
 }

@@ -526,6 +526,8 @@ impl Averager {
         let (c2, reach) = (c * c, Vec3::splat(c));
         let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
         let stress_only = needs.stress && !needs.torques && !needs.sources && pf.powers.is_none();
+        // MercuryCG's cylinder reaches √2 c from the segment (its bounding box stays ±c).
+        let search2 = self.mercury.map_or(c2, |m| m.reach() * m.reach());
         let (mut near, mut runs, mut weights) = (Candidates::default(), Vec::new(), Vec::new());
         pf.contact_cells.for_each_in_box(qlo, qhi, |e| {
             let k = pf.contact_source[e] as usize;
@@ -533,10 +535,16 @@ impl Averager {
             let (n, len) = (pf.branch_unit[k], pf.branch_len[k]);
             let end = start + pf.branches[k];
             index.runs_in_box(slab, start.min(end) - reach, start.max(end) + reach, &mut runs);
-            near.near_segment(start, n, len, c2, &runs, &index.x, &index.y, &index.z);
+            near.near_segment(start, n, len, search2, &runs, &index.x, &index.y, &index.z);
             let m = near.len;
             weights.resize(m, 0.0);
-            if needs.stress {
+            if let (true, Some(mcg)) = (needs.stress, &self.mercury) {
+                let (b, norm) = (pf.branches[k], mcg.normalisation(len));
+                for (q, psi) in weights.iter_mut().enumerate() {
+                    let r = Vec3::new(near.x[q], near.y[q], near.z[q]);
+                    *psi = mcg.weight_with(start - r, b, norm);
+                }
+            } else if needs.stress {
                 self.space
                     .segment_weights_unit(start, n, len, &near.x[..m], &near.y[..m], &near.z[..m], &mut weights);
             } else {
@@ -579,11 +587,17 @@ impl Averager {
         acc: &mut [FluxSums],
     ) {
         let base = slab.slots.start;
-        let c2 = self.space.support_radius().powi(2);
+        let treatment = self.options.boundary.treatment;
+        // MercuryCG's weight applies to Weinhart's branch (contact point to centre) only.
+        let mercury = self.mercury.filter(|_| treatment == Treatment::Weinhart);
+        let c2 = mercury.map_or(self.space.support_radius().powi(2), |m| m.reach() * m.reach());
         let point = Footprint::point();
         self.for_each_wall_slot(index, slab, pf, |s, k, a, n, len| {
             if segment_distance2(a, n, len) < c2 {
-                let (psi, d, hc) = terms::wall_weights(&self.space, self.options.boundary.treatment, &point, pf, k, a);
+                let (mut psi, d, hc) = terms::wall_weights(&self.space, treatment, &point, pf, k, a);
+                if let Some(mcg) = &mercury {
+                    psi = mcg.weight(a, d);
+                }
                 terms::add_wall(&mut acc[s - base], pf, k, wk * psi, d, wk * hc, means[s]);
             }
         });

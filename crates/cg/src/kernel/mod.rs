@@ -49,6 +49,7 @@ mod heaviside;
 mod johnson_sb;
 mod line;
 mod lucy;
+mod mercury_cg;
 mod radial_table;
 mod taylor_tables;
 
@@ -59,6 +60,7 @@ pub use gaussian::{GaussianKernel, GaussianTimeKernel};
 pub use heaviside::HeavisideKernel;
 pub use johnson_sb::{JohnsonSbKernel, JohnsonSbTimeKernel, DEFAULT_QUADRATURE_POINTS, SB_PANEL_FRACTION};
 pub use lucy::LucyKernel;
+pub use mercury_cg::MercuryCgWeight;
 pub use time::TimeKernel;
 
 use grainfield_core::Vec3;
