@@ -99,6 +99,7 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
             &table,
             &comments,
             &layout,
+            cfg.config.output.precision,
         )?);
     }
     tracing::info!(

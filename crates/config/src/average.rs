@@ -22,6 +22,7 @@
 //! fields = ["rho", "phi", "u", "T"]
 //! units = "reduced"             # "reduced" | "si" | "paper"
 //! formats = ["csv"]             # and/or "vtk", "mercury-stat"
+//! precision = "double"          # fields.csv digits: "double" | "single" | 1..=17
 //! ```
 //!
 //! Lengths, times and densities in the config are in the input's units (see [`UnitsConfig`]).
@@ -35,6 +36,7 @@ use grainfield_cg::{AveragerOptions, Fluctuation};
 use grainfield_core::units::UnitScales;
 use grainfield_core::{SimBox, Vec3};
 use grainfield_formats::field_output::{FieldFormat, FieldLayout};
+use grainfield_formats::float_text::TextPrecision;
 use grainfield_formats::mercury::StatGrid;
 use grainfield_formats::vtk::{CartesianGrid, CylindricalGrid, FieldGrid};
 use grainfield_formats::InputConfig;
@@ -279,6 +281,12 @@ pub struct OutputConfig {
     /// `"mercury-stat"` (`fields.stat` in MercuryCG's layout; grid probes only).
     #[serde(default = "default_field_formats")]
     pub formats: Vec<FieldFormat>,
+    /// Digits of the numbers in `fields.csv`: `"double"` (default: the shortest text that
+    /// reads back to the same f64, lossless), `"single"` (the shortest for the nearest f32,
+    /// at most 9 significant digits) or a count of significant digits from 1 to 17 (6 is
+    /// MercuryCG's). The VTK files always hold the full f64 values.
+    #[serde(default)]
+    pub precision: TextPrecision,
 }
 
 fn default_field_formats() -> Vec<FieldFormat> {

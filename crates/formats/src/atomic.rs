@@ -44,6 +44,11 @@ impl TextFile {
             .map_err(|e| IoError::io(self.0.path(), None, e))
     }
 
+    /// Writes `bytes`.
+    pub(crate) fn write_bytes(&mut self, bytes: &[u8]) -> Result<(), IoError> {
+        self.0.write_all(bytes).map_err(|e| IoError::io(self.0.path(), None, e))
+    }
+
     /// Flushes, syncs and renames the file into place.
     pub(crate) fn commit(self) -> Result<(), IoError> {
         let path = self.0.path().to_path_buf();

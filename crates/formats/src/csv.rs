@@ -4,37 +4,79 @@
 //!
 //! Files are written to a temporary file beside the target and renamed into place, so an
 //! interrupted run never leaves a half-written table under the final name.
+//!
+//! The values are written at the chosen [`TextPrecision`] in `{:e}`'s layout
+//! ([`crate::float_text`]; `double`, the default, is byte for byte `format!("{v:e}")`, `nan` for
+//! NaN). Rows are formatted in parallel, [`ROWS_PER_CHUNK`] to a task, and written in order, at
+//! most [`CHUNKS_IN_FLIGHT`] chunks at a time, so the text in memory stays bounded whatever
+//! the table's size.
 
 use crate::error::IoError;
+use crate::float_text::{push_number, TextPrecision};
 use grainfield_core::FieldTable;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
-/// Writes `table` with the given comment lines (without the leading `# `).
+/// Rows one task formats: large enough that the task overhead (a few µs) is below 1 % of the
+/// formatting (≈ 1 µs a row of 40 values), small enough that two cores get many tasks.
+pub const ROWS_PER_CHUNK: usize = 512;
+
+/// Chunks formatted before they are written: bounds the text held in memory to about
+/// `CHUNKS_IN_FLIGHT × ROWS_PER_CHUNK` rows (≈ 30 MB at 64 columns).
+pub const CHUNKS_IN_FLIGHT: usize = 64;
+
+/// Writes `table` with the given comment lines (without the leading `# `), every value at full
+/// (shortest round-trip) precision.
 pub fn write_fields_csv(path: &Path, table: &FieldTable, comments: &[String]) -> Result<(), IoError> {
+    write_fields_csv_at(path, table, comments, TextPrecision::Double)
+}
+
+/// Writes `table` with the given comment lines, each value at `precision`.
+pub fn write_fields_csv_at(
+    path: &Path,
+    table: &FieldTable,
+    comments: &[String],
+    precision: TextPrecision,
+) -> Result<(), IoError> {
     write_atomically(path, |w| {
         for c in comments {
             writeln!(w, "# {c}")?;
         }
         writeln!(w, "{}", table.columns.join(","))?;
-        let mut line = String::new();
-        for row in &table.rows {
-            line.clear();
-            for (k, v) in row.iter().enumerate() {
-                if k > 0 {
-                    line.push(',');
-                }
-                if v.is_nan() {
-                    line.push_str("nan");
-                } else {
-                    use std::fmt::Write as _;
-                    let _ = write!(line, "{v:e}");
-                }
-            }
-            line.push('\n');
-            w.write_all(line.as_bytes())?;
-        }
-        Ok(())
+        write_rows(w, &table.rows, precision)
     })
+}
+
+/// Writes `rows` as CSV lines (comma-separated values at `precision`, each line ended by
+/// `\n`) to `w`: formatted in parallel chunks, written in order (module head).
+pub fn write_rows(w: &mut dyn std::io::Write, rows: &[Vec<f64>], precision: TextPrecision) -> std::io::Result<()> {
+    for group in rows.chunks(ROWS_PER_CHUNK * CHUNKS_IN_FLIGHT) {
+        let texts: Vec<Vec<u8>> = group
+            .par_chunks(ROWS_PER_CHUNK)
+            .map(|chunk| rows_text(chunk, precision))
+            .collect();
+        for text in &texts {
+            w.write_all(text)?;
+        }
+    }
+    Ok(())
+}
+
+/// The lines of `rows`, comma-separated, each ended by `\n`.
+fn rows_text(rows: &[Vec<f64>], precision: TextPrecision) -> Vec<u8> {
+    let values: usize = rows.iter().map(Vec::len).sum();
+    let mut out = Vec::with_capacity(24 * values + rows.len());
+    let mut buffer = zmij::Buffer::new();
+    for row in rows {
+        for (k, &v) in row.iter().enumerate() {
+            if k > 0 {
+                out.push(b',');
+            }
+            push_number(&mut out, v, precision, &mut buffer);
+        }
+        out.push(b'\n');
+    }
+    out
 }
 
 /// A table read back from a file of the `fields.csv` layout: the `#` comment lines (without

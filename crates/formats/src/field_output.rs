@@ -5,6 +5,9 @@
 //! | `csv` | `fields.csv` ([`crate::csv`]) | any |
 //! | `vtk` | `fields.NNNNNN.vti` / `.vts` / `.vtu` per output time and `fields.pvd` ([`crate::vtk`]) | any |
 //! | `mercury-stat` | `fields.stat` ([`crate::mercury::stat`], MercuryCG's layout) | Cartesian grids |
+//!
+//! `[output] precision` ([`TextPrecision`]) sets the digits of `fields.csv`; the VTK files hold
+//! the f64 values as raw binary, `fields.stat` keeps MercuryCG's own number layout.
 
 use std::path::{Path, PathBuf};
 
@@ -12,6 +15,7 @@ use grainfield_core::FieldTable;
 use serde::Deserialize;
 
 use crate::error::IoError;
+use crate::float_text::TextPrecision;
 use crate::mercury::StatGrid;
 use crate::vtk::FieldGrid;
 
@@ -48,20 +52,22 @@ pub struct FieldLayout {
 }
 
 /// Writes `table` into `dir` in each of `formats` (the `#` comment lines go into
-/// `fields.csv`); returns the files written. Each file is written atomically.
+/// `fields.csv`, its numbers at `precision`); returns the files written. Each file is written
+/// atomically.
 pub fn write_field_outputs(
     dir: &Path,
     formats: &[FieldFormat],
     table: &FieldTable,
     comments: &[String],
     layout: &FieldLayout,
+    precision: TextPrecision,
 ) -> Result<Vec<PathBuf>, IoError> {
     let mut files = Vec::new();
     for f in formats {
         match f {
             FieldFormat::Csv => {
                 let path = dir.join("fields.csv");
-                crate::csv::write_fields_csv(&path, table, comments)?;
+                crate::csv::write_fields_csv_at(&path, table, comments, precision)?;
                 files.push(path);
             }
             FieldFormat::Vtk => {

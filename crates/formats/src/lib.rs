@@ -5,6 +5,7 @@
 //! - [`error`]: typed errors that name the file, the line and the column or key.
 //! - [`atomic`]: the atomic writer every writer here uses (temporary file, sync, rename).
 //! - [`csv`]: the `fields.csv` writer and reader.
+//! - [`float_text`]: numbers as text at `[output] precision` (shortest round trip, single, digits).
 //! - [`field_output`]: the field writers by name (`csv`, `vtk`, `mercury-stat`), as
 //!   `[output] formats` selects them.
 //! - [`mercury`]: MercuryDPM `.data`/`.fstat` readers and writers, MercuryCG `.stat` output.
@@ -27,6 +28,7 @@ pub mod csv;
 pub mod csv_frames;
 pub mod error;
 pub mod field_output;
+pub mod float_text;
 pub mod input;
 pub mod lammps;
 pub mod lammps_writer;

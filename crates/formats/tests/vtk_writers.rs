@@ -2,8 +2,8 @@
 //!
 //! What this proves: every file kind (`.vti` grid series + `.pvd`, `.vts` cylindrical sectors
 //! and rings with real point coordinates, `.vtu` probe points, particles and contact lines)
-//! is well-formed VTK XML of the right type, declares binary base64 arrays whose UInt64 byte
-//! header matches the data, and holds arrays with the expected names, component counts, tuple
+//! is well-formed VTK XML of the right type, declares its arrays as binary base64 (frames) or
+//! appended raw data (fields) whose UInt64 byte header matches the data, and holds arrays with the expected names, component counts, tuple
 //! counts and values (taken from the source table or frame; tensors row-major). The same
 //! expectations are checked with VTK's own reader in `vtk_python.rs`.
 
@@ -71,7 +71,39 @@ fn tag_attrs(xml: &str, name: &str) -> HashMap<String, String> {
     attrs(&xml[start..end])
 }
 
-fn arrays(xml: &str) -> Vec<Array> {
+/// The little-endian values of one array's bytes.
+fn decode(data: &[u8], kind: &str) -> Vec<f64> {
+    match kind {
+        "Float64" => data
+            .chunks(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect(),
+        "Int64" => data
+            .chunks(8)
+            .map(|c| i64::from_le_bytes(c.try_into().unwrap()) as f64)
+            .collect(),
+        "UInt8" => data.iter().map(|&b| b as f64).collect(),
+        t => panic!("unexpected type {t}"),
+    }
+}
+
+/// A file split into its XML and its raw appended block (the bytes after the `_` up to the
+/// closing `</AppendedData>`), when it has one.
+fn split_appended(bytes: &[u8]) -> (String, Option<Vec<u8>>) {
+    const OPEN: &[u8] = b"<AppendedData encoding=\"raw\">\n_";
+    const CLOSE: &[u8] = b"\n</AppendedData>\n</VTKFile>\n";
+    match bytes.windows(OPEN.len()).position(|w| w == OPEN) {
+        None => (String::from_utf8(bytes.to_vec()).unwrap(), None),
+        Some(k) => {
+            assert!(bytes.ends_with(CLOSE), "appended block not closed");
+            let mut xml = String::from_utf8(bytes[..k].to_vec()).unwrap();
+            xml.push_str("</VTKFile>\n");
+            (xml, Some(bytes[k + OPEN.len()..bytes.len() - CLOSE.len()].to_vec()))
+        }
+    }
+}
+
+fn arrays(xml: &str, appended: Option<&[u8]>) -> Vec<Array> {
     let mut out = Vec::new();
     let mut pos = 0;
     while let Some(off) = xml[pos..].find("<DataArray ") {
@@ -85,25 +117,26 @@ fn arrays(xml: &str) -> Vec<Array> {
             .unwrap();
         let tag_end = start + xml[start..].find('>').unwrap();
         let a = attrs(&xml[start..tag_end]);
-        let close = tag_end + xml[tag_end..].find("</DataArray>").unwrap();
-        let text = &xml[tag_end + 1..close];
-        assert_eq!(a["format"], "binary");
-        // UInt64 header: 8 bytes = 12 base64 characters, encoded on its own.
-        let header = b64_decode(&text[..12]);
-        let nbytes = u64::from_le_bytes(header.try_into().unwrap()) as usize;
-        let data = b64_decode(&text[12..]);
-        assert_eq!(data.len(), nbytes, "byte header of {:?}", a.get("Name"));
-        let values: Vec<f64> = match a["type"].as_str() {
-            "Float64" => data
-                .chunks(8)
-                .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-                .collect(),
-            "Int64" => data
-                .chunks(8)
-                .map(|c| i64::from_le_bytes(c.try_into().unwrap()) as f64)
-                .collect(),
-            "UInt8" => data.iter().map(|&b| b as f64).collect(),
-            t => panic!("unexpected type {t}"),
+        let (values, close) = match a["format"].as_str() {
+            "binary" => {
+                let close = tag_end + xml[tag_end..].find("</DataArray>").unwrap();
+                let text = &xml[tag_end + 1..close];
+                // UInt64 header: 8 bytes = 12 base64 characters, encoded on its own.
+                let header = b64_decode(&text[..12]);
+                let nbytes = u64::from_le_bytes(header.try_into().unwrap()) as usize;
+                let data = b64_decode(&text[12..]);
+                assert_eq!(data.len(), nbytes, "byte header of {:?}", a.get("Name"));
+                (decode(&data, &a["type"]), close)
+            }
+            "appended" => {
+                assert!(xml[..tag_end].ends_with('/'), "an appended array is an empty element");
+                let raw = appended.expect("appended array without an <AppendedData> block");
+                let offset: usize = a["offset"].parse().unwrap();
+                let nbytes = u64::from_le_bytes(raw[offset..offset + 8].try_into().unwrap()) as usize;
+                let data = &raw[offset + 8..offset + 8 + nbytes];
+                (decode(data, &a["type"]), tag_end)
+            }
+            f => panic!("unexpected format {f}"),
         };
         out.push(Array {
             location,
@@ -125,10 +158,17 @@ fn every_file_parses_back_with_expected_arrays() {
     let mut parsed: HashMap<String, (String, Vec<Array>)> = HashMap::new();
     for f in common::files(dir) {
         let name = f.file_name().unwrap().to_string_lossy().into_owned();
-        let xml = std::fs::read_to_string(&f).unwrap();
+        let (xml, appended) = split_appended(&std::fs::read(&f).unwrap());
         assert!(xml.starts_with("<?xml version=\"1.0\"?>\n<VTKFile "), "{name}");
         assert!(xml.trim_end().ends_with("</VTKFile>"), "{name}");
-        let a = arrays(&xml);
+        // Field files are appended raw binary (written at disk speed), frames inline base64.
+        let field_file = !name.ends_with(".pvd") && !name.starts_with("particles") && !name.starts_with("contacts");
+        assert_eq!(
+            appended.is_some(),
+            field_file,
+            "{name}: appended raw data exactly in field files"
+        );
+        let a = arrays(&xml, appended.as_deref());
         parsed.insert(name, (xml, a));
     }
     assert!(

@@ -7,7 +7,8 @@
 //! (T_xx T_xy T_xz T_yx … T_zz: first index = plane normal, docs/method.md §1), with the component
 //! names as `ComponentName0…8`. Vector and tensor components stay in the table's basis: for a
 //! cylindrical table they are (r, θ, z) components at each point. Each file carries its time as
-//! `FieldData/TimeValue`.
+//! `FieldData/TimeValue`. Every array is appended raw binary (`<AppendedData encoding="raw">`,
+//! [`super::xml`]): the bytes go to the file as they are, no base64.
 
 use std::path::{Path, PathBuf};
 
@@ -15,9 +16,8 @@ use grainfield_core::math::basis_from_axis;
 use grainfield_core::FieldTable;
 use grainfield_core::Vec3;
 
-use super::xml::{data_array, open_file, time_field, triple, Values};
-use super::{unstructured_points, write_pvd};
-use crate::atomic::TextFile;
+use super::write_pvd;
+use super::xml::{open_file, triple, AppendedData, Values};
 use crate::error::IoError;
 
 /// A Cartesian probe grid (`grainfield_cg::ProbeSet::grid`): probes at the centres of n cells
@@ -147,14 +147,16 @@ pub fn table_times(table: &FieldTable) -> Vec<f64> {
     out
 }
 
-fn point_data(out: &mut String, table: &FieldTable, rows: &[&Vec<f64>]) {
+fn point_data(out: &mut String, data: &mut AppendedData, table: &FieldTable, rows: &[&Vec<f64>]) {
     out.push_str("<PointData>\n");
+    let mut v = Vec::new();
     for spec in array_specs(table) {
-        let mut v = Vec::with_capacity(rows.len() * spec.columns.len());
+        v.clear();
+        v.reserve(rows.len() * spec.columns.len());
         for r in rows {
             v.extend(spec.columns.iter().map(|&c| r[c]));
         }
-        data_array(
+        data.array(
             out,
             &spec.name,
             spec.columns.len(),
@@ -164,6 +166,13 @@ fn point_data(out: &mut String, table: &FieldTable, rows: &[&Vec<f64>]) {
         );
     }
     out.push_str("</PointData>\n");
+}
+
+/// `<FieldData>` with the time as `TimeValue` (one tuple).
+fn time_field(out: &mut String, data: &mut AppendedData, time: f64) {
+    out.push_str("<FieldData>\n");
+    data.array(out, "TimeValue", 1, Values::F64(&[time]), None, Some(1));
+    out.push_str("</FieldData>\n");
 }
 
 /// Writes the rows of `table` at time `time` as one VTK file on `grid` (`.vti`, `.vts` or
@@ -177,6 +186,7 @@ pub fn write_fields(path: &Path, table: &FieldTable, time: f64, grid: &FieldGrid
     let rows: Vec<&Vec<f64>> = table.rows.iter().filter(|r| r[0] == time).collect();
     let col = |name: &str| table.column(name);
     let mut s = String::new();
+    let mut data = AppendedData::default();
     match grid {
         FieldGrid::Cartesian(g) => {
             let n = g.n;
@@ -202,10 +212,10 @@ pub fn write_fields(path: &Path, table: &FieldTable, time: f64, grid: &FieldGrid
                 triple(origin),
                 triple(spacing)
             ));
-            time_field(&mut s, time);
+            time_field(&mut s, &mut data, time);
             s.push_str(&format!("<Piece Extent=\"{extent}\">\n"));
-            point_data(&mut s, table, &rows);
-            s.push_str("<CellData>\n</CellData>\n</Piece>\n</ImageData>\n</VTKFile>\n");
+            point_data(&mut s, &mut data, table, &rows);
+            s.push_str("<CellData>\n</CellData>\n</Piece>\n</ImageData>\n");
         }
         FieldGrid::Cylindrical(g) => {
             let (e1, e2, e3) = basis_from_axis(Vec3::from_array(g.axis))
@@ -241,12 +251,12 @@ pub fn write_fields(path: &Path, table: &FieldTable, time: f64, grid: &FieldGrid
             };
             open_file(&mut s, "StructuredGrid");
             s.push_str(&format!("<StructuredGrid WholeExtent=\"{extent}\">\n"));
-            time_field(&mut s, time);
+            time_field(&mut s, &mut data, time);
             s.push_str(&format!("<Piece Extent=\"{extent}\">\n"));
-            point_data(&mut s, table, &rows);
+            point_data(&mut s, &mut data, table, &rows);
             s.push_str("<CellData>\n</CellData>\n<Points>\n");
-            data_array(&mut s, "Points", 3, Values::F64(&pts), None, None);
-            s.push_str("</Points>\n</Piece>\n</StructuredGrid>\n</VTKFile>\n");
+            data.array(&mut s, "Points", 3, Values::F64(&pts), None, None);
+            s.push_str("</Points>\n</Piece>\n</StructuredGrid>\n");
         }
         FieldGrid::Points => {
             let (Some(x), Some(y), Some(z)) = (col("x"), col("y"), col("z")) else {
@@ -255,28 +265,27 @@ pub fn write_fields(path: &Path, table: &FieldTable, time: f64, grid: &FieldGrid
             let pts: Vec<f64> = rows.iter().flat_map(|r| [r[x], r[y], r[z]]).collect();
             open_file(&mut s, "UnstructuredGrid");
             s.push_str("<UnstructuredGrid>\n");
-            time_field(&mut s, time);
+            time_field(&mut s, &mut data, time);
             s.push_str(&format!(
                 "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n",
                 rows.len(),
                 rows.len()
             ));
-            point_data(&mut s, table, &rows);
+            point_data(&mut s, &mut data, table, &rows);
             s.push_str("<CellData>\n</CellData>\n");
-            unstructured_points(&mut s, &pts);
+            s.push_str("<Points>\n");
+            data.array(&mut s, "Points", 3, Values::F64(&pts), None, None);
+            s.push_str("</Points>\n<Cells>\n");
+            // One vertex cell per probe.
             let conn: Vec<i64> = (0..rows.len() as i64).collect();
-            super::cells(
-                &mut s,
-                &conn,
-                &(1..=rows.len() as i64).collect::<Vec<_>>(),
-                &vec![1u8; rows.len()],
-            );
-            s.push_str("</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+            let offsets: Vec<i64> = (1..=rows.len() as i64).collect();
+            data.array(&mut s, "connectivity", 1, Values::I64(&conn), None, None);
+            data.array(&mut s, "offsets", 1, Values::I64(&offsets), None, None);
+            data.array(&mut s, "types", 1, Values::U8(&vec![1u8; rows.len()]), None, None);
+            s.push_str("</Cells>\n</Piece>\n</UnstructuredGrid>\n");
         }
     }
-    let mut f = TextFile::create(path)?;
-    f.write_str(&s)?;
-    f.commit()
+    data.write_file(path, &s)
 }
 
 /// Writes one VTK file per time of `table` into `dir` (`STEM.000000.vti`, …) and the

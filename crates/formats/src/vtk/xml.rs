@@ -5,8 +5,18 @@
 //! little-endian `UInt64` byte count (the file declares `header_type="UInt64"`) followed by the
 //! base64 of the little-endian data; the two are encoded separately and concatenated, as VTK's
 //! own writer and reader do.
+//!
+//! Appended raw data ([`AppendedData`], the field writers' choice: no base64 inflation, no
+//! encoding pass, so a field file is written at the speed of the disk): each `DataArray` is an
+//! empty element with `format="appended"` and `offset` = its byte position after the `_` that
+//! opens `<AppendedData encoding="raw">`; there each array is a little-endian `UInt64` byte
+//! count followed by the little-endian data, one after the other.
 
 use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::atomic::TextFile;
+use crate::error::IoError;
 
 use crate::mercury::text::fmt_f64;
 
@@ -52,11 +62,63 @@ impl Values<'_> {
     }
 
     fn bytes(&self) -> Vec<u8> {
+        let mut out = Vec::new();
+        self.append_bytes(&mut out);
+        out
+    }
+
+    fn byte_len(&self) -> usize {
         match self {
-            Values::F64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            Values::I64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            Values::U8(v) => v.to_vec(),
+            Values::F64(v) => 8 * v.len(),
+            Values::I64(v) => 8 * v.len(),
+            Values::U8(v) => v.len(),
         }
+    }
+
+    fn append_bytes(&self, out: &mut Vec<u8>) {
+        out.reserve(self.byte_len());
+        match self {
+            Values::F64(v) => v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+            Values::I64(v) => v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+            Values::U8(v) => out.extend_from_slice(v),
+        }
+    }
+}
+
+/// The raw bytes of a file's appended arrays, collected while its XML is written.
+#[derive(Default)]
+pub(crate) struct AppendedData {
+    bytes: Vec<u8>,
+}
+
+impl AppendedData {
+    /// Appends an empty `<DataArray … format="appended" offset="N"/>` to `out` and its byte
+    /// count and data to the appended block; `components` and `tuples` as in [`data_array`].
+    pub(crate) fn array(
+        &mut self,
+        out: &mut String,
+        name: &str,
+        n_components: usize,
+        values: Values<'_>,
+        components: Option<&[String]>,
+        tuples: Option<usize>,
+    ) {
+        let format = format!("format=\"appended\" offset=\"{}\"", self.bytes.len());
+        array_tag(out, name, n_components, &values, components, tuples, &format);
+        out.push_str("/>\n");
+        self.bytes.extend_from_slice(&(values.byte_len() as u64).to_le_bytes());
+        values.append_bytes(&mut self.bytes);
+    }
+
+    /// Writes `path` atomically: `xml` (the file up to the dataset element's end), the
+    /// appended block and `</VTKFile>`.
+    pub(crate) fn write_file(self, path: &Path, xml: &str) -> Result<(), IoError> {
+        let mut f = TextFile::create(path)?;
+        f.write_str(xml)?;
+        f.write_str("<AppendedData encoding=\"raw\">\n_")?;
+        f.write_bytes(&self.bytes)?;
+        f.write_str("\n</AppendedData>\n</VTKFile>\n")?;
+        f.commit()
     }
 }
 
@@ -71,9 +133,35 @@ pub(crate) fn data_array(
     components: Option<&[String]>,
     tuples: Option<usize>,
 ) {
+    array_tag(
+        out,
+        name,
+        n_components,
+        &values,
+        components,
+        tuples,
+        "format=\"binary\"",
+    );
+    out.push('>');
+    let data = values.bytes();
+    base64_encode(&(data.len() as u64).to_le_bytes(), out);
+    base64_encode(&data, out);
+    out.push_str("</DataArray>\n");
+}
+
+/// `<DataArray` with its attributes (`format` is the encoding's attributes), unclosed.
+fn array_tag(
+    out: &mut String,
+    name: &str,
+    n_components: usize,
+    values: &Values<'_>,
+    components: Option<&[String]>,
+    tuples: Option<usize>,
+    format: &str,
+) {
     let _ = write!(
         out,
-        "<DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{n_components}\" format=\"binary\"",
+        "<DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{n_components}\" {format}",
         values.type_name(),
         escape(name)
     );
@@ -85,11 +173,6 @@ pub(crate) fn data_array(
             let _ = write!(out, " ComponentName{k}=\"{}\"", escape(n));
         }
     }
-    out.push('>');
-    let data = values.bytes();
-    base64_encode(&(data.len() as u64).to_le_bytes(), out);
-    base64_encode(&data, out);
-    out.push_str("</DataArray>\n");
 }
 
 /// The opening of a VTK XML file of `kind` (e.g. `ImageData`).
