@@ -4,9 +4,10 @@
 //! vtkXMLUnstructuredGridReader) accept each file, and find the expected array names, component
 //! and tuple counts and values (the same expectations as `vtk_writers.rs`); each `.pvd` lists
 //! files that exist. The field files hold appended raw data and the frames base64 arrays
-//! (`vtk_writers.rs` checks which is which), so both encodings go through VTK's reader. Skipped, with a message, when `python3` or its `vtk` module is missing
-//! (install with `pip install vtk`), unless `GRAINFIELD_REQUIRE_VTK` is set, as CI does: then a
-//! missing reader fails the test.
+//! (`vtk_writers.rs` checks which is which), so both encodings go through VTK's reader.
+//! Skipped, with a message, when `python3` or its `vtk` module is missing (install with
+//! `pip install vtk`), unless `GRAINFIELD_REQUIRE_VTK` is set, as CI does: then a missing
+//! reader fails the test.
 
 #[path = "vtk/common.rs"]
 mod common;
