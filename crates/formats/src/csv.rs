@@ -6,8 +6,8 @@
 //! interrupted run never leaves a half-written table under the final name.
 //!
 //! The values are written at the chosen [`TextPrecision`] in `{:e}`'s layout
-//! ([`crate::float_text`]; `double`, the default, is byte for byte `format!("{v:e}")`, `nan` for
-//! NaN). Rows are formatted in parallel, [`ROWS_PER_CHUNK`] to a task, and written in order, at
+//! ([`crate::float_text`]; `double`, the default, is `format!("{v:e}")`'s text but for exact
+//! decimal ties, `nan` for NaN). Rows are formatted in parallel, [`ROWS_PER_CHUNK`] to a task, and written in order, at
 //! most [`CHUNKS_IN_FLIGHT`] chunks at a time, so the text in memory stays bounded whatever
 //! the table's size.
 

@@ -6,7 +6,7 @@
 //! base64 of the little-endian data; the two are encoded separately and concatenated, as VTK's
 //! own writer and reader do.
 //!
-//! Appended raw data ([`AppendedData`], the field writers' choice: no base64 inflation, no
+//! Appended raw data (`AppendedData`, the field writers' choice: no base64 inflation, no
 //! encoding pass, so a field file is written at the speed of the disk): each `DataArray` is an
 //! empty element with `format="appended"` and `offset` = its byte position after the `_` that
 //! opens `<AppendedData encoding="raw">`; there each array is a little-endian `UInt64` byte
