@@ -7,9 +7,9 @@
 //!
 //! The values are written at the chosen [`TextPrecision`] in `{:e}`'s layout
 //! ([`crate::float_text`]; `double`, the default, is `format!("{v:e}")`'s text but for exact
-//! decimal ties, `nan` for NaN). Rows are formatted in parallel, [`ROWS_PER_CHUNK`] to a task, and written in order, at
-//! most [`CHUNKS_IN_FLIGHT`] chunks at a time, so the text in memory stays bounded whatever
-//! the table's size.
+//! decimal ties, `nan` for NaN). Rows are formatted in parallel, [`ROWS_PER_CHUNK`] to a task,
+//! and written in order, at most [`CHUNKS_IN_FLIGHT`] chunks at a time, so the text in memory
+//! stays bounded whatever the table's size.
 
 use crate::error::IoError;
 use crate::float_text::{push_number, TextPrecision};
