@@ -294,3 +294,6 @@ impl Frame {
         }
     }
 }
+
+mod validate;
+pub use validate::{DefectSite, FrameDefect};
