@@ -46,9 +46,20 @@ fn frame() -> Frame {
     let vs = |n: usize, u: &mut dyn FnMut(f64, f64) -> f64| (0..n).map(|_| v(u, 1.0)).collect::<Vec<_>>();
     let ss = |n: usize, u: &mut dyn FnMut(f64, f64) -> f64| (0..n).map(|_| u(-1.0, 1.0)).collect::<Vec<_>>();
     let idx = |n: usize, u: &mut dyn FnMut(f64, f64) -> f64| (0..n).map(|_| u(0.0, np as f64) as u32).collect();
+    // Random pairs, redrawn where a draw repeats a pair or pairs a particle with itself
+    // (every reader refuses those: `Frame::validate`).
+    let (mut ci, mut cj) = (Vec::with_capacity(nc), Vec::with_capacity(nc));
+    let mut seen = std::collections::HashSet::new();
+    while ci.len() < nc {
+        let (a, b): (Vec<u32>, Vec<u32>) = (idx(1, &mut u), idx(1, &mut u));
+        if a[0] != b[0] && seen.insert((a[0].min(b[0]), a[0].max(b[0]))) {
+            ci.push(a[0]);
+            cj.push(b[0]);
+        }
+    }
     let pairs = PairContacts {
-        i: idx(nc, &mut u),
-        j: idx(nc, &mut u),
+        i: ci,
+        j: cj,
         force: vs(nc, &mut u),
         point: Some(vs(nc, &mut u)),
         torque_i: Some(vs(nc, &mut u)),

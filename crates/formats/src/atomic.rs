@@ -44,6 +44,11 @@ impl TextFile {
             .map_err(|e| IoError::io(self.0.path(), None, e))
     }
 
+    /// The final path (for messages).
+    pub(crate) fn path(&self) -> &Path {
+        self.0.path()
+    }
+
     /// Flushes, syncs and renames the file into place.
     pub(crate) fn commit(self) -> Result<(), IoError> {
         let path = self.0.path().to_path_buf();

@@ -13,7 +13,11 @@
 //!
 //! What survives a conversion is what both formats can hold: MercuryDPM files have no ids
 //! (particles become 0, 1, … in frame order), no masses (recomputed from the density), no
-//! torques; the LAMMPS folder layout writes every optional contact column (missing ones as 0).
+//! torques. Nothing missing is invented: an optional quantity the input lacks (pair or wall
+//! torques, powers, heat flows, contact points) is left out of the output, so the converted
+//! data is refused wherever the original was; where a format cannot say "unknown" (wall
+//! contact points in CSV and MercuryDPM, inertias other than 2/5 m R² in LAMMPS dumps) the
+//! conversion refuses with a message naming the row.
 //! Round trips LAMMPS ↔ CSV keep every number bit for bit; through MercuryDPM the forces are
 //! rebuilt from fn n + ft t (to ~1e-15 relative).
 

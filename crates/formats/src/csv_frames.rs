@@ -33,7 +33,9 @@ use grainfield_core::{Frame, PairContacts, Particles, SimBox, Vec3, WallContacts
 
 use crate::atomic::TextFile;
 use crate::error::IoError;
+use crate::frame_check::check_frame;
 use crate::mercury::text::{fmt_f64, parse_f64, parse_i64, parse_u64, shorten, LineSource};
+use grainfield_core::frame::DefectSite;
 
 /// One input of a table: a file, or named in-memory text (tests, fuzzing).
 pub enum CsvInput {
@@ -603,16 +605,28 @@ impl CsvFrames {
             .enumerate()
             .map(|(k, &id)| (id, k as u32))
             .collect();
+        let mut contact_group = None;
         if let Some(t) = self.contacts.as_mut() {
             if let Some(cg) = t.rows_for(g.key, &g.file)? {
                 read_pairs(&cg, &ids, &g.file, &mut frame)?;
+                contact_group = Some(cg);
             }
         }
+        let mut wall_group = None;
         if let Some(t) = self.walls.as_mut() {
             if let Some(wg) = t.rows_for(g.key, &g.file)? {
                 read_walls(&wg, &ids, &g.file, &mut frame)?;
+                wall_group = Some(wg);
             }
         }
+        // One frame row per table row, in order, so every row has its line.
+        let line_of = |t: &Group, k: usize| Some((t.file.clone(), t.rows.get(k).map(|r| r.line)));
+        check_frame(&frame, &g.file, None, |site| match site {
+            DefectSite::Particle(k) => line_of(&g, k),
+            DefectSite::Pair(k) => contact_group.as_ref().and_then(|t| line_of(t, k)),
+            DefectSite::Wall(k) => wall_group.as_ref().and_then(|t| line_of(t, k)),
+            _ => None,
+        })?;
         self.count += 1;
         Ok(Some(frame))
     }
@@ -940,6 +954,9 @@ impl CsvFrameWriter {
 
     /// Appends one frame.
     pub fn write_frame(&mut self, f: &Frame) -> Result<(), IoError> {
+        if let Some(w) = &self.walls {
+            crate::frame_check::require_wall_points(f, w.path(), "CSV wall")?;
+        }
         let l = Layout::of(f);
         match self.layout {
             None => {

@@ -241,6 +241,25 @@ pub enum IoError {
         message: String,
     },
 
+    /// A frame's values fail the check every reader applies ([`grainfield_core::Frame::validate`]):
+    /// a NaN or infinite value, a radius, mass or inertia ≤ 0, a repeated particle id, a
+    /// contact of a particle with itself, a pair listed twice, ...
+    #[error("{}: {}step {step}: {what}: {message}", Loc(file, *line), FrameNote(*frame))]
+    InvalidFrame {
+        /// The file that holds the bad value.
+        file: PathBuf,
+        /// Its line, when the reader knows it (text formats).
+        line: Option<usize>,
+        /// The 0-based frame number in the file, when the format counts frames (binary).
+        frame: Option<usize>,
+        /// The frame's step.
+        step: i64,
+        /// Which row: `particle id 7`, `contact row 3 (ids 4 and 9)`, `box`, ...
+        what: String,
+        /// What is wrong, with what was expected.
+        message: String,
+    },
+
     /// Corrupt or truncated binary frame data (`.gfb`, [`crate::binary`]).
     #[error("{}: {}byte {offset}: {field}: {message}", file.display(), FrameNote(*frame))]
     Binary {

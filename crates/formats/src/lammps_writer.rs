@@ -5,8 +5,16 @@
 //! | file | header |
 //! |---|---|
 //! | `particles.<step>.dump` | `ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius mass` |
-//! | `contacts.<step>.dump` | `ITEM: ENTRIES id1 id2 fx fy fz cx cy cz t1x t1y t1z t2x t2y t2z w1 w2` (dump local) |
-//! | `wall<k>.<step>.dump` | `ITEM: ATOMS id fx fy fz cx cy cz nx ny nz tx ty tz w`, one file per wall k |
+//! | `contacts.<step>.dump` | `ITEM: ENTRIES id1 id2 fx fy fz [cx cy cz] [t1x t1y t1z t2x t2y t2z] [w1 w2] [q1 q2]` (dump local) |
+//! | `wall<k>.<step>.dump` | `ITEM: ATOMS id fx fy fz [cx cy cz nx ny nz] [tx ty tz] [w] [q]`, one file per wall k |
+//!
+//! The bracketed columns are written when the frame has the quantity and left out when it
+//! does not, so that what the input lacked stays missing (the reader then has `None`, and a
+//! field that needs it refuses) instead of becoming zeros. Wall contact points and normals are
+//! written when every contact of the frame has them, left out when none has (a wall dump
+//! without points: NaN, "unknown"), and a frame with some of each is refused. The dumps have
+//! no inertia column (the reader takes 2/5 m R²): a frame whose inertias differ from that is
+//! refused rather than changed.
 //!
 //! Conventions (`grainfield_core::frame`): `fx fy fz` of a contact row is f_ij, the force on
 //! `id1` from `id2`; `t1*` is m_ij about the centre of `id1`, `t2*` is m_ji about the centre of
@@ -88,13 +96,52 @@ fn v3(line: &mut String, v: Vec3) {
     let _ = write!(line, " {} {} {}", v.x, v.y, v.z);
 }
 
-fn opt<T: Copy + Default>(v: &Option<Vec<T>>, k: usize) -> T {
-    v.as_ref().and_then(|v| v.get(k).copied()).unwrap_or_default()
+/// `Err` naming the first particle whose inertia is not what the reader will assume.
+fn check_inertia(path: &Path, frame: &Frame) -> Result<(), IoError> {
+    let p = &frame.particles;
+    for k in 0..p.len() {
+        let sphere = 0.4 * p.mass[k] * p.radius[k] * p.radius[k];
+        // Rounding of another evaluation order (~1e-16) is no change worth refusing.
+        if (p.inertia[k] - sphere).abs() > 1e-12 * sphere.abs() {
+            return Err(IoError::Config {
+                file: path.to_path_buf(),
+                key: "inertia".into(),
+                message: format!(
+                    "particle id {} (step {}) has inertia {} but LAMMPS dumps have no inertia column and the reader assumes 2/5 m R² = {sphere}; write csv or binary to keep it",
+                    p.id[k], frame.step, p.inertia[k]
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Whether the wall contacts of `frame` carry points and normals (all of them) or not
+/// (none); `Err` for a mixture, which one dump header cannot express.
+fn wall_points_known(path: &Path, frame: &Frame) -> Result<bool, IoError> {
+    let known = |v: Vec3| !(v.x.is_nan() && v.y.is_nan() && v.z.is_nan());
+    let w = &frame.walls;
+    let n_known = (0..w.len())
+        .filter(|&k| known(w.point[k]) && known(w.normal[k]))
+        .count();
+    if n_known != 0 && n_known != w.len() {
+        return Err(IoError::Config {
+            file: path.to_path_buf(),
+            key: "walls".into(),
+            message: format!(
+                "step {}: {n_known} of {} wall contacts have a contact point and normal, the rest are unknown (NaN); a wall dump has one set of columns",
+                frame.step,
+                w.len()
+            ),
+        });
+    }
+    Ok(n_known == w.len())
 }
 
 /// Writes the particle dump of `frame` to `path`. `types[k]` is the LAMMPS type of particle
 /// k (1 when `None`).
 pub fn write_particles(path: &Path, frame: &Frame, types: Option<&[u32]>) -> Result<(), IoError> {
+    check_inertia(path, frame)?;
     let p = &frame.particles;
     write_atomically(path, |w| {
         header(w, frame, "ATOMS", p.len())?;
@@ -119,26 +166,44 @@ pub fn write_particles(path: &Path, frame: &Frame, types: Option<&[u32]>) -> Res
     })
 }
 
-/// Writes the pair-contact dump (dump local layout) of `frame` to `path`. Missing optional
-/// quantities are written as 0.
+/// Writes the pair-contact dump (dump local layout) of `frame` to `path`, with the optional
+/// columns the frame has.
 pub fn write_contacts(path: &Path, frame: &Frame) -> Result<(), IoError> {
     let (p, c) = (&frame.particles, &frame.pairs);
+    let torques = c.torque_i.as_ref().zip(c.torque_j.as_ref());
+    let powers = c.power_i.as_ref().zip(c.power_j.as_ref());
+    let heats = c.heat_i.as_ref().zip(c.heat_j.as_ref());
+    let mut names = String::from("ITEM: ENTRIES id1 id2 fx fy fz");
+    for (have, cols) in [
+        (c.point.is_some(), " cx cy cz"),
+        (torques.is_some(), " t1x t1y t1z t2x t2y t2z"),
+        (powers.is_some(), " w1 w2"),
+        (heats.is_some(), " q1 q2"),
+    ] {
+        if have {
+            names.push_str(cols);
+        }
+    }
     write_atomically(path, |w| {
         header(w, frame, "ENTRIES", c.len())?;
-        writeln!(
-            w,
-            "ITEM: ENTRIES id1 id2 fx fy fz cx cy cz t1x t1y t1z t2x t2y t2z w1 w2"
-        )?;
+        writeln!(w, "{names}")?;
         let mut line = String::with_capacity(500);
         for k in 0..c.len() {
             use std::fmt::Write as _;
             line.clear();
             let _ = write!(line, "{} {}", p.id[c.i[k] as usize], p.id[c.j[k] as usize]);
             v3(&mut line, c.force[k]);
-            v3(&mut line, opt(&c.point, k));
-            v3(&mut line, opt(&c.torque_i, k));
-            v3(&mut line, opt(&c.torque_j, k));
-            let _ = writeln!(line, " {} {}", opt(&c.power_i, k), opt(&c.power_j, k));
+            if let Some(v) = &c.point {
+                v3(&mut line, v[k]);
+            }
+            if let Some((a, b)) = torques {
+                v3(&mut line, a[k]);
+                v3(&mut line, b[k]);
+            }
+            for (a, b) in [powers, heats].into_iter().flatten() {
+                let _ = write!(line, " {} {}", a[k], b[k]);
+            }
+            line.push('\n');
             w.write_all(line.as_bytes())?;
         }
         Ok(())
@@ -146,22 +211,43 @@ pub fn write_contacts(path: &Path, frame: &Frame) -> Result<(), IoError> {
 }
 
 /// Writes the contacts of wall `wall` in `frame` to `path` (per-particle layout).
+/// Writes the contacts of wall `wall` in `frame` to `path` (per-particle layout), with the
+/// optional columns the frame has.
 pub fn write_wall(path: &Path, frame: &Frame, wall: u32) -> Result<(), IoError> {
     let (p, c) = (&frame.particles, &frame.walls);
+    let points = wall_points_known(path, frame)?;
     let rows: Vec<usize> = (0..c.len()).filter(|&k| c.wall[k] == wall).collect();
+    let mut names = String::from("ITEM: ATOMS id fx fy fz");
+    for (have, cols) in [
+        (points, " cx cy cz nx ny nz"),
+        (c.torque.is_some(), " tx ty tz"),
+        (c.power.is_some(), " w"),
+        (c.heat.is_some(), " q"),
+    ] {
+        if have {
+            names.push_str(cols);
+        }
+    }
     write_atomically(path, |w| {
         header(w, frame, "ATOMS", rows.len())?;
-        writeln!(w, "ITEM: ATOMS id fx fy fz cx cy cz nx ny nz tx ty tz w")?;
+        writeln!(w, "{names}")?;
         let mut line = String::with_capacity(400);
         for &k in &rows {
             use std::fmt::Write as _;
             line.clear();
             let _ = write!(line, "{}", p.id[c.particle[k] as usize]);
             v3(&mut line, c.force[k]);
-            v3(&mut line, c.point[k]);
-            v3(&mut line, c.normal[k]);
-            v3(&mut line, opt(&c.torque, k));
-            let _ = writeln!(line, " {}", opt(&c.power, k));
+            if points {
+                v3(&mut line, c.point[k]);
+                v3(&mut line, c.normal[k]);
+            }
+            if let Some(t) = &c.torque {
+                v3(&mut line, t[k]);
+            }
+            for v in [&c.power, &c.heat].into_iter().flatten() {
+                let _ = write!(line, " {}", v[k]);
+            }
+            line.push('\n');
             w.write_all(line.as_bytes())?;
         }
         Ok(())

@@ -27,6 +27,7 @@ pub mod csv;
 pub mod csv_frames;
 pub mod error;
 pub mod field_output;
+mod frame_check;
 pub mod input;
 pub mod lammps;
 pub mod lammps_writer;

@@ -35,7 +35,9 @@ use std::path::{Path, PathBuf};
 use grainfield_core::{Frame, Vec3};
 
 use crate::error::IoError;
+use crate::frame_check::check_frame;
 use crate::lammps::{DumpHeader, DumpReader, FrameStream, RowSelection, ValueKind};
+use grainfield_core::frame::DefectSite;
 
 /// Which keywords the `compute pair/gran/local` (or `wall/gran/local`) was given.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -311,14 +313,21 @@ impl LiggghtsFrames {
             .map(|(k, &id)| (id, k as u32))
             .collect();
         let pfile = self.particle_file.clone();
+        let mut pair_lines = None;
         if let Some(d) = self.pairs.as_mut() {
             let h = matching(d, &frame, &pfile)?;
-            read_pairs(d, &h, &self.groups, &ids, &pfile, &mut frame)?;
+            let lines = read_pairs(d, &h, &self.groups, &ids, &pfile, &mut frame)?;
+            pair_lines = Some((d.reader.path().to_path_buf(), lines));
         }
         if let Some(d) = self.walls.as_mut() {
             let h = matching(d, &frame, &pfile)?;
             read_walls(d, &h, &self.wall_groups, &ids, &pfile, &mut frame)?;
         }
+        // The particles passed the check in the LAMMPS reader; this checks the contacts.
+        check_frame(&frame, &pfile, None, |site| match (site, &pair_lines) {
+            (DefectSite::Pair(k), Some((file, lines))) => Some((file.clone(), lines.get(k).copied())),
+            _ => None,
+        })?;
         Ok(Some(frame))
     }
 }
@@ -372,7 +381,7 @@ fn read_pairs(
     ids: &std::collections::HashMap<u64, u32>,
     pfile: &Path,
     frame: &mut Frame,
-) -> Result<(), IoError> {
+) -> Result<Vec<usize>, IoError> {
     let name = d.compute_name(h)?;
     let (_, id0, f0) = g.offsets();
     let mut sel = RowSelection::new(h.columns.len());
@@ -389,9 +398,9 @@ fn read_pairs(
         sim_box,
         ..
     } = frame;
-    let mut points = Vec::with_capacity(h.rows);
+    let mut points = Vec::with_capacity(h.capacity);
     let path = d.reader.path().to_path_buf();
-    let mut rows: Vec<(usize, u64, u64, Vec3)> = Vec::with_capacity(h.rows);
+    let mut rows: Vec<(usize, u64, u64, Vec3)> = Vec::with_capacity(h.capacity);
     d.reader.for_each_row(h, &sel, |row| {
         let f = row.floats;
         rows.push((
@@ -402,6 +411,7 @@ fn read_pairs(
         ));
         Ok(())
     })?;
+    let mut lines = Vec::with_capacity(rows.len());
     for (line, a, b, force) in rows {
         let i = *ids.get(&a).ok_or_else(|| unknown(d, a, line, step, pfile))?;
         let j = *ids.get(&b).ok_or_else(|| unknown(d, b, line, step, pfile))?;
@@ -431,9 +441,10 @@ fn read_pairs(
         pairs.j.push(j);
         pairs.force.push(force);
         points.push(particles.position[i as usize] + (ri - 0.5 * delta) * n);
+        lines.push(line);
     }
     pairs.point = Some(points);
-    Ok(())
+    Ok(lines)
 }
 
 fn read_walls(
@@ -455,7 +466,7 @@ fn read_walls(
         fs[a] = sel.select(d.column(h, &name, f0 + a, ["fx", "fy", "fz"][a])?, ValueKind::Float);
         cs[a] = sel.select(d.column(h, &name, p0 + a, ["cx", "cy", "cz"][a])?, ValueKind::Float);
     }
-    let mut rows: Vec<(usize, u64, u64, Vec3, Vec3)> = Vec::with_capacity(h.rows);
+    let mut rows: Vec<(usize, u64, u64, Vec3, Vec3)> = Vec::with_capacity(h.capacity);
     d.reader.for_each_row(h, &sel, |row| {
         let f = row.floats;
         rows.push((

@@ -37,7 +37,38 @@ impl Rng {
 }
 
 /// A random frame; bit `k` of `opt` switches the k-th optional array on (`binary::bits`).
+/// Its pair contacts are those of [`random_frame_raw`] without self-contacts and repeated
+/// pairs, which every reader refuses (`Frame::validate`).
 fn random_frame(rng: &mut Rng, np: usize, nc: usize, nw: usize, opt: u32, with_box: bool) -> Frame {
+    let mut f = random_frame_raw(rng, np, nc, nw, opt, with_box);
+    let c = &f.pairs;
+    let mut seen = std::collections::HashSet::new();
+    let keep: Vec<usize> = (0..c.len())
+        .filter(|&k| c.i[k] != c.j[k] && seen.insert((c.i[k].min(c.j[k]), c.i[k].max(c.j[k]))))
+        .collect();
+    fn pick<T: Copy>(v: &[T], keep: &[usize]) -> Vec<T> {
+        keep.iter().map(|&k| v[k]).collect()
+    }
+    let c = &mut f.pairs;
+    c.i = pick(&c.i, &keep);
+    c.j = pick(&c.j, &keep);
+    c.force = pick(&c.force, &keep);
+    for v in [&mut c.point, &mut c.torque_i, &mut c.torque_j].into_iter().flatten() {
+        *v = pick(v, &keep);
+    }
+    for v in [&mut c.power_i, &mut c.power_j, &mut c.heat_i, &mut c.heat_j]
+        .into_iter()
+        .flatten()
+    {
+        *v = pick(v, &keep);
+    }
+    f
+}
+
+/// A random frame as the codec tests and the fixtures of old versions use it (pairs drawn at
+/// random, self-contacts and repeats included: read those with `BinaryFrames::decode`, which
+/// skips the value check).
+fn random_frame_raw(rng: &mut Rng, np: usize, nc: usize, nw: usize, opt: u32, with_box: bool) -> Frame {
     let on = |b: u32| opt & b != 0;
     let mut p = Particles::default();
     for k in 0..np {
@@ -236,14 +267,17 @@ fn round_trip_every_optional_array_and_seek() {
         assert_eq!(r.version(), opts.version);
         assert!(!r.was_scanned());
         assert_eq!(r.len(), frames.len());
-        let back: Vec<Frame> = r.iter().collect::<Result<_, _>>().unwrap();
+        let back: Vec<Frame> = (0..r.len()).map(|k| r.decode(k)).collect::<Result<_, _>>().unwrap();
         for (k, (a, b)) in frames.iter().zip(&back).enumerate() {
             assert!(same_bits(a, b), "{name}: frame {k} differs");
         }
         for k in [17, 3, 0, frames.len() - 1, 9] {
-            assert!(same_bits(&r.frame(k).unwrap(), &frames[k]), "{name}: seek to frame {k}");
+            assert!(
+                same_bits(&r.decode(k).unwrap(), &frames[k]),
+                "{name}: seek to frame {k}"
+            );
         }
-        let e = r.frame(frames.len()).unwrap_err().to_string();
+        let e = r.decode(frames.len()).unwrap_err().to_string();
         assert!(
             e.contains(&format!("frame {}", frames.len())) && e.contains("run.gfb"),
             "{e}"
@@ -355,9 +389,9 @@ fn single_precision_gives_the_nearest_f32() {
 fn reads_version_1_files_written_before_version_2() {
     let mut rng = Rng(0x5eed_0001);
     let frames = [
-        random_frame(&mut rng, 6, 9, 3, binary::bits::ALL, true),
-        random_frame(&mut rng, 4, 0, 2, 0, false),
-        random_frame(
+        random_frame_raw(&mut rng, 6, 9, 3, binary::bits::ALL, true),
+        random_frame_raw(&mut rng, 4, 0, 2, 0, false),
+        random_frame_raw(
             &mut rng,
             5,
             7,
@@ -370,7 +404,7 @@ fn reads_version_1_files_written_before_version_2() {
     let mut r = BinaryFrames::open(&path).unwrap();
     assert_eq!((r.version(), r.len(), r.was_scanned()), (1, 3, false));
     for (k, f) in frames.iter().enumerate() {
-        assert!(same_bits(&r.frame(k).unwrap(), f), "frame {k}");
+        assert!(same_bits(&r.decode(k).unwrap(), f), "frame {k}");
     }
 }
 
@@ -730,7 +764,7 @@ fn version_3_constant_and_rans_planes_round_trip_and_refuse_corruption() {
     let mut r = BinaryFrames::open(&good).unwrap();
     assert_eq!(r.version(), 3);
     for (k, f) in frames.iter().enumerate() {
-        assert!(same_bits(&r.frame(k).unwrap(), f), "frame {k}");
+        assert!(same_bits(&r.decode(k).unwrap(), f), "frame {k}");
     }
     let (o0, o1) = (r.offset(0).unwrap() as usize, r.offset(1).unwrap() as usize);
     let planes = planes_of(&bytes[o0..o1]);
@@ -880,7 +914,7 @@ const DEM_ARRAYS: u32 = binary::bits::PAIR_POINT
 /// normals from centre to contact point.
 fn dem_like_frame(rng: &mut Rng, np: usize, nc: usize, nw: usize) -> Frame {
     let b = DEM_ARRAYS;
-    let mut f = random_frame(rng, np, nc, nw, b, false);
+    let mut f = random_frame_raw(rng, np, nc, nw, b, false);
     let (p, c, w) = (&f.particles, &mut f.pairs, &mut f.walls);
     for k in 0..c.len() {
         if c.i[k] == c.j[k] {
@@ -936,7 +970,7 @@ fn predicted_arrays_cost_almost_nothing_when_the_predictors_hit() {
     let saved = (b - a) / values;
     println!("with predictors {a} bytes, without {b}: {saved:.2} bytes saved per predicted value");
     assert!(saved > 6.0, "{saved}");
-    let back = BinaryFrames::open(&with).unwrap().frame(0).unwrap();
+    let back = BinaryFrames::open(&with).unwrap().decode(0).unwrap();
     assert!(same_bits(&back, &f));
 }
 
@@ -1105,8 +1139,8 @@ fn v2_fixture_frames() -> Vec<Frame> {
         .for_each(|(k, w)| *w = (k / 3) as u32);
     vec![
         a,
-        random_frame(&mut rng, 5, 0, 2, 0, false),
-        random_frame(&mut rng, 7, 9, 3, binary::bits::ALL, true),
+        random_frame_raw(&mut rng, 5, 0, 2, 0, false),
+        random_frame_raw(&mut rng, 7, 9, 3, binary::bits::ALL, true),
     ]
 }
 
@@ -1122,7 +1156,7 @@ fn reads_version_2_files_written_before_version_3() {
         assert_eq!((r.version(), r.len(), r.was_scanned()), (2, 3, false), "{name}");
         for (k, f) in frames.iter().enumerate() {
             let want = if single { round_f32(f) } else { f.clone() };
-            assert!(same_bits(&r.frame(k).unwrap(), &want), "{name}: frame {k}");
+            assert!(same_bits(&r.decode(k).unwrap(), &want), "{name}: frame {k}");
         }
     }
 }

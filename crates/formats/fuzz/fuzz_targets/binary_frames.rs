@@ -10,8 +10,10 @@ fuzz_target!(|data: &[u8]| {
     }
     if let Ok(mut frames) = grainfield_formats::binary::BinaryFrames::open(&path) {
         for f in frames.iter() {
-            if f.is_err() {
-                break;
+            match f {
+                // Every frame a reader returns passes the shared value check.
+                Ok(f) => assert_eq!(f.validate(), Ok(())),
+                Err(_) => break,
             }
         }
     }

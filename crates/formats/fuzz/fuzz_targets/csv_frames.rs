@@ -17,8 +17,10 @@ fuzz_target!(|data: &[u8]| {
     };
     if let Ok(frames) = CsvFrames::new(input("fuzz.particles.csv", p), c, w, opts) {
         for frame in frames {
-            if frame.is_err() {
-                break;
+            match frame {
+                // Every frame a reader returns passes the shared value check.
+                Ok(f) => assert_eq!(f.validate(), Ok(())),
+                Err(_) => break,
             }
         }
     }

@@ -26,8 +26,10 @@ fuzz_target!(|data: &[u8]| {
         .open()
     {
         for frame in frames {
-            if frame.is_err() {
-                break;
+            match frame {
+                // Every frame a reader returns passes the shared value check.
+                Ok(f) => assert_eq!(f.validate(), Ok(())),
+                Err(_) => break,
             }
         }
     }

@@ -16,8 +16,10 @@ fuzz_target!(|data: &[u8]| {
     let fr = FstatReader::new(Path::new("fuzz.fstat"), f);
     if let Ok(frames) = MercuryFrames::new(dr, Some(fr), opts) {
         for frame in frames {
-            if frame.is_err() {
-                break;
+            match frame {
+                // Every frame a reader returns passes the shared value check.
+                Ok(f) => assert_eq!(f.validate(), Ok(())),
+                Err(_) => break,
             }
         }
     }

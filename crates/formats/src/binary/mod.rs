@@ -635,8 +635,16 @@ impl BinaryFrames {
         self.offsets.get(k).copied()
     }
 
-    /// Reads frame `k` (one seek).
+    /// Reads frame `k` (one seek), checked like every reader's frames
+    /// (`grainfield_core::Frame::validate`).
     pub fn frame(&mut self, k: usize) -> Result<Frame, IoError> {
+        let frame = self.decode(k)?;
+        crate::frame_check::checked(frame, &self.path, Some(k))
+    }
+
+    /// Decodes frame `k` without the value check (the codec's own round trips and old
+    /// fixtures; readers use [`Self::frame`]).
+    pub fn decode(&mut self, k: usize) -> Result<Frame, IoError> {
         let Some(&at) = self.offsets.get(k) else {
             return Err(err(
                 &self.path,

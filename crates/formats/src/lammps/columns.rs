@@ -545,6 +545,7 @@ mod tests {
             units: None,
             kind: DumpKind::Atoms,
             rows: 0,
+            capacity: 0,
             bounds: BoxBounds {
                 lo: [0.0; 3],
                 hi: [1.0; 3],

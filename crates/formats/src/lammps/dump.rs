@@ -74,8 +74,13 @@ pub struct DumpHeader {
     pub units: Option<String>,
     /// Atoms or entries.
     pub kind: DumpKind,
-    /// Number of rows (`NUMBER OF ATOMS|ENTRIES`).
+    /// Number of rows (`NUMBER OF ATOMS|ENTRIES`), as the header says.
     pub rows: usize,
+    /// How many rows to reserve room for: `rows`, but never more than the rest of the file
+    /// can hold (a row of c columns takes at least 2c bytes: c one-character numbers, c − 1
+    /// separators and a newline), so a count like `1e12` cannot reserve memory the file
+    /// does not back. Input of unknown length reserves at most [`UNKNOWN_LENGTH_ROWS`].
+    pub capacity: usize,
     /// Box bounds.
     pub bounds: BoxBounds,
     /// Column names from `ITEM: ATOMS|ENTRIES`.
@@ -95,6 +100,10 @@ impl DumpHeader {
         self.columns_line + 1 + k
     }
 }
+
+/// The most rows reserved ahead for input of unknown length (vectors grow past it as rows
+/// arrive).
+pub const UNKNOWN_LENGTH_ROWS: usize = 4096;
 
 /// How a selected column is parsed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -179,13 +188,18 @@ pub struct DumpReader<R> {
     pending: Option<DumpHeader>,
     floats: Vec<f64>,
     ints: Vec<u64>,
+    /// Bytes not read yet, when the input's length is known.
+    remaining: Option<u64>,
 }
 
 impl DumpReader<BufReader<File>> {
     /// Opens `path` for reading.
     pub fn open(path: &Path) -> Result<Self, IoError> {
         let file = File::open(path).map_err(|e| IoError::io(path, None, e))?;
-        Ok(DumpReader::new(path, BufReader::with_capacity(1 << 16, file)))
+        let len = file.metadata().map_err(|e| IoError::io(path, None, e))?.len();
+        let mut r = DumpReader::new(path, BufReader::with_capacity(1 << 16, file));
+        r.remaining = Some(len);
+        Ok(r)
     }
 }
 
@@ -201,7 +215,15 @@ impl<R: BufRead> DumpReader<R> {
             pending: None,
             floats: Vec::new(),
             ints: Vec::new(),
+            remaining: None,
         }
+    }
+
+    /// A reader of `input` that holds `len` bytes (for [`DumpHeader::capacity`]).
+    pub fn with_len(path: &Path, input: R, len: u64) -> Self {
+        let mut r = DumpReader::new(path, input);
+        r.remaining = Some(len);
+        r
     }
 
     /// The file name used in error messages.
@@ -223,6 +245,9 @@ impl<R: BufRead> DumpReader<R> {
             .map_err(|e| IoError::io(&self.path, Some(self.line_no + 1), e))?;
         if n == 0 {
             return Ok(false);
+        }
+        if let Some(r) = self.remaining.as_mut() {
+            *r = r.saturating_sub(n as u64);
         }
         self.line_no += 1;
         Ok(true)
@@ -378,6 +403,10 @@ impl<R: BufRead> DumpReader<R> {
         if columns.is_empty() {
             return Err(self.malformed(format!("ITEM: {cols_item}: no column names")));
         }
+        let fit = match self.remaining {
+            Some(left) => usize::try_from((left + 1) / (2 * columns.len() as u64)).unwrap_or(usize::MAX),
+            None => UNKNOWN_LENGTH_ROWS,
+        };
         let header = DumpHeader {
             step,
             step_line,
@@ -385,6 +414,7 @@ impl<R: BufRead> DumpReader<R> {
             units,
             kind,
             rows,
+            capacity: rows.min(fit),
             bounds,
             columns,
             columns_line: self.line_no,

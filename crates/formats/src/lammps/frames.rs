@@ -32,11 +32,13 @@ use std::fs::File;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
+use grainfield_core::frame::DefectSite;
 use grainfield_core::{Frame, PairContacts, Particles, SimBox, Vec3, WallContacts};
 
 use super::columns::{cl, cv, pk, wg, wv, ColumnMap, ColumnTable, ContactLayout, Resolved, WallLayout};
 use super::dump::{DumpHeader, DumpReader, Row};
 use crate::error::IoError;
+use crate::frame_check::check_frame;
 
 /// The files of one input (particles, contacts or one wall), read in order as one stream.
 struct DumpSeries {
@@ -342,14 +344,25 @@ impl FrameStream {
         self.read_particles(&ph, &mut frame.particles)?;
         self.index_particles(&ph, &pfile, &frame.particles)?;
 
+        let mut contact_rows = None;
         if self.contacts.is_some() {
             let ch = self.matching_header(None, &ph, &pfile)?;
             self.read_pairs(&ch, &pfile, &mut frame)?;
+            let cfile = self.contacts.as_ref().expect("checked").series.path().to_path_buf();
+            contact_rows = Some((cfile, ch));
         }
         for b in 0..self.walls.len() {
             let wh = self.matching_header(Some(b), &ph, &pfile)?;
             self.read_walls(b, &wh, &pfile, &mut frame)?;
         }
+        // Particle and contact rows are kept one per line, in order; wall rows are not (rows
+        // without contact are skipped), so those are named by row.
+        check_frame(&frame, &pfile, None, |site| match (site, &contact_rows) {
+            (DefectSite::Particle(k), _) => Some((pfile.clone(), Some(ph.row_line(k)))),
+            (DefectSite::Pair(k), Some((cfile, ch))) => Some((cfile.clone(), Some(ch.row_line(k)))),
+            (DefectSite::Box, _) => Some((pfile.clone(), Some(ph.step_line + 3))),
+            _ => None,
+        })?;
         Ok(Some(frame))
     }
 
@@ -399,7 +412,7 @@ impl FrameStream {
     }
 
     fn read_particles(&mut self, ph: &DumpHeader, p: &mut Particles) -> Result<(), IoError> {
-        let n = ph.rows;
+        let n = ph.capacity;
         p.id.reserve(n);
         p.position.reserve(n);
         p.velocity.reserve(n);
@@ -494,7 +507,7 @@ impl FrameStream {
         };
         src.resolve(ch)?;
         let r = &src.cache.as_ref().expect("resolved").1;
-        let n = ch.rows;
+        let n = ch.capacity;
         let Frame {
             particles, pairs, step, ..
         } = frame;

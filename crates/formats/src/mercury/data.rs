@@ -157,7 +157,8 @@ impl<R: BufRead> DataReader<R> {
                 }
             }
         };
-        let mut rows = Vec::with_capacity(header.n.min(1 << 20));
+        // The count is only a header value: reserve a little and grow as rows arrive.
+        let mut rows = Vec::with_capacity(header.n.min(1 << 12));
         for k in 0..header.n {
             let line = match self.src.next_line()? {
                 Some(l) => l.to_string(),

@@ -26,6 +26,8 @@ use grainfield_core::{Frame, PairContacts, Particles, SimBox, Vec3, WallContacts
 use super::data::{DataDimension, DataReader, DataSnapshot};
 use super::fstat::{FstatReader, FstatSnapshot};
 use crate::error::IoError;
+use crate::frame_check::check_frame;
+use grainfield_core::frame::DefectSite;
 
 /// How the mass and inertia of a particle follow from its radius and the density.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
@@ -171,6 +173,13 @@ impl<R1: BufRead, R2: BufRead> MercuryFrames<R1, R2> {
             let fpath = f.path().to_path_buf();
             contacts(&fs, &fpath, self.data.path(), self.index, &mut frame)?;
         }
+        let fstat = self.fstat.as_ref().map(|f| f.path().to_path_buf());
+        check_frame(&frame, self.data.path(), Some(self.index as usize), |site| {
+            match (site, &fstat) {
+                (DefectSite::Pair(_) | DefectSite::Wall(_), Some(f)) => Some((f.clone(), None)),
+                _ => None,
+            }
+        })?;
         self.index += 1;
         Ok(Some(frame))
     }

@@ -40,6 +40,9 @@ impl MercuryWriter {
 
     /// Appends one snapshot.
     pub fn write_frame(&mut self, frame: &Frame) -> Result<(), IoError> {
+        if let Some(f) = &self.fstat {
+            crate::frame_check::require_wall_points(frame, f.path(), "MercuryDPM .fstat")?;
+        }
         self.write_data(frame)?;
         if self.fstat.is_some() {
             self.write_fstat(frame)?;
