@@ -121,7 +121,13 @@ fn length(what: &str, len: Option<usize>, n: usize, table: &str) -> Result<(), F
 }
 
 impl Frame {
-    /// Checks the values of the frame (see the [module head](self)); the first defect found.
+    /// Checks the values of the frame; `Err` with the first defect found. A valid frame has
+    /// finite positions, velocities, spins, forces, torques, powers, heat flows and time;
+    /// radii, masses and inertias > 0; unique ids; pair contacts between two existing,
+    /// different particles, each unordered pair once; wall contacts of existing particles,
+    /// their point finite or all NaN and their normal unit (|‖n‖ − 1| ≤ 1e-6) or all NaN
+    /// (unknown); a box with lo ≤ hi (lo < hi along periodic axes); every optional array as
+    /// long as its table.
     pub fn validate(&self) -> Result<(), FrameDefect> {
         self.validate_lengths()?;
         finite(DefectSite::Frame, "time", self.time)?;
