@@ -29,6 +29,7 @@ pub mod csv_frames;
 pub mod error;
 pub mod field_output;
 pub mod float_text;
+mod frame_check;
 pub mod input;
 pub mod lammps;
 pub mod lammps_writer;
