@@ -23,7 +23,7 @@ use std::path::Path;
 /// Reads config text into `T`; a serde error names the key path where it happened
 /// (`serde_path_to_error`, e.g. `time.dt`, `walls[1]`; an unknown key is named itself) and
 /// keeps toml's message with its line and column.
-pub(crate) fn from_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, IoError> {
+pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, IoError> {
     serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| {
         let key = e.path().to_string();
         let key = if key == "." { String::new() } else { key };
