@@ -39,7 +39,7 @@ def main(run):
         print(f"{config.name}: phi {'equals' if same else 'DIFFERS FROM'} the CLI's fields.csv")
         phi = table["phi"]  # (n_r, n_z): radii along the first axis, heights along the second
         for k, z in enumerate(table.z):
-            ax.plot(table.r, phi[:, k], style, label=f"z = {z:g} ({mode})")
+            ax.plot(table.r, phi[:, k], style, color=f"C{k}", label=f"z = {z:g} ({mode})")
     ax.set_xlabel("r / d")
     ax.set_ylabel("packing fraction φ")
     ax.set_title("Fig. 4: packing fraction (quick hopper, grainfield from Python)")

@@ -151,15 +151,29 @@ def test_progress_callback_exception_stops_the_run():
 
 
 def test_ctrl_c_raises_keyboard_interrupt():
-    """SIGINT during a run (as Ctrl-C sends it) ends it with KeyboardInterrupt; the run is large
-    enough (10^6 probes) to be still going 0.3 s after its start on any machine."""
+    """SIGINT during a run (as Ctrl-C sends it) stops it with KeyboardInterrupt before its end:
+    the progress never reaches the total (a run that finished and only then let Python see the
+    signal would report the total first). The progress goes to a builtin (`dict.__setitem__`),
+    which runs no Python code, so the signal is seen by the run's own check, not by a callback.
+    The run is large enough (10^6 probes) to be still going 0.3 s after its start on any
+    machine."""
+    seen = {}
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            gf.average(lattice(9), kernel=SB, probes=gf.Probes.grid([0, 0, 0], [12, 12, 12], [100, 100, 100]), fields=["rho", "T"])
+            gf.average(
+                lattice(9),
+                kernel=SB,
+                probes=gf.Probes.grid([0, 0, 0], [12, 12, 12], [100, 100, 100]),
+                fields=["rho", "T"],
+                progress=seen.__setitem__,
+            )
     finally:
         timer.cancel()
+    total = 100**3
+    assert all(t == total for t in seen.values())
+    assert max(seen, default=0) < total
 
 
 def test_to_dataframe_and_to_xarray():
