@@ -8,14 +8,14 @@
 //! post-processing in the CLI's order: unit conversion (`units`, `output.units`), then S = −Tᵀ
 //! (`output.compression_positive`).
 
-use crate::errors::{cg_error, io_error, SourceError};
+use crate::errors::{io_error, SourceError};
 use crate::frame::PyFrame;
 use crate::reader::{self, PyFrameReader};
 use crate::run::{run_averaging, Reporter};
 use crate::table::{Layout, PyFieldTable};
 use crate::toml_value::{to_table, to_toml};
 use grainfield_cg::probe::CylindricalMode;
-use grainfield_cg::{Averager, FieldTable, FieldTableExt};
+use grainfield_cg::{Averager, CgError, FieldTable, FieldTableExt};
 use grainfield_config::average::{LoadedConfig, ProbeConfig};
 use grainfield_core::Frame;
 use pyo3::prelude::*;
@@ -34,15 +34,13 @@ fn averager(cfg: &LoadedConfig, threads: Option<usize>) -> PyResult<Averager> {
     let space = cfg.space_kernel().map_err(io_error)?;
     let time = cfg.time_kernel().map_err(io_error)?;
     let probes = cfg.probe_set().map_err(io_error)?;
+    // The CLI's two lines: its context, then the engine's error as the cause.
     Averager::new(space, time, probes, options).map_err(|e| {
-        let e = cg_error(e);
-        Python::attach(|py| {
-            crate::errors::AveragingError::new_err(format!(
-                "{}: building the averager: {}",
-                cfg.path.display(),
-                e.value(py)
-            ))
-        })
+        let message = format!("{}: building the averager\n  caused by: {e}", cfg.path.display());
+        match e {
+            CgError::UnknownField { .. } => crate::errors::ConfigError::new_err(message),
+            _ => crate::errors::AveragingError::new_err(message),
+        }
     })
 }
 
@@ -154,7 +152,34 @@ fn known_times(py: Python<'_>, frames: &Bound<'_, PyAny>) -> PyResult<Option<Vec
     Ok(None)
 }
 
-/// `average(frames, kernel, probes, fields=..., ...)`: see `grainfield.pyi`.
+/// Coarse-grains frames into fields, as `grainfield average` does.
+///
+/// Every option is the averaging config's, read by the CLI's loader: objects or dicts in the
+/// TOML shape of the config's tables (full documentation: `grainfield.pyi`).
+///
+/// Parameters
+/// ----------
+/// frames : Frame, iterable of Frame, or FrameReader
+/// kernel : Kernel or dict (a space kernel, or the whole `[kernel]` table)
+/// probes : Probes or dict (the `[probes]` table)
+/// fields : list of str, default ["rho", "phi", "u", "T"]
+/// times : float or list of float, optional (default: the frames' own times)
+/// time_kernel : TimeKernel or dict, optional
+/// boundary, averaging, units, output : dict, optional (the config tables)
+/// walls : list of dict, optional (the `[[walls]]` tables)
+/// threads : int, optional (default: all cores; 1: serial)
+/// progress : bool or callable(done, total), optional (True: a tqdm bar)
+///
+/// Returns
+/// -------
+/// FieldTable
+///
+/// Raises
+/// ------
+/// ConfigError, AveragingError, FormatError, ArrayError
+///     With the CLI's messages (`average()` where the CLI names the config file).
+/// KeyboardInterrupt
+///     On Ctrl-C, which stops the run.
 #[pyfunction]
 #[pyo3(signature = (frames, kernel, probes, fields=None, times=None, time_kernel=None, boundary=None,
     walls=None, averaging=None, units=None, output=None, threads=None, progress=None))]
@@ -271,9 +296,20 @@ pub fn average(
     run_config(py, &cfg, source, threads, progress)
 }
 
-/// `average_config(path, threads=None, progress=None)`: runs an averaging config as
-/// `grainfield average` does (frames from its `[input]`) and returns the table instead of
-/// writing it.
+/// Runs an averaging config file as `grainfield average` does.
+///
+/// Parameters
+/// ----------
+/// path : str or os.PathLike
+///     The config; its `[input]` gives the frames (paths relative to its folder).
+/// threads : int, optional
+///     Worker threads (default: the config's, else all cores).
+/// progress : bool or callable(done, total), optional
+///
+/// Returns
+/// -------
+/// FieldTable
+///     The fields, as `fields.csv` would hold them (the files are not written).
 #[pyfunction]
 #[pyo3(signature = (path, threads=None, progress=None))]
 pub fn average_config(

@@ -15,7 +15,29 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::collections::HashMap;
 
-/// One DEM snapshot (see the module head; documented for Python in `grainfield.pyi`).
+/// One DEM snapshot, built from numpy arrays.
+///
+/// Parameters
+/// ----------
+/// positions, velocities : array_like, shape (n, 3)
+/// radii, masses : array_like, shape (n,), positive
+/// spins : array_like, shape (n, 3), optional (default 0)
+/// ids : array_like of int, shape (n,), optional (default 0 .. n-1; contacts name these)
+/// types : array_like of int, shape (n,), optional (kept, not used by the averaging)
+/// contacts : dict, optional
+///     `id1`, `id2` (m,), `force` (m, 3): f_ij on `id1` from `id2`; optional `point`,
+///     `torque_i`, `torque_j` (m, 3).
+/// wall_contacts : dict, optional
+///     `id`, `wall` (m,), `force`, `point`, `normal` (m, 3, normals into the wall); optional
+///     `torque`.
+/// time : float, default 0.0
+/// box : (lo, hi) or (lo, hi, periodic), optional
+/// step : int, default 0
+/// inertia : array_like, shape (n,), optional (default 2/5 m R^2)
+///
+/// The arrays are copied once into the engine's layout; every array read back is a read-only
+/// view of the frame's memory. A wrong shape, dtype or value raises ArrayError naming the
+/// argument.
 #[pyclass(name = "Frame", module = "grainfield", frozen)]
 pub struct PyFrame {
     pub(crate) frame: Frame,

@@ -203,7 +203,29 @@ impl PyFrameIterator {
     }
 }
 
-/// `read_frames(path_or_glob, format=None, **columns)`.
+/// Frames of any input format of the formats registry, read lazily.
+///
+/// Parameters
+/// ----------
+/// path : str or os.PathLike
+///     The particle file(s): a path or a glob, a LAMMPS dump folder, `RUN.data`,
+///     `RUN.particles.csv`, `RUN.gfb`.
+/// format : {"lammps", "liggghts", "mercury", "csv", "binary"}, optional
+///     Default: from the file name.
+/// **columns
+///     The other keys of the config's `[input]` table (`contacts`, `walls`, `timestep`,
+///     `density`, `contact_layout`, `contact_columns`, ...), with the same checks.
+///
+/// Returns
+/// -------
+/// FrameReader
+///     Iterable (each pass reads the files anew), with `len()`, `times`, `reader[k]` and
+///     `reader.at(t)`.
+///
+/// Raises
+/// ------
+/// ConfigError
+///     An unknown key or a bad value, with the config's message.
 #[pyfunction]
 #[pyo3(signature = (path, format=None, **columns))]
 pub fn read_frames(

@@ -95,7 +95,14 @@ impl Layout {
     }
 }
 
-/// The averaged fields (see the module head).
+/// The averaged fields.
+///
+/// `table["rho"]` is shaped like the probe grid: (nx, ny, nz) for grids, (n_r, n_z) for
+/// cylindrical probes ((n_r, n_z, n_theta) in sectors mode), (n,) for points, with a leading
+/// time axis when there are several output times; vectors add an axis of 3, tensors two
+/// (`T[..., a, b]` is `T_ab`). Coordinates are attributes (`table.x`, `table.r`, ...);
+/// `table.column(name)` gives a column in `fields.csv` order; `to_dataframe()` and
+/// `to_xarray()` need pandas and xarray.
 #[pyclass(name = "FieldTable", module = "grainfield", frozen)]
 pub struct PyFieldTable {
     table: FieldTable,
