@@ -10,13 +10,17 @@
 //! ([`Simulation::set_checkpoint_tag`], e.g. a fingerprint of the config that describes the
 //! run) is saved too, so that a program can refuse a checkpoint of another run.
 //!
-//! Format (little-endian): the 8 bytes `GFDEMCK\0`, a `u32` version (3), then the fields in
+//! Format (little-endian): the 8 bytes `GFDEMCK\0`, a `u32` version (4), then the fields in
 //! a fixed order, each array as a `u64` length followed by its elements (f64 as IEEE bits,
 //! vectors as three f64); version 2 added the tag (`u64`) after the step, version 3 the
 //! periodic box after the start time: a `u64` of axis flags (bit 0 x, bit 1 y, bit 2 z; 0
-//! for none) and the corners lo, hi (zero without a periodic axis). Version 1 files (no tag:
-//! tag 0) and version 2 files (no box: no periodic axis) are still read. Files are written
-//! atomically ([`grainfield_core::atomic`]).
+//! for none) and the corners lo, hi (zero without a periodic axis), version 4 a trailing
+//! `u32`: the CRC-32 (IEEE, `crc32fast`) of every byte before it. A version 4 file whose
+//! checksum does not match is refused before anything in it is read: any single flipped bit
+//! is caught (a flip in the magic or the version is refused as a bad magic or version), so a
+//! damaged checkpoint cannot restart a silently different run. Version 1 files (no tag: tag
+//! 0), version 2 files (no box: no periodic axis) and version 3 files (no checksum) are still
+//! read. Files are written atomically ([`grainfield_core::atomic`]).
 
 use std::path::Path;
 
@@ -31,7 +35,9 @@ use crate::pipeline::{Simulation, SimulationParams};
 use crate::wall::{Sink, Wall};
 
 const MAGIC: &[u8; 8] = b"GFDEMCK\0";
-const VERSION: u32 = 3;
+const VERSION: u32 = 4;
+/// Bytes of the trailing checksum (version 4 on).
+const CHECKSUM_BYTES: usize = 4;
 
 /// The periodic box as saved: axis flags (bit a for axis a), lo, hi; zeros without a
 /// periodic axis.
@@ -159,6 +165,8 @@ impl Simulation {
         w.u64s(nl.wall_start.iter().map(|&x| x as u64));
         w.u64s(nl.wall_index.iter().map(|&x| x as u64));
         w.vecs(&nl.wall_history);
+        let crc = crc32fast::hash(&w.0);
+        w.0.extend_from_slice(&crc.to_le_bytes());
         w.0
     }
 
@@ -192,6 +200,22 @@ impl Simulation {
                 "version {version}, expected 1 to {VERSION}"
             )));
         }
+        let bytes = if version >= 4 {
+            let Some(body_len) = bytes.len().checked_sub(CHECKSUM_BYTES).filter(|&n| n >= 12) else {
+                return Err(DemError::Checkpoint("truncated or corrupt: no room for the checksum".into()));
+            };
+            let (body, stored) = bytes.split_at(body_len);
+            let stored = u32::from_le_bytes(stored.try_into().expect("4 bytes"));
+            let computed = crc32fast::hash(body);
+            if stored != computed {
+                return Err(DemError::Checkpoint(format!(
+                    "checksum mismatch: the file is truncated or corrupt (CRC-32 of its {body_len} bytes is {computed:08x}, the file stores {stored:08x}); restart from an intact checkpoint"
+                )));
+            }
+            body
+        } else {
+            bytes
+        };
         let mut r = Reader { data: bytes, at: 12 };
         let step = r.u64("step")?;
         let tag = if version >= 2 { r.u64("tag")? } else { 0 };
@@ -329,6 +353,8 @@ impl Simulation {
         sim.counters.steps = steps;
         sim.counters.rebuilds = rebuilds;
         sim.counters.particle_steps = particle_steps;
+        sim.counters.steps_at_start = steps;
+        sim.counters.particle_steps_at_start = particle_steps;
         Ok(sim)
     }
 

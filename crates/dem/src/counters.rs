@@ -3,13 +3,20 @@
 
 use std::time::Duration;
 
-/// Cumulative timings and counts since the simulation was created.
+/// Cumulative timings and counts since the simulation was created. A simulation restored
+/// from a checkpoint carries the checkpoint's counts on but starts its timings at zero, so
+/// rates divide this run's counts (total − `*_at_start`) by this run's time.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StepCounters {
-    /// Steps taken.
+    /// Steps taken (including those before a restart).
     pub steps: u64,
-    /// Particle-steps (Σ over steps of the particles integrated).
+    /// Particle-steps (Σ over steps of the particles integrated; including those before a
+    /// restart).
     pub particle_steps: u64,
+    /// `steps` when this run started (the checkpoint's count after a restart, else 0).
+    pub steps_at_start: u64,
+    /// `particle_steps` when this run started.
+    pub particle_steps_at_start: u64,
     /// Neighbour-list rebuilds.
     pub rebuilds: u64,
     /// Pair contacts in the last force evaluation.
@@ -33,6 +40,16 @@ impl StepCounters {
     pub fn total(&self) -> Duration {
         self.integrate + self.sink + self.neighbor + self.pairs + self.walls
     }
+
+    /// Particle-steps of this run (since the restart, if any): the ones the timings measure.
+    pub fn run_particle_steps(&self) -> u64 {
+        self.particle_steps - self.particle_steps_at_start
+    }
+
+    /// Steps of this run.
+    pub fn run_steps(&self) -> u64 {
+        self.steps - self.steps_at_start
+    }
 }
 
 impl std::fmt::Display for StepCounters {
@@ -41,8 +58,13 @@ impl std::fmt::Display for StepCounters {
         let pct = |d: Duration| 100.0 * d.as_secs_f64() / t;
         write!(
             f,
-            "{} steps, {} rebuilds, {:.3} s: integrate {:.1} %, sink {:.1} %, neighbour {:.1} %, pairs {:.1} %, walls {:.1} %; {:.3e} particle-steps/s",
+            "{} steps{}, {} rebuilds, {:.3} s: integrate {:.1} %, sink {:.1} %, neighbour {:.1} %, pairs {:.1} %, walls {:.1} %; {:.3e} particle-steps/s",
             self.steps,
+            if self.steps_at_start > 0 {
+                format!(" ({} since the restart)", self.run_steps())
+            } else {
+                String::new()
+            },
             self.rebuilds,
             t,
             pct(self.integrate),
@@ -50,7 +72,7 @@ impl std::fmt::Display for StepCounters {
             pct(self.neighbor),
             pct(self.pairs),
             pct(self.walls),
-            self.particle_steps as f64 / t
+            self.run_particle_steps() as f64 / t
         )
     }
 }

@@ -5,7 +5,9 @@
 //! the particles already placed nor `existing` ones. A hash grid makes each test O(1). The
 //! same seed and inputs give the same particles. Settling is then just running the simulation
 //! under gravity. Random sequential addition jams near a packing fraction of 0.38: ask for a
-//! region large enough for about 0.3.
+//! region large enough for about 0.3. A request above [`JAMMING_FRACTION`] cannot succeed and
+//! is refused before anything is allocated (a count of 10⁹ would otherwise allocate its
+//! particles first and abort).
 
 pub mod rng;
 
@@ -14,6 +16,12 @@ use grainfield_core::{Real, Vec3};
 use crate::error::DemError;
 use crate::particles::ParticleSpec;
 pub use rng::Rng;
+
+/// The jamming limit of random sequential addition of equal spheres (0.3841, Torquato,
+/// Uche & Stillinger, Phys. Rev. E 74, 061308 (2006)), rounded up: no insertion in this
+/// module can place a larger packing fraction of the region, so a request above it is refused
+/// at once.
+pub const JAMMING_FRACTION: Real = 0.385;
 
 /// Where centres may go.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -189,6 +197,24 @@ impl Insertion {
     /// Draws the particles, avoiding overlaps with each other and with `existing`
     /// (centre, radius) spheres.
     pub fn generate(&self, existing: &[(Vec3, Real)]) -> Result<Vec<ParticleSpec>, DemError> {
+        if self.max_attempts == 0 {
+            return Err(DemError::parameter(
+                "insertion.max_attempts",
+                "expected at least 1 attempt per particle, found 0",
+            ));
+        }
+        let solid = self.count as Real * 4.0 / 3.0 * std::f64::consts::PI * self.radius.mean_cube();
+        let fraction = solid / self.region.volume().max(Real::MIN_POSITIVE);
+        if !(fraction <= JAMMING_FRACTION) {
+            return Err(DemError::parameter(
+                "insertion.count",
+                format!(
+                    "{} particles fill {fraction:.3e} of the region's volume {:.6e}, above the jamming limit {JAMMING_FRACTION} of random insertion: use fewer particles or a larger region (about 0.3 works)",
+                    self.count,
+                    self.region.volume()
+                ),
+            ));
+        }
         let mut rng = Rng::new(self.seed);
         let (lo, hi) = self.region.bounds();
         let rmax = self.radius.max().max(existing.iter().map(|e| e.1).fold(0.0, Real::max));
@@ -291,12 +317,11 @@ impl Insertion {
                 }
             }
             if !placed {
-                let solid = self.count as Real * 4.0 / 3.0 * std::f64::consts::PI * self.radius.mean_cube();
                 return Err(DemError::InsertionFailed {
                     placed: spheres.len() - first_new,
                     requested: self.count,
                     attempts,
-                    fraction: solid / self.region.volume().max(Real::MIN_POSITIVE),
+                    fraction,
                 });
             }
         }
@@ -336,8 +361,35 @@ mod tests {
                 assert!((p.position - q.position).length() >= p.radius + q.radius);
             }
         }
-        let too_many = Insertion::new(region, 3000, RadiusDistribution::Monodisperse(0.5), 1.0, 1);
-        let e = too_many.generate(&[]).unwrap_err().to_string();
-        assert!(e.contains("of 3000 particles"), "{e}");
+        // Packing fraction 0.38 (570 spheres of volume π/6 in 250π): below the jamming limit,
+        // so the attempts run out instead.
+        let mut crowded = Insertion::new(region, 570, RadiusDistribution::Monodisperse(0.5), 1.0, 1);
+        crowded.max_attempts = 100;
+        let e = crowded.generate(&[]).unwrap_err().to_string();
+        assert!(e.contains("of 570 particles"), "{e}");
+    }
+
+    /// Proves: a count that cannot fit (10⁹ spheres, fraction 6.7e5 of the region) and
+    /// `max_attempts = 0` are refused before anything is allocated, naming the parameter;
+    /// without the up-front check the first would allocate 10⁹ particles and abort.
+    #[test]
+    fn impossible_requests_are_refused_before_allocating() {
+        let region = InsertionRegion::Cylinder {
+            center: [0.0, 0.0],
+            radius: 5.0,
+            z_min: 0.0,
+            z_max: 10.0,
+        };
+        let huge = Insertion::new(region, 1_000_000_000, RadiusDistribution::Monodisperse(0.5), 1.0, 1);
+        let e = huge.generate(&[]).unwrap_err().to_string();
+        assert!(
+            e.starts_with("insertion.count: 1000000000 particles fill 6.667e5 of the region's volume")
+                && e.contains("above the jamming limit 0.385"),
+            "{e}"
+        );
+        let mut none = Insertion::new(region, 10, RadiusDistribution::Monodisperse(0.5), 1.0, 1);
+        none.max_attempts = 0;
+        let e = none.generate(&[]).unwrap_err().to_string();
+        assert_eq!(e, "insertion.max_attempts: expected at least 1 attempt per particle, found 0");
     }
 }
