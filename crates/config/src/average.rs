@@ -303,7 +303,7 @@ pub enum OutputUnits {
 }
 
 /// `[averaging]`.
-#[derive(Clone, Debug, Default, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AveragingConfig {
     /// "at-probe" (default, Zhu–Yu) or "at-particle" (Artoni–Richard).
@@ -311,8 +311,32 @@ pub struct AveragingConfig {
     pub fluctuation: Fluctuation,
     /// Material density ρ_p for φ (input units); inferred from the particles when absent.
     pub particle_density: Option<f64>,
-    /// Worker threads (default: all cores).
+    /// Worker threads (default: all cores; 1 to [`crate::MAX_THREADS`]).
     pub threads: Option<usize>,
+    /// Largest memory the probe set may take, in GiB (2³⁰ bytes; default 4): the probe set,
+    /// its per-sample sums and the output table, estimated before anything is allocated
+    /// (`grainfield_cg::probe::memory`). A larger probe set is refused with its estimate;
+    /// raise the limit for a machine that has the memory.
+    #[serde(default = "default_memory_limit_gib")]
+    pub memory_limit_gib: f64,
+}
+
+/// The default of `[averaging] memory_limit_gib`.
+pub const DEFAULT_MEMORY_LIMIT_GIB: f64 = 4.0;
+
+fn default_memory_limit_gib() -> f64 {
+    DEFAULT_MEMORY_LIMIT_GIB
+}
+
+impl Default for AveragingConfig {
+    fn default() -> Self {
+        AveragingConfig {
+            fluctuation: Fluctuation::default(),
+            particle_density: None,
+            threads: None,
+            memory_limit_gib: DEFAULT_MEMORY_LIMIT_GIB,
+        }
+    }
 }
 
 /// `[units]`: what the input is in, and the SI size of the reduced units.
@@ -322,11 +346,11 @@ pub struct UnitsConfig {
     /// "reduced" (default: the input already has d = m = g = 1) or "si".
     #[serde(default)]
     pub input: InputUnits,
-    /// Particle diameter d in metres (for SI input or output).
+    /// Particle diameter d in metres (for SI input or output; positive).
     pub diameter: Option<f64>,
-    /// Particle material density in kg/m³ (for SI input or output).
+    /// Particle material density in kg/m³ (for SI input or output; positive).
     pub particle_density: Option<f64>,
-    /// Gravity in m/s² (default 9.81).
+    /// Gravity in m/s² (default 9.81; positive).
     pub gravity: Option<f64>,
 }
 
@@ -400,10 +424,17 @@ impl LoadedConfig {
     fn validate(&self) -> Result<(), IoError> {
         self.config.input.validate(&self.path)?;
         self.fields()?;
+        self.check_kernel()?;
+        self.check_units()?;
         self.boundary_options()?;
         if self.config.boundary.mirror != MirrorMode::Off && self.config.walls.is_empty() {
             return Err(self.err("boundary.mirror", "mirror images need the vessel's [[walls]]"));
         }
+        if let Some(n) = self.config.averaging.threads {
+            crate::check_threads(n).map_err(|m| self.err("averaging.threads", m))?;
+        }
+        self.check_times()?;
+        self.check_probe_memory()?;
         self.probe_set()?;
         let needs_scales = self.config.units.input == InputUnits::Si || self.config.output.units == OutputUnits::Si;
         if needs_scales && self.config.units.scales().is_none() {
@@ -432,11 +463,139 @@ impl LoadedConfig {
                 "\"mercury-stat\" needs probes of type = \"grid\" (MercuryCG's .stat holds a Cartesian grid)",
             ));
         }
-        if self.times().is_empty() {
+        Ok(())
+    }
+
+    /// Output times: at least one, finite, strictly increasing (a repeated time would be
+    /// computed twice, and the time-major row order assumes sorted times).
+    fn check_times(&self) -> Result<(), IoError> {
+        let times = self.times();
+        if times.is_empty() {
             return Err(self.err("probes.times", "at least one output time is needed"));
         }
-        if self.times().iter().any(|t| !t.is_finite()) {
-            return Err(self.err("probes.times", "output times must be finite"));
+        if let Some(k) = times.iter().position(|t| !t.is_finite()) {
+            return Err(self.err(
+                "probes.times",
+                format!("output times must be finite, found times[{k}] = {}", times[k]),
+            ));
+        }
+        if let Some(k) = (1..times.len()).find(|&k| times[k] <= times[k - 1]) {
+            return Err(self.err(
+                "probes.times",
+                format!(
+                    "output times must increase: times[{k}] = {} is not after times[{}] = {} (list each time once, in order)",
+                    times[k],
+                    k - 1,
+                    times[k - 1]
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The space kernel's normalisation must be a positive finite number: a support radius
+    /// so large that its volume overflows (Heaviside c = 1e300: 1/∞ = 0) would give zero
+    /// fields, one so small that it underflows infinite ones.
+    fn check_kernel(&self) -> Result<(), IoError> {
+        let k = &self.config.kernel.space;
+        let peak = k.value_r2(0.0);
+        if !(peak.is_finite() && peak > 0.0 && k.support_radius().is_finite()) {
+            return Err(self.err(
+                "kernel.space",
+                format!(
+                    "the kernel's value at its centre is {peak:?}, not a positive finite number: the support radius {:?} is too large or too small for f64",
+                    k.support_radius()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The SI scales, when given, are positive: a zero diameter would turn every length into
+    /// 0 and every density into infinity.
+    fn check_units(&self) -> Result<(), IoError> {
+        let u = &self.config.units;
+        for (key, v) in [
+            ("units.diameter", u.diameter),
+            ("units.particle_density", u.particle_density),
+            ("units.gravity", u.gravity),
+        ] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(self.err(key, format!("expected a positive number, found {v}")));
+                }
+            }
+        }
+        if let Some(rho) = self.config.averaging.particle_density {
+            if !(rho.is_finite() && rho > 0.0) {
+                return Err(self.err(
+                    "averaging.particle_density",
+                    format!("expected a positive number, found {rho}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The probe and sample counts (checked products) and the memory estimate of
+    /// [`grainfield_cg::probe::memory`], refused above `averaging.memory_limit_gib` before
+    /// any probe is built.
+    fn check_probe_memory(&self) -> Result<(), IoError> {
+        use grainfield_cg::probe::memory::{format_bytes, MemoryEstimate, ProbeCounts};
+        let limit_gib = self.config.averaging.memory_limit_gib;
+        if !(limit_gib.is_finite() && limit_gib > 0.0) {
+            return Err(self.err(
+                "averaging.memory_limit_gib",
+                format!("expected a positive number of GiB, found {limit_gib}"),
+            ));
+        }
+        let counts = match &self.config.probes {
+            ProbeConfig::Grid { n, .. } => ProbeCounts::grid(*n),
+            ProbeConfig::Points { points, .. } => {
+                if points.is_empty() {
+                    return Err(self.err(
+                        "probes.points",
+                        "the list of probe points is empty: give at least one [x, y, z]",
+                    ));
+                }
+                Ok(ProbeCounts::points(points.len()))
+            }
+            ProbeConfig::Cylindrical {
+                r, z, mode, n_theta, ..
+            } => {
+                let n_r = ring_count(r).map_err(|m| self.err("probes.r", m))?;
+                let n_z = ring_count(z).map_err(|m| self.err("probes.z", m))?;
+                ProbeCounts::cylindrical(n_r, n_z, *mode, *n_theta)
+            }
+        }
+        .map_err(|e| match e {
+            grainfield_cg::CgError::Probes(m) => self.err("probes", m),
+            e => self.err("probes", e.to_string()),
+        })?;
+        let mut columns: usize = self.fields()?.iter().map(Field::width).sum();
+        if self.config.output.compression_positive {
+            columns = columns.saturating_mul(2);
+        }
+        let times = self.times().len();
+        let limit = (limit_gib * (1u64 << 30) as f64).min(u64::MAX as f64) as u64;
+        let estimate = MemoryEstimate::new(counts, times, columns);
+        if estimate.is_none_or(|m| m.total() > limit) {
+            let size = match estimate {
+                Some(m) => format!(
+                    "about {} ({} of probes and per-sample sums, {} of output table)",
+                    format_bytes(m.total()),
+                    format_bytes(m.samples),
+                    format_bytes(m.table)
+                ),
+                None => "more than 2^64 bytes".to_string(),
+            };
+            return Err(self.err(
+                "probes",
+                format!(
+                    "{} probes ({} samples) at {times} output times with {columns} field columns need {size}, above averaging.memory_limit_gib = {limit_gib}: use fewer probes, points per ring or times, or raise the limit",
+                    counts.probes, counts.samples
+                ),
+            ));
         }
         Ok(())
     }
@@ -453,6 +612,16 @@ impl LoadedConfig {
             .iter()
             .map(|n| Field::parse(n).map_err(|e| self.err("output.fields", e.to_string())))
             .collect::<Result<_, _>>()?;
+        if let Some(k) = (1..fields.len()).find(|&k| fields[..k].contains(&fields[k])) {
+            return Err(self.err(
+                "output.fields",
+                format!(
+                    "\"{}\" is listed twice (as fields[{}] and fields[{k}])",
+                    self.config.output.fields[k],
+                    fields[..k].iter().position(|f| *f == fields[k]).unwrap_or(0)
+                ),
+            ));
+        }
         if self.config.output.balance {
             for f in [Field::ResMass, Field::ResMom, Field::ResAng] {
                 if !fields.contains(&f) {
@@ -477,11 +646,26 @@ impl LoadedConfig {
     pub fn boundary_options(&self) -> Result<BoundaryOptions, IoError> {
         let b = &self.config.boundary;
         let periodic_box = match (b.periodic, b.sim_box) {
-            (Some(periodic), Some([lo, hi])) => Some(SimBox {
+            (Some(periodic), Some([lo, hi])) => {
+                for a in (0..3).filter(|&a| periodic[a]) {
+                    if !(lo[a].is_finite() && hi[a].is_finite() && hi[a] > lo[a]) {
+                        return Err(self.err(
+                            "boundary.box",
+                            format!(
+                                "periodic axis {}: expected finite bounds with hi > lo, found lo = {}, hi = {} (box = [[xlo, ylo, zlo], [xhi, yhi, zhi]])",
+                                ["x", "y", "z"][a],
+                                lo[a],
+                                hi[a]
+                            ),
+                        ));
+                    }
+                }
+                Some(SimBox {
                 lo: Vec3::from_array(lo),
                 hi: Vec3::from_array(hi),
                 periodic,
-            }),
+            })
+            }
             (Some(_), None) => None,
             (None, Some(_)) => return Err(self.err("boundary.box", "`box` is only used with `periodic`")),
             (None, None) => None,
@@ -530,20 +714,9 @@ impl LoadedConfig {
 
     /// The radii and heights of cylindrical probes from `r` and `z` = [first, last, count].
     fn ring_positions(&self, r: &[f64; 3], z: &[f64; 3]) -> Result<(Vec<f64>, Vec<f64>), IoError> {
-        let count = |v: &[f64; 3], key: &str| -> Result<usize, IoError> {
-            if v[2] >= 1.0 && v[2].fract() == 0.0 {
-                Ok(v[2] as usize)
-            } else {
-                Err(self.err(
-                    key,
-                    format!("expected [first, last, count] with a whole count >= 1, got {v:?}"),
-                ))
-            }
-        };
-        Ok((
-            linspace(r[0], r[1], count(r, "probes.r")?),
-            linspace(z[0], z[1], count(z, "probes.z")?),
-        ))
+        let n_r = ring_count(r).map_err(|m| self.err("probes.r", m))?;
+        let n_z = ring_count(z).map_err(|m| self.err("probes.z", m))?;
+        Ok((linspace(r[0], r[1], n_r), linspace(z[0], z[1], n_z)))
     }
 
     /// The output times (input units).
@@ -634,6 +807,19 @@ impl LoadedConfig {
             Some(p) => p.to_path_buf(),
             None => self.base_dir.join(&self.config.output.dir),
         }
+    }
+}
+
+/// The count of `[first, last, count]`: a whole number from 1 to `usize::MAX` (the probe
+/// memory check then bounds it), with finite ends.
+fn ring_count(v: &[f64; 3]) -> Result<usize, String> {
+    // 2^64 as f64 is usize::MAX + 1: counts from there on do not convert exactly.
+    if v[2] >= 1.0 && v[2].fract() == 0.0 && v[2] < 18_446_744_073_709_551_616.0 && v[0].is_finite() && v[1].is_finite() {
+        Ok(v[2] as usize)
+    } else {
+        Err(format!(
+            "expected [first, last, count] with finite ends and a whole count >= 1, got {v:?}"
+        ))
     }
 }
 

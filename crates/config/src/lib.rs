@@ -7,6 +7,8 @@
 //! - [`simulate`]: the `grainfield simulate` config → the DEM engine's parameters, and the
 //!   restart fingerprint of its physics.
 //! - [`walls`]: the `[[walls]]` tables shared by both configs.
+//! - [`vessel_checks`]: a `simulate` geometry that cannot be meant (region outside the
+//!   vessel, below the floor or the sink, a hole wider than the floor).
 //!
 //! Errors are `grainfield_formats::IoError::Config` (file, key, message), the type every
 //! reader and config of grainfield reports.
@@ -14,11 +16,26 @@
 
 pub mod average;
 pub mod simulate;
+pub mod vessel_checks;
 pub mod walls;
 
 pub use grainfield_formats::IoError;
 
 use std::path::Path;
+
+/// The most worker threads a config or `--threads` may ask for. More threads than this
+/// are not a real machine's, and asking the OS for them fails late with an OS message.
+pub const MAX_THREADS: usize = 1024;
+
+/// Checks a worker-thread count: from 1 to [`MAX_THREADS`]. The message names the range;
+/// the caller adds the key or flag.
+pub fn check_threads(n: usize) -> Result<(), String> {
+    if (1..=MAX_THREADS).contains(&n) {
+        Ok(())
+    } else {
+        Err(format!("expected 1 to {MAX_THREADS} worker threads, found {n}"))
+    }
+}
 
 /// Reads config text into `T`; a serde error names the key path where it happened
 /// (`serde_path_to_error`, e.g. `time.dt`, `walls[1]`; an unknown key is named itself) and

@@ -73,6 +73,10 @@ use sha2::{Digest, Sha256};
 use crate::walls::WallConfig;
 use grainfield_formats::IoError;
 
+/// The most time steps a run takes without `--force` (10⁹: 12 days for 10⁴ particles at
+/// 10⁷ particle-steps/s, and 4000 times the paper's 244 000).
+pub const MAX_STEPS: u64 = 1_000_000_000;
+
 /// The whole `simulate` config.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -693,10 +697,18 @@ impl LoadedSimulateConfig {
             }
         }
         if let Some(n) = c.threads {
-            if n == 0 {
-                return Err(self.err("threads", "expected at least 1"));
-            }
+            crate::check_threads(n).map_err(|m| self.err("threads", m))?;
         }
+        if c.insertion.as_ref().and_then(|i| i.max_attempts) == Some(0) {
+            return Err(self.err(
+                "insertion.max_attempts",
+                "expected at least 1 attempt per particle, found 0",
+            ));
+        }
+        if let Some((key, message)) = crate::vessel_checks::check(c) {
+            return Err(self.err(&key, message));
+        }
+        self.step_count()?;
         Ok(())
     }
 
@@ -936,6 +948,41 @@ impl LoadedSimulateConfig {
         };
         let body = toml::to_string(&physics).map_err(|e| self.err("", format!("cannot serialise the physics: {e}")))?;
         Ok(format!("grainfield simulate physics v2\n{body}"))
+    }
+
+    /// The number of time steps to `time.end`, round(end / dt); refused when it is not a
+    /// number a run could count to (about 9.2e18).
+    pub fn step_count(&self) -> Result<u64, IoError> {
+        let t = &self.config.time;
+        let steps = (t.end / t.dt).round();
+        // 2^63: beyond it the count is not a u64 a run could reach, --force or not.
+        if !(steps.is_finite() && steps < 9.223_372_036_854_775_808e18) {
+            return Err(self.err(
+                "time.dt",
+                format!(
+                    "time.end / time.dt = {:?} / {:?} = {steps:e} steps cannot be run; choose a larger time.dt",
+                    t.end, t.dt
+                ),
+            ));
+        }
+        Ok(steps as u64)
+    }
+
+    /// [`Self::step_count`], refused above [`MAX_STEPS`] unless `force` (the command line's
+    /// `--force`): a time step of 1e-300 would otherwise start a run that never ends.
+    pub fn checked_step_count(&self, force: bool) -> Result<u64, IoError> {
+        let steps = self.step_count()?;
+        if steps > MAX_STEPS && !force {
+            let t = &self.config.time;
+            return Err(self.err(
+                "time.dt",
+                format!(
+                    "time.end / time.dt = {:?} / {:?} = {steps} steps, more than {MAX_STEPS}: a larger time.dt or an earlier time.end, or --force to run it anyway",
+                    t.end, t.dt
+                ),
+            ));
+        }
+        Ok(steps)
     }
 
     /// True when frames are wanted at time `t`: inside a window of `time.output_windows`, or

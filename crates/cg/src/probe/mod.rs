@@ -17,6 +17,7 @@
 //!   ([`CylindricalMode::Sectors`], output r, θ, z).
 
 pub mod footprint;
+pub mod memory;
 
 use crate::error::CgError;
 use footprint::Footprint;
@@ -127,8 +128,9 @@ impl ProbeSet {
                 return Err(CgError::Probes(format!("axis {a}: n = {} cells need min < max", n[a])));
             }
         }
+        let count = memory::ProbeCounts::grid(n)?.probes;
         let centre = |a: usize, k: usize| min[a] + (max[a] - min[a]) * (k as f64 + 0.5) / n[a] as f64;
-        let mut probes = Vec::with_capacity(n[0] * n[1] * n[2]);
+        let mut probes = Vec::with_capacity(count);
         // x fastest, then y, then z (VTK image order).
         for kz in 0..n[2] {
             for ky in 0..n[1] {
@@ -160,6 +162,9 @@ impl ProbeSet {
 
     /// An explicit list of points.
     pub fn points(points: &[[f64; 3]]) -> Result<Self, CgError> {
+        if points.is_empty() {
+            return Err(CgError::Probes("the list of probe points is empty".into()));
+        }
         if let Some(p) = points.iter().find(|p| p.iter().any(|v| !v.is_finite())) {
             return Err(CgError::Probes(format!("probe point {p:?} is not finite")));
         }
@@ -210,6 +215,7 @@ impl ProbeSet {
                     .collect()
             }
         };
+        memory::ProbeCounts::cylindrical(radii.len(), heights.len(), mode, n_theta)?;
         let o = Vec3::from_array(origin);
         let sample = |r: f64, z: f64, th: f64, w: f64| {
             let er = e1 * th.cos() + e2 * th.sin();
