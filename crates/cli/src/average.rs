@@ -2,6 +2,7 @@
 //! formats registry) through the averager and write the field files `[output] formats` names
 //! (`fields.csv` by default, VTK, MercuryCG `.stat`).
 
+use crate::output_folder;
 use crate::progress::{self, Stage};
 use anyhow::{Context, Result};
 use grainfield_cg::averager::Progress;
@@ -12,10 +13,19 @@ use grainfield_formats::field_output::write_field_outputs;
 use std::path::Path;
 use std::time::Instant;
 
-pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<()> {
+pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>, overwrite: bool) -> Result<()> {
     let started = Instant::now();
     let stage = Stage::start("config load");
     let cfg = LoadedConfig::load(config_path)?;
+    // Claimed before any work: an unusable or occupied folder is found at once.
+    let out_dir = cfg.output_dir(out);
+    output_folder::claim(
+        &out_dir,
+        "average",
+        output_folder::AVERAGE_FILES,
+        Some(config_path),
+        output_folder::Reuse::from_flag(overwrite),
+    )?;
     let threads = threads.or(cfg.config.averaging.threads);
     if let Some(n) = threads {
         rayon::ThreadPoolBuilder::new()
@@ -78,7 +88,6 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
     }
     drop(stage);
 
-    let out_dir = cfg.output_dir(out);
     let mut comments = header_comments(&cfg, &averager);
     if let Some(lines) = &balance {
         comments.extend(lines.iter().map(|l| format!("balance: {l}")));

@@ -64,6 +64,10 @@ pub struct ConvertArgs {
     /// Write the MercuryDPM 2-D `.data` format (x-y plane).
     #[arg(long)]
     pub mercury_2d: bool,
+    /// Replace an earlier conversion or run in the output folder (LAMMPS output: only the
+    /// dumps grainfield wrote are removed).
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// Runs the conversion.
@@ -101,6 +105,16 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
         pair_keywords: args.pair_keywords.clone(),
         wall_keywords: args.wall_keywords.clone(),
     };
+    if to == FrameFormat::Lammps {
+        // A dump folder: one run per folder (crate::output_folder).
+        crate::output_folder::claim(
+            &args.output,
+            "convert",
+            crate::output_folder::CONVERT_LAMMPS_FILES,
+            None,
+            crate::output_folder::Reuse::from_flag(args.overwrite),
+        )?;
+    }
     let write = WriteOptions {
         mercury_2d: args.mercury_2d,
         walls: 0,

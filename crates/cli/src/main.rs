@@ -6,6 +6,7 @@
 mod average;
 mod convert;
 mod init;
+mod output_folder;
 mod progress;
 mod reproduce;
 mod simulate;
@@ -36,7 +37,11 @@ Example:
 
 Keys: `grainfield init average` writes a commented config with every section; the full
 reference is the README section \"Keys\" and the docs of crates/config/src/average.rs
-(cargo doc -p grainfield-config --open).";
+(cargo doc -p grainfield-config --open).
+
+Output folder: one run per folder. The run writes grainfield-run.toml (the run manifest)
+first; a folder that holds an earlier run's output is refused unless --overwrite, which
+removes only the files that run wrote (README section \"Output folders\").";
 
 const SIMULATE_HELP: &str = "\
 Example:
@@ -46,7 +51,12 @@ Example:
 
 Keys: `grainfield init simulate` writes a commented config; the full reference is the docs
 of crates/config/src/simulate.rs and crates/config/src/walls.rs (cargo doc -p
-grainfield-config --open). The run also writes OUT/average.toml, which averages its frames.";
+grainfield-config --open). The run also writes OUT/average.toml, which averages its frames.
+
+Output folder: one run per folder. The run writes grainfield-run.toml (the run manifest)
+first; a folder that holds an earlier run's output is refused unless --overwrite, which
+removes only the files that run wrote (README section \"Output folders\").
+--restart continues the run in its own folder; more than 10^9 steps need --force.";
 
 const CONVERT_HELP: &str = "\
 Example:
@@ -59,14 +69,18 @@ Formats (--from / --to, or from the file names):
   mercury   MercuryDPM RUN.data (+ RUN.fstat)          input and output
   csv       RUN.particles.csv (+ contacts, walls)      input and output
   binary    grainfield RUN.gfb (seekable frames)       input and output
-  vtu       VTU series + .pvd (for ParaView)           output only";
+  vtu       VTU series + .pvd (for ParaView)           output only
+
+Output folder (lammps output): a folder holding an earlier conversion or run is refused
+unless --overwrite, which removes only the dumps grainfield wrote (README \"Output folders\").";
 
 const REPRODUCE_HELP: &str = "\
 Example:
   grainfield reproduce zhu-yu-2002 --quick --out repro
 
 Writes the simulation, the averaging configs and outputs, the figures and report.md into the
-output folder (README section \"The two commands\").";
+output folder (README section \"The two commands\"). A folder that holds an earlier
+reproduction is refused unless --overwrite (README section \"Output folders\").";
 
 const INIT_HELP: &str = "\
 Example:
@@ -95,9 +109,13 @@ enum Command {
         /// Output folder (default: `reproduce-zhu-yu-2002-full` or `-quick` in the current folder).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
+        /// Worker threads, 1 to 1024 (default: all cores).
+        #[arg(long, value_parser = threads)]
         threads: Option<usize>,
+        /// Replace the output of an earlier run in the folder (only the files it wrote are
+        /// removed; README "Output folders").
+        #[arg(long)]
+        overwrite: bool,
     },
     /// Average DEM frames into continuum fields as a config file describes.
     #[command(after_help = AVERAGE_HELP)]
@@ -107,9 +125,14 @@ enum Command {
         /// Output folder (default: `output.dir` of the config, relative to the config file).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Worker threads (default: `averaging.threads` of the config, else all cores).
-        #[arg(long)]
+        /// Worker threads, 1 to 1024 (default: `averaging.threads` of the config, else all
+        /// cores).
+        #[arg(long, value_parser = threads)]
         threads: Option<usize>,
+        /// Replace the fields of an earlier run in the output folder (only the files it wrote
+        /// are removed; README "Output folders").
+        #[arg(long)]
+        overwrite: bool,
     },
     /// Run a DEM simulation (particles, walls, contact model) as a config file describes.
     #[command(after_help = SIMULATE_HELP)]
@@ -119,9 +142,16 @@ enum Command {
         /// Output folder (default: `output.dir` of the config, relative to the config file).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Worker threads (default: `threads` of the config, else all cores).
-        #[arg(long)]
+        /// Worker threads, 1 to 1024 (default: `threads` of the config, else all cores).
+        #[arg(long, value_parser = threads)]
         threads: Option<usize>,
+        /// Replace the output of an earlier run in the folder (only the files it wrote are
+        /// removed; README "Output folders"). Without it a folder holding a run is refused.
+        #[arg(long, conflicts_with = "restart")]
+        overwrite: bool,
+        /// Run more than 10^9 time steps (time.end / time.dt), which is refused otherwise.
+        #[arg(long)]
+        force: bool,
         /// Continue from this checkpoint (a `checkpoint.bin` written by a run of the same
         /// config; the end time, outputs and threads may differ). Outputs up to the
         /// checkpoint time are kept, later ones appended (see the README).
@@ -144,6 +174,14 @@ enum Command {
     },
 }
 
+/// `--threads N`: a count the machine can start, checked before any work
+/// (`grainfield_config::check_threads`, as the configs' `threads` keys are).
+fn threads(text: &str) -> Result<usize, String> {
+    let n: usize = text.parse().map_err(|e| format!("expected a whole number: {e}"))?;
+    grainfield_config::check_threads(n)?;
+    Ok(n)
+}
+
 /// Papers `grainfield reproduce` knows.
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 enum Paper {
@@ -161,14 +199,31 @@ fn main() -> ExitCode {
             quick,
             out,
             threads,
-        } => reproduce::run(quick, out.as_deref(), threads),
-        Command::Average { config, out, threads } => average::run(&config, out.as_deref(), threads),
+            overwrite,
+        } => reproduce::run(quick, out.as_deref(), threads, overwrite),
+        Command::Average {
+            config,
+            out,
+            threads,
+            overwrite,
+        } => average::run(&config, out.as_deref(), threads, overwrite),
         Command::Simulate {
             config,
             out,
             threads,
             restart,
-        } => simulate::run_from(&config, out.as_deref(), threads, restart.as_deref()),
+            overwrite,
+            force,
+        } => simulate::run_from(
+            &config,
+            out.as_deref(),
+            simulate::RunOptions {
+                threads,
+                restart: restart.as_deref(),
+                overwrite,
+                force,
+            },
+        ),
         Command::Convert(args) => convert::run(&args),
         Command::Init(args) => init::run(&args),
         Command::Completions { shell } => {

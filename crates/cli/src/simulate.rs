@@ -46,17 +46,41 @@ use grainfield_dem::prelude::*;
 use grainfield_formats::binary::{BinaryFrameWriter, BinaryFrames};
 use grainfield_formats::lammps_writer::{input_globs, write_frame, DumpSelection};
 
+use crate::output_folder;
 use crate::progress;
 
-/// A fresh run of `config`.
-pub fn run(config: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<()> {
-    run_from(config, out, threads, None)
+/// The command line's choices for one run.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RunOptions<'a> {
+    /// `--threads`.
+    pub threads: Option<usize>,
+    /// `--restart`: continue from this checkpoint (in its own folder).
+    pub restart: Option<&'a Path>,
+    /// `--overwrite`: replace an earlier run in the output folder.
+    pub overwrite: bool,
+    /// `--force`: run more than [`grainfield_config::simulate::MAX_STEPS`] steps.
+    pub force: bool,
 }
 
-/// A fresh run of `config` or, with `restart`, its continuation from that checkpoint.
-pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, restart: Option<&Path>) -> Result<()> {
+/// A fresh run of `config` or, with `options.restart`, its continuation from that checkpoint.
+pub fn run_from(config: &Path, out: Option<&Path>, options: RunOptions) -> Result<()> {
+    let RunOptions {
+        threads,
+        restart,
+        overwrite,
+        force,
+    } = options;
     let started = Instant::now();
     let cfg = LoadedSimulateConfig::load(config)?;
+    let total_steps = cfg.checked_step_count(force)?;
+    // Claimed before any work: an unusable or occupied folder is found at once.
+    let out_dir = cfg.output_dir(out);
+    let reuse = if restart.is_some() {
+        output_folder::Reuse::Continue
+    } else {
+        output_folder::Reuse::from_flag(overwrite)
+    };
+    output_folder::claim(&out_dir, "simulate", output_folder::SIMULATE_FILES, Some(config), reuse)?;
     let threads = threads.or(cfg.config.threads);
     if let Some(n) = threads {
         rayon::ThreadPoolBuilder::new()
@@ -97,7 +121,6 @@ pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, resta
     }
     let dt = time.dt;
     let steps_per_output = (time.output_interval / dt).round().max(1.0) as u64;
-    let total_steps = (time.end / dt).round() as u64;
     let checkpoint_steps = time.checkpoint_interval.map(|c| (c / dt).round().max(1.0) as u64);
     let first_step = sim.step_count();
     if let Some(path) = restart {
@@ -118,8 +141,6 @@ pub fn run_from(config: &Path, out: Option<&Path>, threads: Option<usize>, resta
         rayon::current_num_threads()
     );
 
-    let out_dir = cfg.output_dir(out);
-    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let lammps = cfg.config.output.formats.contains(&OutputFormat::Lammps);
     let binary_path = out_dir.join("frames.gfb");
     let mut stale_binary = None;

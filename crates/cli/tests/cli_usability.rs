@@ -220,14 +220,15 @@ fn quiet_prints_nothing_and_vv_prints_stage_timings() {
     assert_eq!((out.as_str(), err.as_str()), ("", ""));
 
     // Default: the one-line summary and nothing else on stderr (no stage lines, no bar).
-    let (_, err) = ok(dir.path(), &["average", "rz.toml"]);
+    // The later runs replace the earlier one's fields (one run per output folder).
+    let (_, err) = ok(dir.path(), &["average", "rz.toml", "--overwrite"]);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("wrote ") && err.contains("in out-rz"), "{err}");
 
-    let (_, err) = ok(dir.path(), &["average", "rz.toml", "-v"]);
+    let (_, err) = ok(dir.path(), &["average", "rz.toml", "-v", "--overwrite"]);
     assert!(err.contains("averaging ") && !err.contains("stage "), "{err}");
 
-    let (_, err) = ok(dir.path(), &["average", "rz.toml", "-vv"]);
+    let (_, err) = ok(dir.path(), &["average", "rz.toml", "-vv", "--overwrite"]);
     for stage in [
         "stage config load: ",
         "stage open frames: ",
@@ -251,7 +252,8 @@ fn quiet_simulate_prints_nothing() {
     ok(dir.path(), &["init", "simulate", "-o", "hop.toml", "-q"]);
     let (out, err) = ok(dir.path(), &["simulate", "hop.toml", "--threads", "2", "-q"]);
     assert_eq!((out.as_str(), err.as_str()), ("", ""));
-    let (_, err) = ok(dir.path(), &["simulate", "hop.toml", "--threads", "2"]);
+    // Again into the same folder, which takes --overwrite (one run per folder).
+    let (_, err) = ok(dir.path(), &["simulate", "hop.toml", "--threads", "2", "--overwrite"]);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("5 frames written"), "{err}");
 }

@@ -81,6 +81,8 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.'))
+        // The run manifest holds each run's own id (a restart keeps the id it finds).
+        .filter(|p| p.file_name().unwrap() != "grainfield-run.toml")
         .map(|p| {
             (
                 p.file_name().unwrap().to_string_lossy().into_owned(),

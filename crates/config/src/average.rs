@@ -430,6 +430,7 @@ impl LoadedConfig {
         if self.config.boundary.mirror != MirrorMode::Off && self.config.walls.is_empty() {
             return Err(self.err("boundary.mirror", "mirror images need the vessel's [[walls]]"));
         }
+        self.check_periodic_walls()?;
         if let Some(n) = self.config.averaging.threads {
             crate::check_threads(n).map_err(|m| self.err("averaging.threads", m))?;
         }
@@ -462,6 +463,45 @@ impl LoadedConfig {
                 "output.formats",
                 "\"mercury-stat\" needs probes of type = \"grid\" (MercuryCG's .stat holds a Cartesian grid)",
             ));
+        }
+        Ok(())
+    }
+
+    /// A periodic axis must not be closed by a wall: a plane or plate whose normal has a
+    /// component along it, or a cylinder or cone whose axis is not along it. Across such a
+    /// wall the periodic ghosts of the particles at the far side would be counted, with
+    /// their boundary rays running into the vessel (`crates/cg/tests/periodic_walls.rs`).
+    /// Only the box given here or in the frames makes an axis periodic; `periodic` set to
+    /// false on that axis is the fix.
+    fn check_periodic_walls(&self) -> Result<(), IoError> {
+        use crate::walls::WallShapeConfig;
+        let Some(periodic) = self.config.boundary.periodic else {
+            return Ok(());
+        };
+        let unit = |v: &[f64; 3]| {
+            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            [v[0] / n, v[1] / n, v[2] / n]
+        };
+        for (k, w) in self.config.walls.iter().enumerate() {
+            for a in (0..3).filter(|&a| periodic[a]) {
+                let closes = match &w.shape {
+                    WallShapeConfig::Plane { normal, .. } | WallShapeConfig::Plate { normal, .. } => {
+                        unit(normal)[a].abs() > 1e-12
+                    }
+                    WallShapeConfig::Cylinder { axis, .. } | WallShapeConfig::Cone { axis, .. } => {
+                        unit(axis)[a].abs() < 1.0 - 1e-12
+                    }
+                };
+                if closes {
+                    let name = ["x", "y", "z"][a];
+                    return Err(self.err(
+                        "boundary.periodic",
+                        format!(
+                            "axis {name} is periodic but walls[{k}] closes it: the periodic ghosts of the particles at one side would be counted across the wall at the other (docs/method.md §6); set periodic to false on {name}"
+                        ),
+                    ));
+                }
+            }
         }
         Ok(())
     }

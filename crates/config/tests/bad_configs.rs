@@ -87,3 +87,13 @@ fn every_bad_simulate_config_is_refused_with_its_message() {
     assert!(n >= 12, "only {n} cases");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+// Proves: the periodic check refuses only axes a wall closes: a laterally periodic bed on a
+// floor (periodic x and y, the floor's normal along z; docs/method.md §12 case 11) loads.
+#[test]
+fn a_periodic_axis_along_the_walls_is_accepted() {
+    let text = std::fs::read_to_string(tests_dir().join("good/average.toml")).unwrap()
+        + "[boundary]\nperiodic = [true, true, false]\nbox = [[0.0, 0.0, 0.0], [10.0, 10.0, 10.0]]\n\
+           [[walls]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n";
+    LoadedConfig::from_str(&text, Path::new("bed.toml")).unwrap();
+}

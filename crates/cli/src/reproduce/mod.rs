@@ -79,16 +79,23 @@ impl Case {
     }
 }
 
-pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>) -> Result<()> {
+pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>, overwrite: bool) -> Result<()> {
     let started = Instant::now();
     let case = Case::new(quick);
     let out = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from(format!("reproduce-zhu-yu-2002-{}", case.name)));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    // One reproduction per folder; the runs inside claim their own subfolders.
+    crate::output_folder::claim(
+        &out,
+        "reproduce",
+        crate::output_folder::REPRODUCE_FILES,
+        None,
+        crate::output_folder::Reuse::from_flag(overwrite),
+    )?;
 
-    let sim = simulate(&case, &out, threads)?;
-    let avg = average_all(&case, &out, &sim)?;
+    let sim = simulate(&case, &out, threads, overwrite)?;
+    let avg = average_all(&case, &out, &sim, overwrite)?;
 
     // Step 3: figures.
     let paper = Table::read(&avg.paper.join("fields.csv"))?;
@@ -168,14 +175,19 @@ struct Simulated {
 
 /// Step 1: the built-in config with frames before the opening and around t_avg, run into
 /// `simulation/`.
-fn simulate(case: &Case, out: &Path, threads: Option<usize>) -> Result<Simulated> {
+fn simulate(case: &Case, out: &Path, threads: Option<usize>, overwrite: bool) -> Result<Simulated> {
     let cfg = configs::simulation(case)?;
     let dir = out.join("simulation");
     let path = out.join("simulation.toml");
     write_text(&path, &toml::to_string(&cfg)?)?;
     tracing::info!("reproduce ({}): simulating {}", case.name, path.display());
     let t0 = Instant::now();
-    crate::simulate::run(&path, Some(&dir), threads)?;
+    let options = crate::simulate::RunOptions {
+        threads,
+        overwrite,
+        ..Default::default()
+    };
+    crate::simulate::run_from(&path, Some(&dir), options)?;
     Ok(Simulated {
         dir,
         cfg,
@@ -194,7 +206,7 @@ struct Averaged {
 
 /// Step 2: the profiles in the paper's two-point mode and azimuthally averaged (with the
 /// balance residuals), then the r–z map up to the bed's top.
-fn average_all(case: &Case, out: &Path, sim: &Simulated) -> Result<Averaged> {
+fn average_all(case: &Case, out: &Path, sim: &Simulated, overwrite: bool) -> Result<Averaged> {
     let input_text = std::fs::read_to_string(sim.dir.join("average-input.toml"))?;
     let input = configs::averaging_input(&input_text, &sim.cfg)?;
     let walls = configs::walls_at(&sim.cfg, case.t_avg);
@@ -205,6 +217,7 @@ fn average_all(case: &Case, out: &Path, sim: &Simulated) -> Result<Averaged> {
             out,
             dir,
             &configs::averaging(&input, &walls, &probes, configs::PROFILE_FIELDS, dir, true)?,
+            overwrite,
         )
     };
     let paper = profile("paper", 2, "profiles-paper")?;
@@ -215,6 +228,7 @@ fn average_all(case: &Case, out: &Path, sim: &Simulated) -> Result<Averaged> {
         out,
         "map",
         &configs::averaging(&input, &walls, &probes, configs::MAP_FIELDS, "map", false)?,
+        overwrite,
     )?;
     Ok(Averaged {
         paper,
@@ -226,11 +240,11 @@ fn average_all(case: &Case, out: &Path, sim: &Simulated) -> Result<Averaged> {
 
 /// Writes the averaging config `config` into `out/dir.toml` and runs it; returns the output
 /// folder.
-fn average_in(out: &Path, dir: &str, config: &str) -> Result<PathBuf> {
+fn average_in(out: &Path, dir: &str, config: &str, overwrite: bool) -> Result<PathBuf> {
     let path = out.join(format!("{dir}.toml"));
     write_text(&path, config)?;
     tracing::info!("reproduce: averaging {}", path.display());
-    average::run(&path, None, None)?;
+    average::run(&path, None, None, overwrite)?;
     Ok(out.join(dir))
 }
 
