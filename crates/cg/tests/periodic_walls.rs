@@ -28,14 +28,14 @@ fn rho_and_txx_near_the_far_wall(periodic: bool) -> (f64, f64) {
     let f = Frame {
         particles,
         walls: WallContacts {
-        particle: vec![0],
-        wall: vec![0],
-        force: vec![Vec3::new(-1.0, 0.0, 0.0)],
-        point: vec![Vec3::new(4.0, 0.0, 0.0)],
-        // From the particle towards the wall (out of the material), as the DEM writes it.
-        normal: vec![Vec3::X],
-        torque: Some(vec![Vec3::ZERO]),
-        ..Default::default()
+            particle: vec![0],
+            wall: vec![0],
+            force: vec![Vec3::new(-1.0, 0.0, 0.0)],
+            point: vec![Vec3::new(4.0, 0.0, 0.0)],
+            // From the particle towards the wall (out of the material), as the DEM writes it.
+            normal: vec![Vec3::X],
+            torque: Some(vec![Vec3::ZERO]),
+            ..Default::default()
         },
         ..Default::default()
     };
@@ -58,7 +58,13 @@ fn rho_and_txx_near_the_far_wall(periodic: bool) -> (f64, f64) {
     };
     // Gaussian w = 0.25, cut at 0.75: the particle itself is 7.3 from the probe.
     let kernel = SpaceKernel::gaussian(0.25).unwrap();
-    let avg = Averager::new(kernel, TimeKernel::None, ProbeSet::points(&[[-3.8, 0.0, 0.0]]).unwrap(), options).unwrap();
+    let avg = Averager::new(
+        kernel,
+        TimeKernel::None,
+        ProbeSet::points(&[[-3.8, 0.0, 0.0]]).unwrap(),
+        options,
+    )
+    .unwrap();
     let t = avg.run(std::iter::once(Ok::<_, String>(f)), &[0.0], &|_| {}).unwrap();
     let col = |name: &str| t.rows[0][t.column(name).unwrap()];
     (col("rho"), col("T_xx"))

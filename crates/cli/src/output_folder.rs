@@ -102,7 +102,10 @@ struct Manifest {
 /// (kept on a restart).
 pub fn claim(dir: &Path, command: &str, files: &[&str], config: Option<&Path>, reuse: Reuse) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
-        bail!("{}: the output folder is a file, not a folder; choose another output folder", dir.display());
+        bail!(
+            "{}: the output folder is a file, not a folder; choose another output folder",
+            dir.display()
+        );
     }
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
     let manifest_path = dir.join(MANIFEST);
@@ -216,7 +219,9 @@ fn remove_stale_temporaries(dir: &Path, patterns: &[glob::Pattern]) -> Result<()
                 continue;
             };
             // `.NAME.RANDOM.tmp`: NAME is all but the last dot-separated part.
-            let Some((target, _)) = inner.rsplit_once('.') else { continue };
+            let Some((target, _)) = inner.rsplit_once('.') else {
+                continue;
+            };
             let relative = path
                 .with_file_name(target)
                 .strip_prefix(dir)

@@ -31,8 +31,9 @@ fn succeeds(dir: &Path, args: &[&str]) {
 /// The config tests' good simulate config (the small hopper), made short: 30 particles to
 /// `end`, a frame every 0.1, no output windows.
 fn small_run(end: f64) -> String {
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/tests/good/simulate.toml"))
-        .unwrap();
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/tests/good/simulate.toml"))
+            .unwrap();
     let text = text
         .replace("count = 200", "count = 30")
         .replace("end = 6.0", &format!("end = {end:?}"))
@@ -58,7 +59,9 @@ fn thread_counts_out_of_range_are_refused_at_once() {
             fails_with(
                 dir.path(),
                 &args,
-                &[&format!("invalid value '{n}' for '--threads <THREADS>': expected 1 to 1024 worker threads, found {n}")],
+                &[&format!(
+                    "invalid value '{n}' for '--threads <THREADS>': expected 1 to 1024 worker threads, found {n}"
+                )],
             );
         }
     }
@@ -70,13 +73,23 @@ fn thread_counts_out_of_range_are_refused_at_once() {
 #[test]
 fn step_counts_beyond_the_limit_need_force() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("sim.toml"), small_run(0.5).replace("dt = 0.001", "dt = 1e-10")).unwrap();
+    std::fs::write(
+        dir.path().join("sim.toml"),
+        small_run(0.5).replace("dt = 0.001", "dt = 1e-10"),
+    )
+    .unwrap();
     fails_with(
         dir.path(),
         &["simulate", "sim.toml", "--out", "run"],
-        &["sim.toml: time.dt: time.end / time.dt = 0.5 / 1e-10 = 5000000000 steps, more than 1000000000", "or --force to run it anyway"],
+        &[
+            "sim.toml: time.dt: time.end / time.dt = 0.5 / 1e-10 = 5000000000 steps, more than 1000000000",
+            "or --force to run it anyway",
+        ],
     );
-    assert!(!dir.path().join("run").exists(), "the folder is made only after the checks");
+    assert!(
+        !dir.path().join("run").exists(),
+        "the folder is made only after the checks"
+    );
     std::fs::write(dir.path().join("taken"), "a file").unwrap();
     fails_with(
         dir.path(),
@@ -108,12 +121,35 @@ fn an_output_folder_never_mixes_runs() {
     );
     std::fs::write(dir.join("run/notes.txt"), "mine").unwrap();
     std::fs::write(dir.join("run/.discharge.csv.k1LL3d.tmp"), "half a file").unwrap();
-    succeeds(dir, &["simulate", "short.toml", "--out", "run", "--threads", "1", "--overwrite"]);
+    succeeds(
+        dir,
+        &[
+            "simulate",
+            "short.toml",
+            "--out",
+            "run",
+            "--threads",
+            "1",
+            "--overwrite",
+        ],
+    );
     assert!(dir.join("run/particles.300.dump").is_file());
-    assert!(!dir.join("run/particles.500.dump").exists(), "a frame of the earlier run stayed");
-    assert!(!dir.join("run/particles.400.dump").exists(), "a frame of the earlier run stayed");
-    assert!(dir.join("run/notes.txt").is_file(), "--overwrite removed a file grainfield did not write");
-    assert!(!dir.join("run/.discharge.csv.k1LL3d.tmp").exists(), "the stale temporary file stayed");
+    assert!(
+        !dir.join("run/particles.500.dump").exists(),
+        "a frame of the earlier run stayed"
+    );
+    assert!(
+        !dir.join("run/particles.400.dump").exists(),
+        "a frame of the earlier run stayed"
+    );
+    assert!(
+        dir.join("run/notes.txt").is_file(),
+        "--overwrite removed a file grainfield did not write"
+    );
+    assert!(
+        !dir.join("run/.discharge.csv.k1LL3d.tmp").exists(),
+        "the stale temporary file stayed"
+    );
 
     // average: its own folder once; again only with --overwrite (which also clears a killed
     // run's temporary file); never into the simulation's folder.
@@ -130,7 +166,10 @@ fn an_output_folder_never_mixes_runs() {
     fails_with(
         dir,
         &["average", "run/average.toml", "--out", "run", "--overwrite"],
-        &["run: the folder holds the output of `grainfield simulate` (run ", "`grainfield average` will not write into it, not even with --overwrite"],
+        &[
+            "run: the folder holds the output of `grainfield simulate` (run ",
+            "`grainfield average` will not write into it, not even with --overwrite",
+        ],
     );
     assert!(dir.join("run/particles.300.dump").is_file());
     // A folder with field files but no manifest (an older grainfield's output).
@@ -143,9 +182,21 @@ fn an_output_folder_never_mixes_runs() {
     );
 
     // convert into a dump folder: the same policy.
-    let convert = ["convert", "run/particles.300.dump", "dumps", "--to", "lammps", "--timestep", "0.001"];
+    let convert = [
+        "convert",
+        "run/particles.300.dump",
+        "dumps",
+        "--to",
+        "lammps",
+        "--timestep",
+        "0.001",
+    ];
     succeeds(dir, &convert);
-    fails_with(dir, &convert, &["dumps: the folder holds the output of an earlier `grainfield convert` run"]);
+    fails_with(
+        dir,
+        &convert,
+        &["dumps: the folder holds the output of an earlier `grainfield convert` run"],
+    );
     let mut again = convert.to_vec();
     again.push("--overwrite");
     succeeds(dir, &again);
@@ -161,5 +212,9 @@ fn an_unusable_output_folder_is_found_before_the_work() {
         .unwrap();
     std::fs::write(dir.join("avg.toml"), text).unwrap();
     std::fs::write(dir.join("out"), "a file where the folder should be").unwrap();
-    fails_with(dir, &["average", "avg.toml"], &["out: the output folder is a file, not a folder"]);
+    fails_with(
+        dir,
+        &["average", "avg.toml"],
+        &["out: the output folder is a file, not a folder"],
+    );
 }

@@ -701,10 +701,10 @@ impl LoadedConfig {
                     }
                 }
                 Some(SimBox {
-                lo: Vec3::from_array(lo),
-                hi: Vec3::from_array(hi),
-                periodic,
-            })
+                    lo: Vec3::from_array(lo),
+                    hi: Vec3::from_array(hi),
+                    periodic,
+                })
             }
             (Some(_), None) => None,
             (None, Some(_)) => return Err(self.err("boundary.box", "`box` is only used with `periodic`")),
@@ -854,7 +854,7 @@ impl LoadedConfig {
 /// memory check then bounds it), with finite ends.
 fn ring_count(v: &[f64; 3]) -> Result<usize, String> {
     // 2^64 as f64 is usize::MAX + 1: counts from there on do not convert exactly.
-    if v[2] >= 1.0 && v[2].fract() == 0.0 && v[2] < 18_446_744_073_709_551_616.0 && v[0].is_finite() && v[1].is_finite() {
+    if v[2] >= 1.0 && v[2].fract() == 0.0 && v[2] < 2f64.powi(64) && v[0].is_finite() && v[1].is_finite() {
         Ok(v[2] as usize)
     } else {
         Err(format!(

@@ -956,7 +956,7 @@ impl LoadedSimulateConfig {
         let t = &self.config.time;
         let steps = (t.end / t.dt).round();
         // 2^63: beyond it the count is not a u64 a run could reach, --force or not.
-        if !(steps.is_finite() && steps < 9.223_372_036_854_775_808e18) {
+        if !(steps.is_finite() && steps < (1u64 << 63) as f64) {
             return Err(self.err(
                 "time.dt",
                 format!(

@@ -55,9 +55,9 @@ pub fn check(c: &SimulateConfig) -> Option<Finding> {
     let at_start = |k: usize| c.walls[k].active_from.is_none_or(|t| t <= 0.0);
     let cylinders: Vec<(usize, [f64; 2], f64)> = (0..c.walls.len())
         .filter_map(|k| match &c.walls[k].shape {
-            WallShapeConfig::Cylinder { origin, axis, radius, .. } if along_z(*axis).is_some() => {
-                Some((k, [origin[0], origin[1]], *radius))
-            }
+            WallShapeConfig::Cylinder {
+                origin, axis, radius, ..
+            } if along_z(*axis).is_some() => Some((k, [origin[0], origin[1]], *radius)),
             _ => None,
         })
         .collect();

@@ -202,7 +202,9 @@ impl Simulation {
         }
         let bytes = if version >= 4 {
             let Some(body_len) = bytes.len().checked_sub(CHECKSUM_BYTES).filter(|&n| n >= 12) else {
-                return Err(DemError::Checkpoint("truncated or corrupt: no room for the checksum".into()));
+                return Err(DemError::Checkpoint(
+                    "truncated or corrupt: no room for the checksum".into(),
+                ));
             };
             let (body, stored) = bytes.split_at(body_len);
             let stored = u32::from_le_bytes(stored.try_into().expect("4 bytes"));

@@ -98,7 +98,9 @@ impl MemoryEstimate {
     pub fn new(counts: ProbeCounts, times: usize, columns: usize) -> Option<Self> {
         let samples = (counts.samples as u64).checked_mul(Self::BYTES_PER_SAMPLE)?;
         // A row is a Vec of f64 (its header of three words, then the values).
-        let row = (1 + counts.coords as u64 + columns as u64).checked_mul(8)?.checked_add(24)?;
+        let row = (1 + counts.coords as u64 + columns as u64)
+            .checked_mul(8)?
+            .checked_add(24)?;
         let rows = (times as u64).checked_mul(counts.probes as u64)?;
         Some(MemoryEstimate {
             samples,
@@ -140,10 +142,17 @@ mod tests {
         let g = ProbeSet::grid([0.0; 3], [1.0, 2.0, 3.0], [2, 3, 4]).unwrap();
         let c = ProbeCounts::grid([2, 3, 4]).unwrap();
         assert_eq!((c.probes, c.samples), (g.len(), g.sample_count()));
-        for mode in [CylindricalMode::Paper, CylindricalMode::Azimuthal, CylindricalMode::Sectors] {
+        for mode in [
+            CylindricalMode::Paper,
+            CylindricalMode::Azimuthal,
+            CylindricalMode::Sectors,
+        ] {
             let s = ProbeSet::cylindrical([0.0; 3], [0.0, 0.0, 1.0], &[0.5, 1.5, 2.5], &[1.0, 2.0], mode, 5).unwrap();
             let c = ProbeCounts::cylindrical(3, 2, mode, 5).unwrap();
-            assert_eq!((c.probes, c.samples, c.coords), (s.len(), s.sample_count(), s.coord_names().len()));
+            assert_eq!(
+                (c.probes, c.samples, c.coords),
+                (s.len(), s.sample_count(), s.coord_names().len())
+            );
         }
         let big = 1usize << 32;
         let e = ProbeCounts::grid([big, big, big]).unwrap_err().to_string();

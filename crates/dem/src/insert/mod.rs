@@ -205,7 +205,7 @@ impl Insertion {
         }
         let solid = self.count as Real * 4.0 / 3.0 * std::f64::consts::PI * self.radius.mean_cube();
         let fraction = solid / self.region.volume().max(Real::MIN_POSITIVE);
-        if !(fraction <= JAMMING_FRACTION) {
+        if fraction.is_nan() || fraction > JAMMING_FRACTION {
             return Err(DemError::parameter(
                 "insertion.count",
                 format!(
@@ -390,6 +390,9 @@ mod tests {
         let mut none = Insertion::new(region, 10, RadiusDistribution::Monodisperse(0.5), 1.0, 1);
         none.max_attempts = 0;
         let e = none.generate(&[]).unwrap_err().to_string();
-        assert_eq!(e, "insertion.max_attempts: expected at least 1 attempt per particle, found 0");
+        assert_eq!(
+            e,
+            "insertion.max_attempts: expected at least 1 attempt per particle, found 0"
+        );
     }
 }
