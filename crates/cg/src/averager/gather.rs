@@ -13,6 +13,7 @@
 use super::prepare::{PreparedFrame, Weighted};
 use super::{terms, Averager};
 use crate::boundary::{ParticleEntries, Treatment};
+use crate::field::derived::DerivedSums;
 use crate::field::sums::{field_row, BalanceSums, DensitySums, FluxSums};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
@@ -28,14 +29,19 @@ impl Averager {
         &self,
         window: &[Weighted],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
-        rho_p: f64,
+        rho_p: Option<f64>,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Vec<Vec<f64>> {
         let n = self.probes.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let one = |p: usize| {
             let (d, f, b) = self.probe_sums(p, window, at_particle);
-            let row = field_row(&self.options.fields, &d, &f, &b, rho_p);
+            let g = if self.needs.gradients {
+                self.probe_gradients(p, window)
+            } else {
+                DerivedSums::default()
+            };
+            let row = field_row(&self.options.fields, &d, &f, &b, &g, rho_p);
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             if k.is_multiple_of(256) || k == n {
                 progress(k);
@@ -104,6 +110,30 @@ impl Averager {
             bal.add_rotated(&self.balance_sums(s.point, window), &s.rotation, s.weight);
         }
         bal
+    }
+
+    /// The gradient-pass sums of probe `p` (docs/method.md §13), summed over its samples in
+    /// the probe's basis.
+    fn probe_gradients(&self, p: usize, window: &[Weighted]) -> DerivedSums {
+        let point_fp = Footprint::point();
+        let mut acc = DerivedSums::default();
+        for s in self.probes.samples(p) {
+            let mut g = DerivedSums::default();
+            for (pf, wk, _) in window {
+                if *wk == 0.0 {
+                    continue;
+                }
+                let ps = &pf.frame.particles;
+                let (entries, cells) = pf.density_entries();
+                self.for_each_entry(entries, cells, s.point, &point_fp, |e, h| {
+                    let x = entries.position[e] - s.point;
+                    terms::add_gradient(&mut g, &self.space, ps, entries, e, x, h, *wk);
+                });
+            }
+            g.rotate(&s.rotation);
+            acc.add_scaled(&g, s.weight);
+        }
+        acc
     }
 
     /// Calls `f(k, h)` for every entry k of `entries` with non-zero weight h = W(x_k − point).

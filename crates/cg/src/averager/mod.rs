@@ -129,7 +129,8 @@ impl Averager {
         self.prepare_frame(frame)
     }
 
-    /// The material density ρ_p used for φ.
+    /// The material density ρ_p used for φ (an error when the particles' densities differ:
+    /// φ then takes each particle's own volume).
     pub fn particle_density(&self, frame: &Frame) -> Result<f64, CgError> {
         self.frame_particle_density(frame)
     }

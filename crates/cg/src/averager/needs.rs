@@ -27,6 +27,12 @@ pub(super) struct Needs {
     pub(super) wall_torques: bool,
     /// Balance residuals.
     pub(super) balance: bool,
+    /// The gradient pass (∇ρ, ∇(ρu), Σ h m d) of the derived fields (docs/method.md §13).
+    pub(super) gradients: bool,
+    /// Contact fabric Σ ψ n̂⊗n̂ and contact number density Σ ψ.
+    pub(super) contact_fabric: bool,
+    /// The normal-force part of T_c.
+    pub(super) contact_normal: bool,
 }
 
 impl Needs {
@@ -100,7 +106,7 @@ impl Needs {
                     n.torques = true;
                     n.wall_torques = true;
                 }
-                _ => {}
+                _ => n.add_derived(*f),
             }
         }
         if n.balance {
@@ -114,9 +120,53 @@ impl Needs {
 }
 
 impl Needs {
+    /// The needs of a derived field of docs/method.md §13 (nothing for the others).
+    fn add_derived(&mut self, f: Field) {
+        let stress = |n: &mut Needs| {
+            n.fluxes = true;
+            n.contact_stress = true;
+            n.walls = true;
+            n.kinetic.stress = true;
+        };
+        match f {
+            Field::GradU | Field::StrainRate | Field::Spin | Field::ShearRate => self.gradients = true,
+            Field::Pressure | Field::DeviatoricStress | Field::ShearStress | Field::StressRatio => stress(self),
+            Field::InertialNumber => {
+                stress(self);
+                self.gradients = true;
+            }
+            Field::GranularTemperature => {
+                self.fluxes = true;
+                self.kinetic.stress = true;
+            }
+            Field::RotationalTemperature => {
+                self.fluxes = true;
+                self.kinetic.spin_fluctuation = true;
+            }
+            Field::Fabric | Field::Coordination => {
+                self.fluxes = true;
+                self.contact_stress = true;
+                self.contact_fabric = true;
+            }
+            Field::TCNormal | Field::TCTangential => {
+                self.fluxes = true;
+                self.contact_stress = true;
+                self.contact_normal = true;
+            }
+            _ => {}
+        }
+    }
+
     /// Refuses fields the probes cannot give: the balance residuals are derivatives at a
     /// point, which a footprint that integrates a direction out does not have.
     pub(super) fn check(&self, probes: &ProbeSet) -> Result<(), CgError> {
+        if self.gradients && !probes.footprint().is_point() {
+            return Err(CgError::Probes(
+                "velocity gradients (grad_u, D, W, shear_rate, I) are computed at point probes; a grid with n = 1 in \
+                 a direction integrates it out (use n > 1 there, or point or cylindrical probes)"
+                    .into(),
+            ));
+        }
         if self.balance && !probes.footprint().is_point() {
             return Err(CgError::Probes(
                 "balance residuals are computed at point probes; a grid with n = 1 in a direction integrates it out \
@@ -155,6 +205,8 @@ impl Needs {
             stress: self.contact_stress,
             torques: self.torques,
             sources: self.contact_sources,
+            fabric: self.contact_fabric,
+            normal: self.contact_normal,
         }
     }
 }
@@ -170,12 +222,14 @@ pub(super) struct KineticNeeds {
     pub couple: bool,
     /// The kinetic part of q_E.
     pub energy_flux: bool,
+    /// Σ h I ω′·ω′ (T_gran_rot).
+    pub spin_fluctuation: bool,
 }
 
 impl KineticNeeds {
     /// Any of them.
     pub fn any(&self) -> bool {
-        self.fluctuation_energy || self.stress || self.couple || self.energy_flux
+        self.fluctuation_energy || self.stress || self.couple || self.energy_flux || self.spin_fluctuation
     }
 }
 
@@ -188,4 +242,8 @@ pub(super) struct ContactNeeds {
     pub torques: bool,
     /// M′, Γ: the end-point weights h_i + h_j.
     pub sources: bool,
+    /// The fabric Σ ψ n̂⊗n̂ and Σ ψ (with ψ from `stress`).
+    pub fabric: bool,
+    /// The normal-force part of T_c (with ψ from `stress`).
+    pub normal: bool,
 }

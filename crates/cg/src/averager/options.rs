@@ -39,7 +39,8 @@ pub struct AveragerOptions {
     /// Fluctuation reference.
     pub fluctuation: Fluctuation,
     /// Particle material density ρ_p for φ = ρ/ρ_p; inferred from the first frame when `None`
-    /// (then all particles must share one density).
+    /// and all its particles share one density, otherwise φ = Σ h V_i from each particle's
+    /// own volume (mixtures, polydisperse media).
     pub particle_density: Option<f64>,
     /// Run probes in parallel with rayon.
     pub parallel: bool,

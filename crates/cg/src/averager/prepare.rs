@@ -373,6 +373,17 @@ impl Averager {
         Ok(d0)
     }
 
+    /// ρ_p for φ = ρ/ρ_p: the configured one, or the one all particles of `frame` share;
+    /// `None` for mixed material densities, where φ = Σ h V_i takes each particle's own
+    /// volume (polydisperse media, docs/method.md §13).
+    pub(super) fn solid_density(&self, frame: &Frame) -> Result<Option<f64>, CgError> {
+        match self.frame_particle_density(frame) {
+            Ok(rho_p) => Ok(Some(rho_p)),
+            Err(_) if !frame.particles.is_empty() => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+
     /// The error for a frame that lacks what the first of `fields` among the requested ones
     /// needs (`needs` says what).
     fn missing(&self, fields: &[Field], needs: String) -> CgError {

@@ -88,7 +88,7 @@ impl Averager {
             .filter(|(_, (w, r))| **w > 0.0 || **r != 0.0)
             .map(|(f, (w, r))| (*f, *w, *r))
             .collect();
-        let rho_p = self.frame_particle_density(&window[0].0.frame)?;
+        let rho_p = self.solid_density(&window[0].0.frame)?;
         let at_particle = match self.options.fluctuation {
             Fluctuation::AtParticle if self.needs.fluxes => Some(self.fields_at_particles(&window)),
             _ => None,

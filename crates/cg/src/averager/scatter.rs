@@ -25,6 +25,7 @@ use super::prepare::{PreparedFrame, Weighted};
 use super::{terms, Averager};
 use crate::boundary::ParticleEntries;
 use crate::boundary::Treatment;
+use crate::field::derived::DerivedSums;
 use crate::field::sums::{field_row, BalanceSums, DensitySums, FluxSums};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
@@ -228,7 +229,7 @@ impl Averager {
         window: &[Weighted],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
         pass1: Option<&Pass1>,
-        rho_p: f64,
+        rho_p: Option<f64>,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Vec<Vec<f64>> {
         let n = self.probes.len();
@@ -238,7 +239,12 @@ impl Averager {
         } else {
             vec![BalanceSums::default(); n]
         };
-        let row = |p: usize| field_row(&self.options.fields, &dens[p], &flux[p], &bal[p], rho_p);
+        let grad = if self.needs.gradients {
+            self.scatter_gradients(index, window)
+        } else {
+            vec![DerivedSums::default(); n]
+        };
+        let row = |p: usize| field_row(&self.options.fields, &dens[p], &flux[p], &bal[p], &grad[p], rho_p);
         if self.options.parallel {
             (0..n).into_par_iter().map(row).collect()
         } else {
@@ -343,6 +349,39 @@ impl Averager {
             }
             sample += samples.len();
             out.push(bal);
+        }
+        out
+    }
+
+    /// The gradient-pass sums of every probe (docs/method.md §13), item-major, in the probe's
+    /// basis and summed over its samples with their weights.
+    fn scatter_gradients(&self, index: &SampleIndex, window: &[Weighted]) -> Vec<DerivedSums> {
+        let slots: Vec<DerivedSums> = self.per_slab(index, |slab, acc| {
+            let base = slab.slots.start;
+            for (pf, wk, _) in window {
+                if *wk == 0.0 {
+                    continue;
+                }
+                let ps = &pf.frame.particles;
+                let (entries, cells) = pf.density_entries();
+                self.scatter_entries(index, slab, entries, cells, |s, e, h| {
+                    let x = entries.position[e] - index.point(s);
+                    terms::add_gradient(&mut acc[s - base], &self.space, ps, entries, e, x, h, *wk);
+                });
+            }
+        });
+        let mut out = Vec::with_capacity(self.probes.len());
+        let mut sample = 0;
+        for p in 0..self.probes.len() {
+            let mut g = DerivedSums::default();
+            let samples = self.probes.samples(p);
+            for (j, s) in samples.iter().enumerate() {
+                let mut gs = slots[index.slot_of[sample + j] as usize];
+                gs.rotate(&s.rotation);
+                g.add_scaled(&gs, s.weight);
+            }
+            sample += samples.len();
+            out.push(g);
         }
         out
     }
@@ -525,7 +564,8 @@ impl Averager {
         let c = self.space.support_radius();
         let (c2, reach) = (c * c, Vec3::splat(c));
         let (qlo, qhi) = index.item_box(slab, c + pf.half_length_max);
-        let stress_only = needs.stress && !needs.torques && !needs.sources && pf.powers.is_none();
+        let stress_only =
+            needs.stress && !needs.torques && !needs.sources && !needs.fabric && !needs.normal && pf.powers.is_none();
         let (mut near, mut runs, mut weights) = (Candidates::default(), Vec::new(), Vec::new());
         pf.contact_cells.for_each_in_box(qlo, qhi, |e| {
             let k = pf.contact_source[e] as usize;

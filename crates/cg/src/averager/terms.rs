@@ -10,6 +10,7 @@
 use super::needs::{ContactNeeds, KineticNeeds};
 use super::prepare::PreparedFrame;
 use crate::boundary::{ParticleEntries, Treatment};
+use crate::field::derived::DerivedSums;
 use crate::field::sums::{add_outer, BalanceSums, DensitySums, FluxSums};
 use crate::kernel::SpaceKernel;
 use crate::probe::footprint::Footprint;
@@ -29,6 +30,8 @@ pub(super) fn add_density(d: &mut DensitySums, ps: &Particles, entries: &Particl
     d.spin += (h * inertia) * w;
     d.energy += h * (eps + 0.5 * (m * v.length_squared() + inertia * w.length_squared()));
     d.intrinsic += h * eps;
+    d.number += h;
+    d.volume += h * (4.0 / 3.0 * std::f64::consts::PI) * ps.radius[i].powi(3);
     if let Some(hs) = &ps.heat_source {
         d.heat += h * hs[i];
     }
@@ -73,6 +76,9 @@ pub(super) fn add_particle_flux(
     if needs.stress {
         add_outer(&mut f.stress_kinetic, -h * m, vf, vf);
     }
+    if needs.spin_fluctuation {
+        f.spin_fluctuation += h * inertia * wf.length_squared();
+    }
     if needs.couple {
         add_outer(&mut f.couple_kinetic, -h, vf, l);
     }
@@ -102,6 +108,14 @@ pub(super) fn add_contact(
         add_outer(&mut f.stress_contact, psi, d, force);
         if needs.torques {
             add_outer(&mut f.couple_contact, 0.5 * psi, d, mi - mj);
+        }
+        let n = pf.branch_unit[k];
+        if needs.fabric {
+            add_outer(&mut f.fabric, psi, n, n);
+            f.contact_number += psi;
+        }
+        if needs.normal {
+            add_outer(&mut f.stress_contact_normal, psi * force.dot(n), d, n);
         }
         if let Some((wi, wj)) = &pf.powers {
             let (qi, qj) = heat_pair(pc, k);
@@ -187,6 +201,29 @@ pub(super) fn wall_weights(
         }
         _ => (fp.ray_weight(space, a, wc.normal[k]), wc.normal[k], 0.0),
     }
+}
+
+/// Gradient pass (docs/method.md §13), density entry `e` (a particle, periodic copy or mirror
+/// image) at x = x_e − r with weight h = φ(x) and time weight `wk`: ∇_r h = −∇φ(x), so
+/// ∂ρ += −w m ∇φ, ∂(ρu) += −w m ∇φ⊗v_e, and Σ h m d for the mean diameter.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn add_gradient(
+    g: &mut DerivedSums,
+    kernel: &SpaceKernel,
+    ps: &Particles,
+    entries: &ParticleEntries,
+    e: usize,
+    x: Vec3,
+    h: f64,
+    wk: f64,
+) {
+    let i = entries.source[e] as usize;
+    let m = ps.mass[i];
+    let grad = kernel.gradient(x);
+    g.density_gradient -= (wk * m) * grad;
+    add_outer(&mut g.momentum_gradient, -wk * m, grad, entries.velocity[e]);
+    g.diameter += wk * h * m * 2.0 * ps.radius[i];
 }
 
 /// Balance residuals, particle `i` at x = r_i − r with h = φ(x), frame weight and rate

@@ -28,12 +28,18 @@
 //! | `res_mom` | momentum residual ∂_t(ρu) + ∇·(ρu⊗u) − ∇·T − ρg (− t) | vector |
 //! | `res_ang` | angular residual ∂_t(ρι·ω) + ∇·(u⊗ρι·ω) − ∇·M − M′ (− tq) | vector |
 //!
+//! Derived fields (docs/method.md §13; formed from the sums in [`derived`]): `grad_u`
+//! (∂_a u_b, tensor), `D`, `W` (its symmetric and antisymmetric parts), `shear_rate`, `p`,
+//! `tau`, `shear_stress`, `mu`, `I`, `T_gran`, `T_gran_rot`, `fabric` (tensor), `Z`, `T_c_n`,
+//! `T_c_t` (tensors).
+//!
 //! The residuals are computed exactly from kernel derivatives (∂_t of the renormalised time
 //! weights, ∇φ, and d·∇ψ = φ(r_j − r) − φ(r_i − r) for line and ray weights), not by finite
 //! differences on the output grid; with time kernel `none` the ∂_t terms are omitted (static).
 //!
 //! Ratios by ρ (u, ι, ω, K, K′, E, U, η) are NaN where ρ = 0.
 
+pub mod derived;
 pub mod sums;
 
 use crate::error::CgError;
@@ -81,11 +87,27 @@ pub enum Field {
     ResMass,
     ResMom,
     ResAng,
+    // Derived fields (docs/method.md §13).
+    GradU,
+    StrainRate,
+    Spin,
+    ShearRate,
+    Pressure,
+    DeviatoricStress,
+    ShearStress,
+    StressRatio,
+    InertialNumber,
+    GranularTemperature,
+    RotationalTemperature,
+    Fabric,
+    Coordination,
+    TCNormal,
+    TCTangential,
 }
 
 impl Field {
     /// Every field, in output order.
-    pub const ALL: [Field; 26] = [
+    pub const ALL: [Field; 41] = [
         Field::Rho,
         Field::Phi,
         Field::U,
@@ -112,6 +134,21 @@ impl Field {
         Field::ResMass,
         Field::ResMom,
         Field::ResAng,
+        Field::GradU,
+        Field::StrainRate,
+        Field::Spin,
+        Field::ShearRate,
+        Field::Pressure,
+        Field::DeviatoricStress,
+        Field::ShearStress,
+        Field::StressRatio,
+        Field::InertialNumber,
+        Field::GranularTemperature,
+        Field::RotationalTemperature,
+        Field::Fabric,
+        Field::Coordination,
+        Field::TCNormal,
+        Field::TCTangential,
     ];
 
     /// The config and column name.
@@ -143,6 +180,21 @@ impl Field {
             Field::ResMass => "res_mass",
             Field::ResMom => "res_mom",
             Field::ResAng => "res_ang",
+            Field::GradU => "grad_u",
+            Field::StrainRate => "D",
+            Field::Spin => "W",
+            Field::ShearRate => "shear_rate",
+            Field::Pressure => "p",
+            Field::DeviatoricStress => "tau",
+            Field::ShearStress => "shear_stress",
+            Field::StressRatio => "mu",
+            Field::InertialNumber => "I",
+            Field::GranularTemperature => "T_gran",
+            Field::RotationalTemperature => "T_gran_rot",
+            Field::Fabric => "fabric",
+            Field::Coordination => "Z",
+            Field::TCNormal => "T_c_n",
+            Field::TCTangential => "T_c_t",
         }
     }
 
@@ -172,6 +224,13 @@ impl Field {
             Field::T | Field::TKin | Field::TC | Field::TB | Field::M | Field::MKin | Field::MC | Field::MB => {
                 Rank::Tensor
             }
+            Field::GradU
+            | Field::StrainRate
+            | Field::Spin
+            | Field::DeviatoricStress
+            | Field::Fabric
+            | Field::TCNormal
+            | Field::TCTangential => Rank::Tensor,
             _ => Rank::Scalar,
         }
     }
@@ -195,6 +254,13 @@ impl Field {
             Field::QE => Dimension::ENERGY_FLUX,
             Field::Gamma => Dimension::POWER_DENSITY,
             Field::Eta => Dimension::SPECIFIC_POWER,
+            Field::GradU | Field::StrainRate | Field::Spin | Field::ShearRate => Dimension::new(0, 0, -1),
+            Field::Pressure | Field::DeviatoricStress | Field::ShearStress | Field::TCNormal | Field::TCTangential => {
+                Dimension::STRESS
+            }
+            Field::StressRatio | Field::InertialNumber | Field::Coordination => Dimension::NONE,
+            Field::GranularTemperature | Field::RotationalTemperature => Dimension::SPECIFIC_ENERGY,
+            Field::Fabric => Dimension::new(-3, 0, 0),
         }
     }
 

@@ -10,6 +10,7 @@
 //! The methods here are the only place where sums are scaled, rotated or combined, so that
 //! both traversals of the averager do that arithmetic in the same order.
 
+use crate::field::derived::{derived_values, DerivedSums};
 use crate::field::Field;
 use crate::probe::IDENTITY;
 use grainfield_core::math::{rotate_tensor, rotate_vector, Tensor3, TENSOR_ZERO};
@@ -32,6 +33,10 @@ pub struct DensitySums {
     pub intrinsic: f64,
     /// ρη = Σ h H.
     pub heat: f64,
+    /// Number density n = Σ h.
+    pub number: f64,
+    /// Solid fraction Σ h V_i, V_i = (4/3)πR_i³ (each particle's own volume).
+    pub volume: f64,
 }
 
 impl DensitySums {
@@ -54,6 +59,8 @@ impl DensitySums {
         self.energy += w * other.energy;
         self.intrinsic += w * other.intrinsic;
         self.heat += w * other.heat;
+        self.number += w * other.number;
+        self.volume += w * other.volume;
     }
 
     /// Rotates the vector sums (ρu, ρι·ω) from Cartesian components into the basis `q`.
@@ -99,6 +106,14 @@ pub struct FluxSums {
     pub force_density: Vec3,
     /// Weinhart's torque density Σ m_i^b φ(c_i^b − r).
     pub torque_density: Vec3,
+    /// Σ h I ω′·ω′ (3ρ T_gran_rot).
+    pub spin_fluctuation: f64,
+    /// Contact fabric Σ ψ n̂⊗n̂ (n̂ = d_ij/|d_ij|).
+    pub fabric: Tensor3,
+    /// Contact number density Σ ψ (the trace of the fabric, summed on its own).
+    pub contact_number: f64,
+    /// Normal-force part of T_c: Σ ψ d⊗(f·n̂)n̂.
+    pub stress_contact_normal: Tensor3,
 }
 
 /// Balance residual sums (plain kernel, exact derivatives).
@@ -139,6 +154,10 @@ impl Default for FluxSums {
             energy_flux_boundary: Vec3::ZERO,
             force_density: Vec3::ZERO,
             torque_density: Vec3::ZERO,
+            spin_fluctuation: 0.0,
+            fabric: TENSOR_ZERO,
+            contact_number: 0.0,
+            stress_contact_normal: TENSOR_ZERO,
         }
     }
 }
@@ -154,6 +173,8 @@ impl FluxSums {
             (&mut self.couple_contact, &other.couple_contact),
             (&mut self.stress_boundary, &other.stress_boundary),
             (&mut self.couple_boundary, &other.couple_boundary),
+            (&mut self.fabric, &other.fabric),
+            (&mut self.stress_contact_normal, &other.stress_contact_normal),
         ] {
             for k in 0..3 {
                 for l in 0..3 {
@@ -168,6 +189,8 @@ impl FluxSums {
         self.energy_source += w * other.energy_source;
         self.force_density += w * other.force_density;
         self.torque_density += w * other.torque_density;
+        self.spin_fluctuation += w * other.spin_fluctuation;
+        self.contact_number += w * other.contact_number;
     }
 
     /// Rotates every tensor and vector sum from Cartesian components into the basis `q`
@@ -183,6 +206,8 @@ impl FluxSums {
             &mut self.couple_contact,
             &mut self.stress_boundary,
             &mut self.couple_boundary,
+            &mut self.fabric,
+            &mut self.stress_contact_normal,
         ] {
             *t = rotate_tensor(q, t);
         }
@@ -253,19 +278,21 @@ fn add3(a: &Tensor3, b: &Tensor3, c: &Tensor3) -> Tensor3 {
     add(&add(a, b), c)
 }
 
-fn flat(t: &Tensor3) -> [f64; 9] {
+pub(crate) fn flat(t: &Tensor3) -> [f64; 9] {
     [
         t[0][0], t[0][1], t[0][2], t[1][0], t[1][1], t[1][2], t[2][0], t[2][1], t[2][2],
     ]
 }
 
-/// The values of one field from the sums (`particle_density` converts ρ to φ).
+/// The values of one field from the sums (`particle_density` converts ρ to φ; `None`: φ from
+/// each particle's own volume, for mixed material densities).
 pub fn field_values(
     field: Field,
     d: &DensitySums,
     f: &FluxSums,
     b: &BalanceSums,
-    particle_density: f64,
+    g: &DerivedSums,
+    particle_density: Option<f64>,
     out: &mut Vec<f64>,
 ) {
     let u = d.velocity();
@@ -273,7 +300,7 @@ pub fn field_values(
     let iota = d.inertia_per_mass();
     match field {
         Field::Rho => out.push(d.mass),
-        Field::Phi => out.push(d.mass / particle_density),
+        Field::Phi => out.push(particle_density.map_or(d.volume, |rho_p| d.mass / rho_p)),
         Field::U => out.extend(u.to_array()),
         Field::Iota => out.push(iota),
         Field::Omega => out.extend(w.to_array()),
@@ -298,6 +325,7 @@ pub fn field_values(
         Field::QE => out.extend(f.energy_flux().to_array()),
         Field::Gamma => out.push(f.energy_source),
         Field::Eta => out.push(d.heat / d.mass),
+        derived => derived_values(derived, d, f, g, out),
     }
 }
 
@@ -307,11 +335,12 @@ pub(crate) fn field_row(
     d: &DensitySums,
     f: &FluxSums,
     b: &BalanceSums,
-    particle_density: f64,
+    g: &DerivedSums,
+    particle_density: Option<f64>,
 ) -> Vec<f64> {
     let mut row = Vec::new();
     for field in fields {
-        field_values(*field, d, f, b, particle_density, &mut row);
+        field_values(*field, d, f, b, g, particle_density, &mut row);
     }
     row
 }
