@@ -12,7 +12,9 @@
 //!    stresses with the boundary rays, balance residuals on the profiles;
 //! 3. `figures/`: Figs. 3–7 of the paper and r–z maps, couple stresses and the discharge curve,
 //!    PNG and SVG, each with a caption line;
-//! 4. `report.md`: the table paper | grainfield and the qualitative trends checked one by one.
+//! 4. `report.md`: the table paper | grainfield and the qualitative trends checked one by one;
+//! 5. beyond the paper, [`rheology`]: μ and I maps, μ(I), Janssen, a time series above the
+//!    orifice (their averagings, figures and a report section).
 //!
 //! One file a job: [`configs`] (the TOML written and run), [`outputs`] (reading back tables
 //! and frames), [`analysis`] (the formulas), [`figures`], [`report`].
@@ -22,6 +24,7 @@ mod configs;
 mod figures;
 mod outputs;
 mod report;
+mod rheology;
 
 use crate::average;
 use anyhow::{Context, Result};
@@ -127,6 +130,7 @@ pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>) -> Result<()
     )
     .context("the discharge curve has too few points after the opening")?;
     figures::discharge(&fig, &discharge, rate, &case)?;
+    let rheology = rheology::run(&case, &out, &sim, &fig)?;
 
     // Step 4: the report.
     let bottom = outputs::bottom_stress(&sim.dir, case.t_settled(), case.radius)?
@@ -144,7 +148,7 @@ pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>) -> Result<()
             total: started.elapsed().as_secs_f64(),
             threads: sim.threads,
         },
-    });
+    }) + &rheology;
     write_text(&out.join("report.md"), &report)?;
     println!("{report}");
     tracing::info!(
