@@ -125,9 +125,10 @@ impl Averager {
                 }
                 let ps = &pf.frame.particles;
                 let (entries, cells) = pf.density_entries();
-                self.for_each_entry(entries, cells, s.point, &point_fp, |e, h| {
+                // h again from value_and_gradient, as the item-major traversal takes it.
+                self.for_each_entry(entries, cells, s.point, &point_fp, |e, _| {
                     let x = entries.position[e] - s.point;
-                    terms::add_gradient(&mut g, &self.space, ps, entries, e, x, h, *wk);
+                    terms::add_gradient(&mut g, ps, entries, e, self.space.value_and_gradient(x), *wk);
                 });
             }
             g.rotate(&s.rotation);

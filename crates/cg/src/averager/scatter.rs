@@ -356,17 +356,30 @@ impl Averager {
     /// The gradient-pass sums of every probe (docs/method.md §13), item-major, in the probe's
     /// basis and summed over its samples with their weights.
     fn scatter_gradients(&self, index: &SampleIndex, window: &[Weighted]) -> Vec<DerivedSums> {
+        let c = self.space.support_radius();
+        let (c2, reach) = (c * c, Vec3::splat(c));
         let slots: Vec<DerivedSums> = self.per_slab(index, |slab, acc| {
             let base = slab.slots.start;
+            let (qlo, qhi) = index.item_box(slab, c);
+            let mut runs = Vec::new();
             for (pf, wk, _) in window {
                 if *wk == 0.0 {
                     continue;
                 }
                 let ps = &pf.frame.particles;
                 let (entries, cells) = pf.density_entries();
-                self.scatter_entries(index, slab, entries, cells, |s, e, h| {
-                    let x = entries.position[e] - index.point(s);
-                    terms::add_gradient(&mut acc[s - base], &self.space, ps, entries, e, x, h, *wk);
+                // Value and gradient from one kernel evaluation per pair (not the batched
+                // values of `scatter_entries` and a gradient on top).
+                cells.for_each_in_box(qlo, qhi, |e| {
+                    let x = entries.position[e];
+                    index.runs_in_box(slab, x - reach, x + reach, &mut runs);
+                    for s in runs.iter().flat_map(|&(lo, hi)| lo..hi) {
+                        let a = x - index.point(s);
+                        if a.length_squared() < c2 {
+                            let hg = self.space.value_and_gradient(a);
+                            terms::add_gradient(&mut acc[s - base], ps, entries, e, hg, *wk);
+                        }
+                    }
                 });
             }
         });

@@ -204,23 +204,19 @@ pub(super) fn wall_weights(
 }
 
 /// Gradient pass (docs/method.md §13), density entry `e` (a particle, periodic copy or mirror
-/// image) at x = x_e − r with weight h = φ(x) and time weight `wk`: ∇_r h = −∇φ(x), so
-/// ∂ρ += −w m ∇φ, ∂(ρu) += −w m ∇φ⊗v_e, and Σ h m d for the mean diameter.
+/// image) at x = x_e − r with (h, ∇φ) = `kernel.value_and_gradient(x)` and time weight `wk`:
+/// ∇_r h = −∇φ(x), so ∂ρ += −w m ∇φ, ∂(ρu) += −w m ∇φ⊗v_e, and Σ h m d for the mean diameter.
 #[inline]
-#[allow(clippy::too_many_arguments)]
 pub(super) fn add_gradient(
     g: &mut DerivedSums,
-    kernel: &SpaceKernel,
     ps: &Particles,
     entries: &ParticleEntries,
     e: usize,
-    x: Vec3,
-    h: f64,
+    (h, grad): (f64, Vec3),
     wk: f64,
 ) {
     let i = entries.source[e] as usize;
     let m = ps.mass[i];
-    let grad = kernel.gradient(x);
     g.density_gradient -= (wk * m) * grad;
     add_outer(&mut g.momentum_gradient, -wk * m, grad, entries.velocity[e]);
     g.diameter += wk * h * m * 2.0 * ps.radius[i];

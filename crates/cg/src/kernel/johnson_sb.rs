@@ -197,7 +197,7 @@ impl JohnsonSbKernel {
     /// so g(0) = 2φ(0)(1 − 2σ²)/L² (negative exactly when σ > 1/√2) and u/r keeps ~1e-14
     /// relative accuracy at every r.
     #[inline]
-    fn value_and_radial(&self, r2: f64) -> (f64, f64) {
+    pub(crate) fn value_and_radial(&self, r2: f64) -> (f64, f64) {
         if r2 >= self.l2 || r2.is_nan() {
             return (0.0, 0.0);
         }

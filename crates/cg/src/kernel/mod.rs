@@ -170,6 +170,20 @@ impl SpaceKernel {
         }
     }
 
+    /// (φ(x), ∇φ(x)) together, as [`SpaceKernel::value`] and [`SpaceKernel::gradient`] give them
+    /// (for S_B from one evaluation of the exponent: the gradient pass of the derived fields
+    /// needs both at every particle–sample pair).
+    #[inline]
+    pub fn value_and_gradient(&self, x: Vec3) -> (f64, Vec3) {
+        match self {
+            SpaceKernel::JohnsonSb(k) => {
+                let (phi, g) = k.value_and_radial(x.length_squared());
+                (phi, g * x)
+            }
+            _ => (self.value(x), self.gradient(x)),
+        }
+    }
+
     /// Exact per-component standard deviation √(⟨r²⟩/3) of the kernel as implemented:
     /// S_B L√(I₄/3I₂) (1.40706226 for L = 4, σ = 1); Gaussian w√(1 − √(2/π)·9e^{−9/2}/M₃) =
     /// 0.958029 w (truncation); Lucy c/(2√3); Heaviside c/√5.
