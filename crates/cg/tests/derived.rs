@@ -508,10 +508,12 @@ fn contact_stress_splits_into_normal_and_tangential_parts() {
     }
 }
 
-/// docs/method.md §13: T_gran = −tr(T_kin)/3ρ and T_gran_rot = Σ h I ω′·ω′/3ρ. With spins
+/// docs/method.md §13: T_gran = Σ h m v′·v′/3ρ and T_gran_rot = Σ h I ω′·ω′/3ρ. With spins
 /// ω_i = k v_i, k² = m/I, the spin field is ω = k u (one size), so I ω′·ω′ = m v′·v′ particle by
-/// particle and the two temperatures agree (round-off, 1e-13 relative); a uniform translation
-/// and rotation has both 0 (1e-14 of (|V| + |Ω|)²).
+/// particle and the two temperatures agree (round-off, 1e-13 relative); without images T_gran
+/// = −tr(T_kin)/3ρ, and with images near a floor (3/2)(T_gran + T_gran_rot) = K′, the same
+/// entries summed in another grouping (1e-13); a uniform translation and rotation has both 0
+/// (1e-14 of (|V| + |Ω|)²).
 #[test]
 fn granular_temperatures() {
     let mut f = disordered(41, 300, Vec3::ZERO, Vec3::splat(6.0));
@@ -520,7 +522,13 @@ fn granular_temperatures() {
         f.particles.spin[i] = k * f.particles.velocity[i];
     }
     let probes = points(&[[3.0, 3.0, 3.0], [1.0, 2.0, 4.0]]);
-    let fields = [Field::GranularTemperature, Field::RotationalTemperature];
+    let fields = [
+        Field::Rho,
+        Field::TKin,
+        Field::Kf,
+        Field::GranularTemperature,
+        Field::RotationalTemperature,
+    ];
     let t = run(
         f.clone(),
         probes.clone(),
@@ -532,6 +540,27 @@ fn granular_temperatures() {
         let (tr, rot) = (t.get(row, "T_gran"), t.get(row, "T_gran_rot"));
         assert!(tr > 0.1, "T_gran = {tr}");
         assert!((tr - rot).abs() < 1e-13 * tr, "T_gran {tr} vs T_gran_rot {rot}");
+        let tk = tensor(&t, row, "T_kin");
+        let from_stress = -(tk[0][0] + tk[1][1] + tk[2][2]) / (3.0 * t.get(row, "rho"));
+        assert!(
+            (tr - from_stress).abs() < 1e-13 * tr,
+            "T_gran {tr} vs -tr(T_kin)/3rho {from_stress}"
+        );
+    }
+    let floor = BoundaryOptions {
+        mirror: MirrorMode::VolumePreserving,
+        walls: vec![WallShape::Plane(Plane::new(Vec3::ZERO, Vec3::Z).unwrap())],
+        ..Default::default()
+    };
+    let near_wall = points(&[[3.0, 3.0, 0.3], [2.0, 4.0, 1.5]]);
+    let t = run(f.clone(), near_wall, &fields, floor, Traversal::Auto);
+    for row in 0..2 {
+        let sum = 1.5 * (t.get(row, "T_gran") + t.get(row, "T_gran_rot"));
+        let kf = t.get(row, "Kf");
+        assert!(
+            (sum - kf).abs() < 1e-13 * kf,
+            "(3/2)(T_gran + T_gran_rot) = {sum} vs K' = {kf}"
+        );
     }
     let (v, w) = (Vec3::new(0.4, -1.2, 0.9), Vec3::new(-2.0, 0.3, 1.5));
     for i in 0..f.particles.len() {

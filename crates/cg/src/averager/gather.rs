@@ -210,12 +210,12 @@ impl Averager {
             // Cartesian sums for this frame, rotated once at the end.
             let mut f = FluxSums::default();
             // K′ is an energy density: it sees the images, so that E = K + K′ + U holds.
-            let (images_need_energy, kinetic_plain) = self.needs.kinetic_for(pf.imaged.is_some());
-            if let (Some((entries, cells)), true) = (&pf.imaged, images_need_energy) {
+            let (kinetic_images, kinetic_plain) = self.needs.kinetic_for(pf.imaged.is_some());
+            if let (Some((entries, cells)), true) = (&pf.imaged, kinetic_images.any()) {
                 self.for_each_entry(entries, cells, point, fp, |e, h| {
                     let i = entries.source[e] as usize;
                     let mean = at_particle.map_or((u, w), |fields| fields[k][i]);
-                    terms::add_image_fluctuation(&mut f, ps, entries, e, h, mean);
+                    terms::add_image_fluctuation(&mut f, ps, entries, e, h, mean, kinetic_images);
                 });
             }
             if kinetic_plain.any() {

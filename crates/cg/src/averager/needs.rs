@@ -137,7 +137,7 @@ impl Needs {
             }
             Field::GranularTemperature => {
                 self.fluxes = true;
-                self.kinetic.stress = true;
+                self.kinetic.velocity_fluctuation = true;
             }
             Field::RotationalTemperature => {
                 self.fluxes = true;
@@ -187,13 +187,21 @@ impl Needs {
         self.contact_stress || self.contact_sources || self.balance
     }
 
-    /// For a frame with mirror images (`imaged`) or without: whether the images carry K′, and
-    /// the kinetic sums the particles themselves owe (K′ only when there are no images).
-    pub(super) fn kinetic_for(&self, imaged: bool) -> (bool, KineticNeeds) {
+    /// For a frame with mirror images (`imaged`) or without: the energy-like sums the images
+    /// carry (K′ and the granular temperatures, which see the same entries as ρ), and the
+    /// kinetic sums the particles themselves owe (those only when there are no images).
+    pub(super) fn kinetic_for(&self, imaged: bool) -> (KineticNeeds, KineticNeeds) {
         let kinetic = self.kinetic;
-        let images = kinetic.fluctuation_energy && imaged;
+        let images = KineticNeeds {
+            fluctuation_energy: kinetic.fluctuation_energy && imaged,
+            velocity_fluctuation: kinetic.velocity_fluctuation && imaged,
+            spin_fluctuation: kinetic.spin_fluctuation && imaged,
+            ..KineticNeeds::default()
+        };
         let plain = KineticNeeds {
             fluctuation_energy: kinetic.fluctuation_energy && !imaged,
+            velocity_fluctuation: kinetic.velocity_fluctuation && !imaged,
+            spin_fluctuation: kinetic.spin_fluctuation && !imaged,
             ..kinetic
         };
         (images, plain)
@@ -222,6 +230,8 @@ pub(super) struct KineticNeeds {
     pub couple: bool,
     /// The kinetic part of q_E.
     pub energy_flux: bool,
+    /// Σ h m v′·v′ (T_gran).
+    pub velocity_fluctuation: bool,
     /// Σ h I ω′·ω′ (T_gran_rot).
     pub spin_fluctuation: bool,
 }
@@ -229,7 +239,12 @@ pub(super) struct KineticNeeds {
 impl KineticNeeds {
     /// Any of them.
     pub fn any(&self) -> bool {
-        self.fluctuation_energy || self.stress || self.couple || self.energy_flux || self.spin_fluctuation
+        self.fluctuation_energy
+            || self.stress
+            || self.couple
+            || self.energy_flux
+            || self.velocity_fluctuation
+            || self.spin_fluctuation
     }
 }
 

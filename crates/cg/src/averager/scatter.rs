@@ -536,12 +536,12 @@ impl Averager {
                 continue;
             }
             let ps = &pf.frame.particles;
-            let (images_need_energy, kinetic_plain) = self.needs.kinetic_for(pf.imaged.is_some());
-            if let (Some((entries, cells)), true) = (&pf.imaged, images_need_energy) {
+            let (kinetic_images, kinetic_plain) = self.needs.kinetic_for(pf.imaged.is_some());
+            if let (Some((entries, cells)), true) = (&pf.imaged, kinetic_images.any()) {
                 self.scatter_entries(index, slab, entries, cells, |s, e, h| {
                     let i = entries.source[e] as usize;
                     let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
-                    terms::add_image_fluctuation(&mut acc[s - base], ps, entries, e, wk * h, mean);
+                    terms::add_image_fluctuation(&mut acc[s - base], ps, entries, e, wk * h, mean, kinetic_images);
                 });
             }
             if kinetic_plain.any() {

@@ -37,8 +37,9 @@ pub(super) fn add_density(d: &mut DensitySums, ps: &Particles, entries: &Particl
     }
 }
 
-/// Pass 2, K′ of a mirror image entry `e` (K′ is an energy density and sees the images, so
-/// that E = K + K′ + U holds).
+/// Pass 2, the energy-like sums of a mirror image entry `e` that `needs` asks for: K′ (an
+/// energy density, it sees the images, so that E = K + K′ + U holds) and the translational
+/// and rotational parts of the granular temperatures (the same entries, docs/method.md §13).
 #[inline]
 pub(super) fn add_image_fluctuation(
     f: &mut FluxSums,
@@ -47,11 +48,20 @@ pub(super) fn add_image_fluctuation(
     e: usize,
     h: f64,
     (u, w): (Vec3, Vec3),
+    needs: KineticNeeds,
 ) {
     let i = entries.source[e] as usize;
     let vf = entries.velocity[e] - u;
     let wf = entries.spin[e] - w;
-    f.fluctuation_energy += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
+    if needs.fluctuation_energy {
+        f.fluctuation_energy += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
+    }
+    if needs.velocity_fluctuation {
+        f.velocity_fluctuation += h * ps.mass[i] * vf.length_squared();
+    }
+    if needs.spin_fluctuation {
+        f.spin_fluctuation += h * ps.inertia[i] * wf.length_squared();
+    }
 }
 
 /// Pass 2, particle `i` with weight `h`: those of K′ (when the images do not carry it), T_kin,
@@ -75,6 +85,9 @@ pub(super) fn add_particle_flux(
     }
     if needs.stress {
         add_outer(&mut f.stress_kinetic, -h * m, vf, vf);
+    }
+    if needs.velocity_fluctuation {
+        f.velocity_fluctuation += h * m * vf.length_squared();
     }
     if needs.spin_fluctuation {
         f.spin_fluctuation += h * inertia * wf.length_squared();

@@ -146,7 +146,7 @@ pub(crate) fn derived_values(field: Field, d: &DensitySums, f: &FluxSums, g: &De
             };
             out.push(i)
         }
-        Field::GranularTemperature => out.push(-trace(&f.stress_kinetic) / (3.0 * d.mass)),
+        Field::GranularTemperature => out.push(f.velocity_fluctuation / (3.0 * d.mass)),
         Field::RotationalTemperature => out.push(f.spin_fluctuation / (3.0 * d.mass)),
         Field::Fabric => out.extend(flat(&f.fabric)),
         Field::Coordination => out.push(2.0 * f.contact_number / d.number),

@@ -106,7 +106,9 @@ pub struct FluxSums {
     pub force_density: Vec3,
     /// Weinhart's torque density Σ m_i^b φ(c_i^b − r).
     pub torque_density: Vec3,
-    /// Σ h I ω′·ω′ (3ρ T_gran_rot).
+    /// Σ h m v′·v′ (3ρ T_gran; with images when they are on, like K′).
+    pub velocity_fluctuation: f64,
+    /// Σ h I ω′·ω′ (3ρ T_gran_rot; likewise).
     pub spin_fluctuation: f64,
     /// Contact fabric Σ ψ n̂⊗n̂ (n̂ = d_ij/|d_ij|).
     pub fabric: Tensor3,
@@ -154,6 +156,7 @@ impl Default for FluxSums {
             energy_flux_boundary: Vec3::ZERO,
             force_density: Vec3::ZERO,
             torque_density: Vec3::ZERO,
+            velocity_fluctuation: 0.0,
             spin_fluctuation: 0.0,
             fabric: TENSOR_ZERO,
             contact_number: 0.0,
@@ -189,6 +192,7 @@ impl FluxSums {
         self.energy_source += w * other.energy_source;
         self.force_density += w * other.force_density;
         self.torque_density += w * other.torque_density;
+        self.velocity_fluctuation += w * other.velocity_fluctuation;
         self.spin_fluctuation += w * other.spin_fluctuation;
         self.contact_number += w * other.contact_number;
     }
