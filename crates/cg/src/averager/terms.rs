@@ -10,6 +10,7 @@
 use super::needs::{ContactNeeds, KineticNeeds};
 use super::prepare::PreparedFrame;
 use crate::boundary::{ParticleEntries, Treatment};
+use crate::field::derived::DerivedSums;
 use crate::field::sums::{add_outer, BalanceSums, DensitySums, FluxSums};
 use crate::kernel::SpaceKernel;
 use crate::probe::footprint::Footprint;
@@ -29,13 +30,16 @@ pub(super) fn add_density(d: &mut DensitySums, ps: &Particles, entries: &Particl
     d.spin += (h * inertia) * w;
     d.energy += h * (eps + 0.5 * (m * v.length_squared() + inertia * w.length_squared()));
     d.intrinsic += h * eps;
+    d.number += h;
+    d.volume += h * (4.0 / 3.0 * std::f64::consts::PI) * ps.radius[i].powi(3);
     if let Some(hs) = &ps.heat_source {
         d.heat += h * hs[i];
     }
 }
 
-/// Pass 2, K′ of a mirror image entry `e` (K′ is an energy density and sees the images, so
-/// that E = K + K′ + U holds).
+/// Pass 2, the energy-like sums of a mirror image entry `e` that `needs` asks for: K′ (an
+/// energy density, it sees the images, so that E = K + K′ + U holds) and the translational
+/// and rotational parts of the granular temperatures (the same entries, docs/method.md §13).
 #[inline]
 pub(super) fn add_image_fluctuation(
     f: &mut FluxSums,
@@ -44,11 +48,20 @@ pub(super) fn add_image_fluctuation(
     e: usize,
     h: f64,
     (u, w): (Vec3, Vec3),
+    needs: KineticNeeds,
 ) {
     let i = entries.source[e] as usize;
     let vf = entries.velocity[e] - u;
     let wf = entries.spin[e] - w;
-    f.fluctuation_energy += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
+    if needs.fluctuation_energy {
+        f.fluctuation_energy += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
+    }
+    if needs.velocity_fluctuation {
+        f.velocity_fluctuation += h * ps.mass[i] * vf.length_squared();
+    }
+    if needs.spin_fluctuation {
+        f.spin_fluctuation += h * ps.inertia[i] * wf.length_squared();
+    }
 }
 
 /// Pass 2, particle `i` with weight `h`: those of K′ (when the images do not carry it), T_kin,
@@ -72,6 +85,12 @@ pub(super) fn add_particle_flux(
     }
     if needs.stress {
         add_outer(&mut f.stress_kinetic, -h * m, vf, vf);
+    }
+    if needs.velocity_fluctuation {
+        f.velocity_fluctuation += h * m * vf.length_squared();
+    }
+    if needs.spin_fluctuation {
+        f.spin_fluctuation += h * inertia * wf.length_squared();
     }
     if needs.couple {
         add_outer(&mut f.couple_kinetic, -h, vf, l);
@@ -102,6 +121,14 @@ pub(super) fn add_contact(
         add_outer(&mut f.stress_contact, psi, d, force);
         if needs.torques {
             add_outer(&mut f.couple_contact, 0.5 * psi, d, mi - mj);
+        }
+        let n = pf.branch_unit[k];
+        if needs.fabric {
+            add_outer(&mut f.fabric, psi, n, n);
+            f.contact_number += psi;
+        }
+        if needs.normal {
+            add_outer(&mut f.stress_contact_normal, psi * force.dot(n), d, n);
         }
         if let Some((wi, wj)) = &pf.powers {
             let (qi, qj) = heat_pair(pc, k);
@@ -187,6 +214,25 @@ pub(super) fn wall_weights(
         }
         _ => (fp.ray_weight(space, a, wc.normal[k]), wc.normal[k], 0.0),
     }
+}
+
+/// Gradient pass (docs/method.md §13), density entry `e` (a particle, periodic copy or mirror
+/// image) at x = x_e − r with (h, ∇φ) = `kernel.value_and_gradient(x)` and time weight `wk`:
+/// ∇_r h = −∇φ(x), so ∂ρ += −w m ∇φ, ∂(ρu) += −w m ∇φ⊗v_e, and Σ h m d for the mean diameter.
+#[inline]
+pub(super) fn add_gradient(
+    g: &mut DerivedSums,
+    ps: &Particles,
+    entries: &ParticleEntries,
+    e: usize,
+    (h, grad): (f64, Vec3),
+    wk: f64,
+) {
+    let i = entries.source[e] as usize;
+    let m = ps.mass[i];
+    g.density_gradient -= (wk * m) * grad;
+    add_outer(&mut g.momentum_gradient, -wk * m, grad, entries.velocity[e]);
+    g.diameter += wk * h * m * 2.0 * ps.radius[i];
 }
 
 /// Balance residuals, particle `i` at x = r_i − r with h = φ(x), frame weight and rate
