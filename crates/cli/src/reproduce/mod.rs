@@ -137,7 +137,7 @@ pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>, overwrite: b
     )
     .context("the discharge curve has too few points after the opening")?;
     figures::discharge(&fig, &discharge, rate, &case)?;
-    let rheology = rheology::run(&case, &out, &sim, &fig)?;
+    let rheology = rheology::run(&case, &out, &sim, &fig, overwrite)?;
 
     // Step 4: the report.
     let bottom = outputs::bottom_stress(&sim.dir, case.t_settled(), case.radius)?

@@ -36,7 +36,7 @@ fn jfp_mu(i: f64) -> f64 {
 
 /// Runs the three averagings and draws their figures into `fig`; returns the report's
 /// section.
-pub(super) fn run(case: &Case, out: &Path, sim: &Simulated, fig: &Path) -> Result<String> {
+pub(super) fn run(case: &Case, out: &Path, sim: &Simulated, fig: &Path, overwrite: bool) -> Result<String> {
     let input_text = std::fs::read_to_string(sim.dir.join("average-input.toml"))?;
     let input = configs::averaging_input(&input_text, &sim.cfg)?;
     let mut report = String::from("\n## Rheology (docs/method.md §13; not in the paper)\n\n");
@@ -56,6 +56,7 @@ pub(super) fn run(case: &Case, out: &Path, sim: &Simulated, fig: &Path) -> Resul
             "rheology-map",
             false,
         )?,
+        overwrite,
     )?;
     let map = Table::read(&map_dir.join("fields.csv"))?;
     let caption = format!(
@@ -93,6 +94,7 @@ pub(super) fn run(case: &Case, out: &Path, sim: &Simulated, fig: &Path) -> Resul
             "janssen",
             false,
         )?)?,
+        overwrite,
     )?;
     let axis = Table::read(&janssen_dir.join("fields.csv"))?;
     let frame = outputs::frame_at(&sim.dir, t, true)?;
@@ -129,6 +131,7 @@ pub(super) fn run(case: &Case, out: &Path, sim: &Simulated, fig: &Path) -> Resul
             "above-orifice",
             false,
         )?)?,
+        overwrite,
     )?;
     let series = Table::read(&series_dir.join("fields.csv"))?;
     let discharge = Table::read(&sim.dir.join("discharge.csv"))?;
