@@ -7,6 +7,33 @@
 
 use grainfield_core::Vec3;
 
+/// The grid of a cell list: its origin, inverse cell edge and cells per axis. Binning a
+/// subset of a set's points on the set's grid ([`CellList::on_grid`]) stores the subset in
+/// the same relative order as the whole set (what a distributed run needs to sum a probe's
+/// terms in the serial order).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CellGrid {
+    /// Lower corner of the first cell.
+    pub origin: Vec3,
+    /// 1 / cell edge.
+    pub inv_cell: f64,
+    /// Cells along x, y, z.
+    pub dims: [usize; 3],
+}
+
+impl CellGrid {
+    /// The cell of `p` (x fastest, z slowest); points outside the grid go to its border cells.
+    #[inline]
+    fn cell_of(&self, p: &Vec3) -> usize {
+        let dims = self.dims;
+        let c = ((*p - self.origin) * self.inv_cell).floor();
+        let ix = (c.x as usize).min(dims[0] - 1);
+        let iy = (c.y as usize).min(dims[1] - 1);
+        let iz = (c.z as usize).min(dims[2] - 1);
+        (iz * dims[1] + iy) * dims[0] + ix
+    }
+}
+
 /// A cell list over a fixed set of points.
 #[derive(Clone, Debug, Default)]
 pub struct CellList {
@@ -43,15 +70,25 @@ impl CellList {
             h *= 1.5;
         }
         let dims = [0, 1, 2].map(|a| (ext[a] / h).floor() as usize + 1);
-        let ncell = dims[0] * dims[1] * dims[2];
-        let inv_cell = 1.0 / h;
-        let cell_of = |p: &Vec3| {
-            let c = ((*p - lo) * inv_cell).floor();
-            let ix = (c.x as usize).min(dims[0] - 1);
-            let iy = (c.y as usize).min(dims[1] - 1);
-            let iz = (c.z as usize).min(dims[2] - 1);
-            (iz * dims[1] + iy) * dims[0] + ix
+        let grid = CellGrid {
+            origin: lo,
+            inv_cell: 1.0 / h,
+            dims,
         };
+        Self::on_grid(points, grid)
+    }
+
+    /// Bins `points` on a given grid (that of a list over a superset of them, from
+    /// [`CellList::grid`]); non-finite points are not binned. An empty grid (that of a list
+    /// without points) gives an empty list.
+    pub fn on_grid(points: &[Vec3], grid: CellGrid) -> Self {
+        if grid.dims.contains(&0) {
+            return CellList::default();
+        }
+        let finite = || points.iter().filter(|p| p.is_finite());
+        let dims = grid.dims;
+        let ncell = dims[0] * dims[1] * dims[2];
+        let cell_of = |p: &Vec3| grid.cell_of(p);
         let mut counts = vec![0u32; ncell + 1];
         for p in finite() {
             counts[cell_of(p) + 1] += 1;
@@ -69,11 +106,20 @@ impl CellList {
             }
         }
         CellList {
-            origin: lo,
-            inv_cell,
+            origin: grid.origin,
+            inv_cell: grid.inv_cell,
             dims,
             cell_start: counts,
             indices,
+        }
+    }
+
+    /// The grid the points are binned on.
+    pub fn grid(&self) -> CellGrid {
+        CellGrid {
+            origin: self.origin,
+            inv_cell: self.inv_cell,
+            dims: self.dims,
         }
     }
 

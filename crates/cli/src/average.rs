@@ -14,22 +14,7 @@ use std::time::Instant;
 
 pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Result<()> {
     let started = Instant::now();
-    let stage = Stage::start("config load");
-    let cfg = LoadedConfig::load(config_path)?;
-    let threads = threads.or(cfg.config.averaging.threads);
-    if let Some(n) = threads {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build_global()
-            .context("setting up worker threads")?;
-    }
-    let mut options = cfg.averager_options()?;
-    if threads == Some(1) {
-        options.parallel = false;
-    }
-    let averager = Averager::new(cfg.space_kernel()?, cfg.time_kernel()?, cfg.probe_set()?, options)
-        .with_context(|| format!("{}: building the averager", config_path.display()))?;
-    drop(stage);
+    let (cfg, averager) = load(config_path, threads)?;
     let stage = Stage::start("open frames");
     let frames = grainfield_formats::open_frames(&cfg.config.input, &cfg.base_dir)?;
     drop(stage);
@@ -60,13 +45,46 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
         .run(frames, times, &progress)
         .map_err(|e| anyhow::anyhow!("{e}"));
     progress::finish(&bar);
-    let mut table = table?;
+    let table = table?;
     drop(stage);
+    write(&cfg, &averager, table, out, started)
+}
+
+/// The config and the averager it describes, with the worker threads set up.
+pub(crate) fn load(config_path: &Path, threads: Option<usize>) -> Result<(LoadedConfig, Averager)> {
+    let stage = Stage::start("config load");
+    let cfg = LoadedConfig::load(config_path)?;
+    let threads = threads.or(cfg.config.averaging.threads);
+    if let Some(n) = threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global()
+            .context("setting up worker threads")?;
+    }
+    let mut options = cfg.averager_options()?;
+    if threads == Some(1) {
+        options.parallel = false;
+    }
+    let averager = Averager::new(cfg.space_kernel()?, cfg.time_kernel()?, cfg.probe_set()?, options)
+        .with_context(|| format!("{}: building the averager", config_path.display()))?;
+    drop(stage);
+    Ok((cfg, averager))
+}
+
+/// The averaged table's balance summary, unit conversion and field files, as the config asks.
+pub(crate) fn write(
+    cfg: &LoadedConfig,
+    averager: &Averager,
+    table: grainfield_cg::FieldTable,
+    out: Option<&Path>,
+    started: Instant,
+) -> Result<()> {
+    let mut table = table;
     let balance = cfg
         .config
         .output
         .balance
-        .then(|| grainfield_cg::balance::balance_summary(&table, &averager));
+        .then(|| grainfield_cg::balance::balance_summary(&table, averager));
 
     // The averaging is unit-agnostic (fields come out in the input's units); convert here.
     let stage = Stage::start("unit conversion");
@@ -79,7 +97,7 @@ pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>) -> Re
     drop(stage);
 
     let out_dir = cfg.output_dir(out);
-    let mut comments = header_comments(&cfg, &averager);
+    let mut comments = header_comments(cfg, averager);
     if let Some(lines) = &balance {
         comments.extend(lines.iter().map(|l| format!("balance: {l}")));
         if !progress::quiet() {

@@ -4,6 +4,8 @@
 //! library crates. Each subcommand lives in its own module.
 
 mod average;
+#[cfg(feature = "mpi")]
+mod average_mpi;
 mod convert;
 mod init;
 mod progress;
@@ -33,6 +35,7 @@ const AVERAGE_HELP: &str = "\
 Example:
   grainfield init average --preset lammps -o average.toml
   grainfield average average.toml --out fields
+  mpirun -np 4 grainfield average average.toml   (a build with --features mpi, docs/mpi.md)
 
 Keys: `grainfield init average` writes a commented config with every section; the full
 reference is the README section \"Keys\" and the docs of crates/config/src/average.rs
@@ -110,6 +113,11 @@ enum Command {
         /// Worker threads (default: `averaging.threads` of the config, else all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Under mpirun: probe parts per time group (must divide the rank count; default:
+        /// as many time groups as the ranks and output times allow, docs/mpi.md).
+        #[cfg(feature = "mpi")]
+        #[arg(long, value_name = "K")]
+        space_parts: Option<usize>,
     },
     /// Run a DEM simulation (particles, walls, contact model) as a config file describes.
     #[command(after_help = SIMULATE_HELP)]
@@ -162,6 +170,18 @@ fn main() -> ExitCode {
             out,
             threads,
         } => reproduce::run(quick, out.as_deref(), threads),
+        #[cfg(feature = "mpi")]
+        Command::Average {
+            config,
+            out,
+            threads,
+            space_parts,
+        } if average_mpi::under_launcher() => average_mpi::run(&config, out.as_deref(), threads, space_parts),
+        #[cfg(feature = "mpi")]
+        Command::Average {
+            config, out, threads, ..
+        } => average::run(&config, out.as_deref(), threads),
+        #[cfg(not(feature = "mpi"))]
         Command::Average { config, out, threads } => average::run(&config, out.as_deref(), threads),
         Command::Simulate {
             config,

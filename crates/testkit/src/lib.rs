@@ -5,7 +5,10 @@
 //!   draws scenes are made of (vectors, directions, points in a ball, indices).
 //! - [`digest`]: the one hash of results (FNV-1a, 64 bits, from the `fnv` crate) over the bits of
 //!   a sequence of floats, for telling whether two builds computed the same numbers.
+//! - [`bed`]: synthetic lattice beds (periodic, walled, in a cylinder) of any size.
 #![warn(missing_docs)]
+
+pub mod bed;
 
 use std::hash::Hasher;
 

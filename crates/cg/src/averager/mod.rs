@@ -49,7 +49,7 @@ mod scatter;
 mod terms;
 
 pub use options::{AveragerOptions, Fluctuation, Traversal};
-pub use prepare::{PreparedFrame, WALL_CONTACT_TOLERANCE};
+pub use prepare::{FrameGrids, PreparedFrame, WALL_CONTACT_TOLERANCE};
 pub use run::{Progress, RunError, READ_AHEAD};
 
 /// The Zhu–Yu averager.
@@ -101,6 +101,46 @@ impl Averager {
             domain,
             samples,
         })
+    }
+
+    /// The same averager over a subset of its probes (`probes`, from [`ProbeSet::select`]),
+    /// for a distributed run: each probe of the subset gets the rows of the whole set bit for
+    /// bit when its frames are prepared on the whole frames' grids
+    /// ([`Averager::prepare_on_grids`]). It keeps the whole set's domain (wall rays are
+    /// clipped to it) and the whole set's ray and image reach.
+    pub fn with_probes(&self, probes: ProbeSet) -> Result<Self, CgError> {
+        if !probes.footprint().same_as(self.probes.footprint()) || probes.components() != self.probes.components() {
+            return Err(CgError::Probes(
+                "a subset of probes must keep the footprint and components of the whole set".into(),
+            ));
+        }
+        self.needs.check(&probes)?;
+        let samples = if self.options.traversal.item_major(&probes) {
+            scatter::SampleIndex::new(&probes, self.space.support_radius(), self.options.parallel)
+        } else {
+            None
+        };
+        Ok(Averager {
+            space: self.space.clone(),
+            time: self.time.clone(),
+            probes,
+            options: self.options.clone(),
+            needs: self.needs.clone(),
+            domain: self.domain,
+            samples,
+        })
+    }
+
+    /// The bounding box of every probe's reach (the wall rays are clipped to it).
+    pub fn domain(&self) -> (Vec3, Vec3) {
+        self.domain
+    }
+
+    /// [`Averager::prepare`] with the cell lists on the grids of the whole frame this frame is
+    /// a part of (every particle, contact and wall contact of `part` is one of the whole
+    /// frame's, in the same relative order).
+    pub fn prepare_on_grids(&self, part: Frame, grids: &FrameGrids) -> Result<PreparedFrame, CgError> {
+        self.prepare_frame_on(part, Some(grids))
     }
 
     /// The space kernel.
@@ -157,7 +197,19 @@ impl Averager {
         times: &[f64],
         progress: &(dyn Fn(Progress) + Sync),
     ) -> Result<FieldTable, RunError<E>> {
-        self.run_stream(source, times, progress)
+        self.run_stream(source.map(|item| item.map(|f| (f, None))), times, progress)
+    }
+
+    /// [`Averager::run`] over parts of frames, each prepared on the grids of its whole frame
+    /// ([`Averager::prepare_on_grids`]): a distributed run, where this averager holds a subset
+    /// of the probes ([`Averager::with_probes`]) and each frame only the items they reach.
+    pub fn run_on_grids<E: Send>(
+        &self,
+        source: impl Iterator<Item = Result<(Frame, FrameGrids), E>> + Send,
+        times: &[f64],
+        progress: &(dyn Fn(Progress) + Sync),
+    ) -> Result<FieldTable, RunError<E>> {
+        self.run_stream(source.map(|item| item.map(|(f, g)| (f, Some(g)))), times, progress)
     }
 
     /// Column names and the first column of each field.

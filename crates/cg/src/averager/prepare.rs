@@ -11,7 +11,7 @@ use crate::boundary::{imaged_entries, periodic_shifts, plain_entries, MirrorMode
 use crate::error::CgError;
 use crate::field::Field;
 use crate::kernel::SpaceKernel;
-use crate::neighbor::CellList;
+use crate::neighbor::{CellGrid, CellList};
 use crate::probe::ProbeSet;
 use grainfield_core::{Frame, Vec3};
 
@@ -80,6 +80,48 @@ pub(super) struct WallEntries {
     pub(super) half_length_max: f64,
 }
 
+/// The grids of a prepared frame's cell lists and the half-lengths its queries reach beyond
+/// the support ([`PreparedFrame::grids`]). A part of the frame prepared on the whole frame's
+/// grids ([`Averager::prepare_on_grids`]) visits its items in the whole frame's order, so a
+/// probe whose items all lie in the part gets the whole frame's sums bit for bit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameGrids {
+    /// Particles with their periodic ghosts.
+    pub plain: CellGrid,
+    /// The same with mirror images, when images are on.
+    pub imaged: Option<CellGrid>,
+    /// Contact segments, binned by midpoint.
+    pub contacts: CellGrid,
+    /// Half the longest contact branch.
+    pub contact_half_length: f64,
+    /// Wall rays (or branches), binned by midpoint.
+    pub walls: CellGrid,
+    /// Half the longest wall segment.
+    pub wall_half_length: f64,
+}
+
+impl PreparedFrame {
+    /// The grids of this frame's cell lists, for preparing a part of it on them.
+    pub fn grids(&self) -> FrameGrids {
+        FrameGrids {
+            plain: self.plain_cells.grid(),
+            imaged: self.imaged.as_ref().map(|(_, c)| c.grid()),
+            contacts: self.contact_cells.grid(),
+            contact_half_length: self.half_length_max,
+            walls: self.walls.cells.grid(),
+            wall_half_length: self.walls.half_length_max,
+        }
+    }
+}
+
+/// A cell list of `points` with cells of `cell_size`, or on the given grid.
+fn cells_on(points: &[Vec3], cell_size: f64, grid: Option<CellGrid>) -> CellList {
+    match grid {
+        Some(g) => CellList::on_grid(points, g),
+        None => CellList::new(points, cell_size),
+    }
+}
+
 /// A prepared frame of a window with its renormalised time weight w_k and its rate ẇ_k.
 pub(super) type Weighted<'a> = (&'a PreparedFrame, f64, f64);
 
@@ -100,6 +142,12 @@ pub(super) fn probe_domain(probes: &ProbeSet, space: &SpaceKernel) -> (Vec3, Vec
 impl Averager {
     /// [`Averager::prepare`].
     pub(super) fn prepare_frame(&self, frame: Frame) -> Result<PreparedFrame, CgError> {
+        self.prepare_frame_on(frame, None)
+    }
+
+    /// [`Averager::prepare`], with the cell lists on given grids (of the whole frame this
+    /// frame is a part of) when `grids` is set.
+    pub(super) fn prepare_frame_on(&self, frame: Frame, grids: Option<&FrameGrids>) -> Result<PreparedFrame, CgError> {
         let mut frame = frame;
         self.complete_wall_contacts(&mut frame)?;
         let c = self.space.support_radius();
@@ -111,12 +159,12 @@ impl Averager {
         let n = pc.len();
 
         let plain = plain_entries(&frame, periodic.as_ref(), reach);
-        let plain_cells = CellList::new(&plain.position, 0.5 * c);
+        let plain_cells = cells_on(&plain.position, 0.5 * c, grids.map(|g| g.plain));
         let imaged = match bopt.mirror {
             MirrorMode::Off => None,
             mode => {
                 let e = imaged_entries(&plain, &bopt.walls, mode, bopt.image_velocity, reach);
-                let cells = CellList::new(&e.position, 0.5 * c);
+                let cells = cells_on(&e.position, 0.5 * c, grids.and_then(|g| g.imaged));
                 Some((e, cells))
             }
         };
@@ -139,6 +187,7 @@ impl Averager {
             .map(|(d, &l)| if l > 0.0 { *d / l } else { Vec3::ZERO })
             .collect();
         let half_length_max = branch_len.iter().map(|l| 0.5 * l).fold(0.0, f64::max);
+        let half_length_max = grids.map_or(half_length_max, |g| g.contact_half_length.max(half_length_max));
         let (mut contact_start, mut contact_source, mut mids) = (Vec::new(), Vec::new(), Vec::new());
         for (k, d) in branches.iter().enumerate() {
             let start = ps.position[pc.i[k] as usize];
@@ -152,7 +201,7 @@ impl Averager {
                 mids.push(start + s + 0.5 * *d);
             }
         }
-        let contact_cells = CellList::new(&mids, 0.5 * (c + half_length_max));
+        let contact_cells = cells_on(&mids, 0.5 * (c + half_length_max), grids.map(|g| g.contacts));
 
         let torques = if (self.needs.torques || self.needs.powers) && n > 0 {
             match (&pc.torque_i, &pc.torque_j) {
@@ -240,7 +289,7 @@ impl Averager {
             None => vec![0.0; nw],
         };
         let walls = if self.needs.walls {
-            self.wall_entries(&frame, periodic.as_ref(), reach)
+            self.wall_entries(&frame, periodic.as_ref(), reach, grids)
         } else {
             WallEntries::default()
         };
@@ -309,7 +358,13 @@ impl Averager {
 
     /// Wall entries: for Zhu–Yu the ray from the centre along n clipped to the probe domain,
     /// for Weinhart the branch from the centre to the contact point.
-    fn wall_entries(&self, frame: &Frame, periodic: Option<&grainfield_core::SimBox>, reach: f64) -> WallEntries {
+    fn wall_entries(
+        &self,
+        frame: &Frame,
+        periodic: Option<&grainfield_core::SimBox>,
+        reach: f64,
+        grids: Option<&FrameGrids>,
+    ) -> WallEntries {
         let wc = &frame.walls;
         let ps = &frame.particles;
         let (lo, hi) = self.domain;
@@ -345,7 +400,11 @@ impl Averager {
                 e.half_length_max = e.half_length_max.max(0.5 * seg.length());
             }
         }
-        e.cells = CellList::new(&mids, 0.5 * (self.space.support_radius() + e.half_length_max).max(1e-9));
+        if let Some(g) = grids {
+            e.half_length_max = e.half_length_max.max(g.wall_half_length);
+        }
+        let size = 0.5 * (self.space.support_radius() + e.half_length_max).max(1e-9);
+        e.cells = cells_on(&mids, size, grids.map(|g| g.walls));
         e
     }
 

@@ -13,7 +13,7 @@
 //! when its frames and time-kernel values are exactly the window's, else pass 1 is done over
 //! the window.
 
-use super::prepare::{PreparedFrame, Weighted};
+use super::prepare::{FrameGrids, PreparedFrame, Weighted};
 use super::{scatter, Averager, Fluctuation};
 use crate::error::CgError;
 use crate::field::{Field, FieldTable};
@@ -139,10 +139,11 @@ impl Averager {
             .collect()
     }
 
-    /// [`Averager::run`]: on the calling thread when serial, else with a reader thread.
+    /// [`Averager::run`] and [`Averager::run_on_grids`]: on the calling thread when serial,
+    /// else with a reader thread. Each frame comes with the grids to prepare it on, if any.
     pub(super) fn run_stream<E: Send>(
         &self,
-        source: impl Iterator<Item = Result<Frame, E>> + Send,
+        source: impl Iterator<Item = Result<(Frame, Option<FrameGrids>), E>> + Send,
         times: &[f64],
         progress: &(dyn Fn(Progress) + Sync),
     ) -> Result<FieldTable, RunError<E>> {
@@ -170,7 +171,7 @@ impl Averager {
     /// source, then averaged.
     fn run_frames<E>(
         &self,
-        source: impl Iterator<Item = Result<Frame, E>>,
+        source: impl Iterator<Item = Result<(Frame, Option<FrameGrids>), E>>,
         times: &[f64],
         progress: &(dyn Fn(Progress) + Sync),
     ) -> Result<FieldTable, RunError<E>> {
@@ -179,7 +180,15 @@ impl Averager {
         let (columns, fields) = self.table_columns();
         let mut rows = Vec::with_capacity(times.len() * self.probes.len());
         let mut window: FrameWindow<PreparedFrame> = FrameWindow::new();
-        let mut source = source;
+        // The window pulls a frame, then prepares it at once: the grids of the frame pulled
+        // last are those of the frame being prepared.
+        let grids = std::cell::Cell::new(None);
+        let mut source = source.map(|item| {
+            item.map(|(frame, g)| {
+                grids.set(g);
+                frame
+            })
+        });
         let half = self.time.half_width();
         for (ti, &t) in times.iter().enumerate() {
             // Item-major pass 1 frame by frame as frames arrive (a parallel run reads the next
@@ -195,7 +204,7 @@ impl Averager {
                 }
             }
             let mut prepare = |f: Frame| {
-                let pf = self.prepare_frame(f)?;
+                let pf = self.prepare_frame_on(f, grids.get().as_ref())?;
                 if let (Some(index), Some(acc)) = (&self.samples, pass1.as_mut()) {
                     self.pass1_add_frame(index, acc, &pf);
                 }

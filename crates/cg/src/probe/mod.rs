@@ -278,6 +278,28 @@ impl ProbeSet {
         ))
     }
 
+    /// The probes `range` of this set (rows in order), with the same coordinates, basis and
+    /// footprint: a distributed run gives each rank a part.
+    pub fn select(&self, range: std::ops::Range<usize>) -> Result<Self, CgError> {
+        if range.start > range.end || range.end > self.len() {
+            return Err(CgError::Probes(format!(
+                "probes {}..{} asked of a set of {}",
+                range.start,
+                range.end,
+                self.len()
+            )));
+        }
+        let probes = range
+            .map(|p| (self.coords[p].clone(), self.samples(p).to_vec()))
+            .collect();
+        Ok(Self::from_parts(
+            self.coord_names.clone(),
+            probes,
+            self.footprint.clone(),
+            self.components,
+        ))
+    }
+
     /// Number of probes (output rows per time).
     pub fn len(&self) -> usize {
         self.coords.len()

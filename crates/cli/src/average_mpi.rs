@@ -1,0 +1,390 @@
+//! `mpirun -np N grainfield average CONFIG.toml` (the `mpi` feature; docs/mpi.md): the
+//! averaging over N ranks, with the serial run's output bit for bit, written once by rank 0.
+//!
+//! The split and the messages are `grainfield_distributed`'s; this module only moves them.
+//! Every rank loads the config and builds the whole averager, then the rank-0 status of that
+//! is agreed on by all ranks (a rank that fails there stops every rank). Rank 0 reads the
+//! frames with the serial run's own time window (so it reads, checks and prepares exactly
+//! the frames the serial run would, and fails where it would), and sends each rank with
+//! probes the part of each frame its time group needs, with the whole frame's grids. On each
+//! rank the main thread does all MPI calls (`Threading::Funneled`) and a worker thread
+//! averages the rank's probes and times from a bounded channel; a rank whose worker stopped
+//! keeps receiving until the end, so no sender waits forever. Rank 0 then gathers every
+//! rank's rows or error: errors are printed once, naming their ranks; rows are put in the
+//! serial order and written as the serial run writes them.
+
+use crate::average;
+use anyhow::{anyhow, Context, Result};
+use grainfield_cg::averager::{FrameGrids, Progress, READ_AHEAD};
+use grainfield_cg::time::FrameWindow;
+use grainfield_cg::{Averager, CgError};
+use grainfield_core::field_table::{FieldColumns, FieldTable};
+use grainfield_core::Frame;
+use grainfield_distributed::wire::{FromRank, ToRank};
+use grainfield_distributed::{PartReach, Plan};
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+use std::path::Path;
+use std::sync::mpsc;
+use std::time::Instant;
+
+/// Message tags: frames from the reader, results to rank 0, setup status to rank 0.
+const TAG_FRAME: i32 = 1;
+const TAG_RESULT: i32 = 2;
+const TAG_SETUP: i32 = 3;
+
+/// Whether this process was started by an MPI launcher (mpirun, mpiexec, srun): then
+/// `grainfield average` runs distributed, else exactly as the serial build.
+pub fn under_launcher() -> bool {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some())
+}
+
+/// What a rank's worker receives: its part of a frame, or why the reader stopped.
+type PartItem = std::result::Result<(Frame, FrameGrids), String>;
+
+/// The distributed `grainfield average`; `space_parts` forces that many probe parts per
+/// time group.
+pub fn run(config_path: &Path, out: Option<&Path>, threads: Option<usize>, space_parts: Option<usize>) -> Result<()> {
+    let started = Instant::now();
+    let (universe, _) = mpi::initialize_with_threading(mpi::Threading::Funneled)
+        .ok_or_else(|| anyhow!("MPI was initialised already"))?;
+    let world = universe.world();
+    let (rank, size) = (world.rank() as usize, world.size() as usize);
+
+    // Setup on every rank, then agreed on: a config error stops all ranks, printed once.
+    let setup = setup(config_path, threads, space_parts, size, rank);
+    let status = match &setup {
+        Ok(_) => FromRank::Rows(Vec::new()),
+        Err(e) => FromRank::Failed {
+            message: chain(e),
+            stopped: false,
+        },
+    };
+    let all = gather(&world, rank, size, status, TAG_SETUP)?;
+    let mut go = u8::from(all.as_ref().is_none_or(|s| failures(s).is_none()));
+    world.process_at_rank(0).broadcast_into(&mut go);
+    if go == 0 {
+        return match all.as_ref().and_then(|s| failures(s)) {
+            Some(report) => Err(anyhow!(report)),
+            None => Ok(()), // not rank 0: rank 0 reports
+        };
+    }
+    let (setup, frames) = setup.expect("setup failed on some rank, yet all agreed to go on");
+
+    tracing::info!(
+        "rank {rank} of {size}: {} output times, probes {:?}",
+        setup.work_times.len(),
+        setup.plan.work(rank).probes
+    );
+    let (tx, rx) = mpsc::sync_channel::<PartItem>(READ_AHEAD);
+    let (result, reader_error) = std::thread::scope(|scope| {
+        let worker = scope.spawn(|| average_part(&setup, rx));
+        // Rank 0 reads; the other ranks with probes receive their parts; a rank without
+        // probes is sent nothing (its worker sees the channel closed at once).
+        let reader_error = if rank == 0 {
+            dispatch(&world, &setup, frames, tx)
+        } else {
+            match setup.mine {
+                Some(_) => receive(&world, tx),
+                None => drop(tx),
+            }
+            None
+        };
+        let result = worker.join().unwrap_or_else(|_| FromRank::Failed {
+            message: "the averaging thread panicked".into(),
+            stopped: false,
+        });
+        (result, reader_error)
+    });
+    tracing::info!(
+        "rank {rank}: done in {:.2} s{}",
+        started.elapsed().as_secs_f64(),
+        peak_memory().map_or(String::new(), |kb| format!(
+            ", peak memory {:.1} MB",
+            kb as f64 / 1024.0
+        ))
+    );
+
+    let Some(results) = gather(&world, rank, size, result, TAG_RESULT)? else {
+        return Ok(());
+    };
+    if let Some(e) = reader_error {
+        return Err(anyhow!("rank 0 (reading frames): {e}"));
+    }
+    if let Some(report) = failures(&results) {
+        return Err(anyhow!(report));
+    }
+    let per_rank = results
+        .into_iter()
+        .map(|r| match r {
+            FromRank::Rows(rows) => rows,
+            FromRank::Failed { .. } => unreachable!("failures reported above"),
+        })
+        .collect();
+    let rows = setup
+        .plan
+        .assemble(per_rank)
+        .ok_or_else(|| anyhow!("the ranks' rows do not fit the split (a bug)"))?;
+    let (columns, fields) = setup.whole.columns();
+    let fields = fields
+        .into_iter()
+        .map(|(f, start)| FieldColumns {
+            name: f.name().to_string(),
+            start,
+            width: f.width(),
+        })
+        .collect();
+    let table = FieldTable { columns, rows, fields };
+    average::write(&setup.cfg, &setup.whole, table, out, started)
+}
+
+/// What every rank builds before the frames flow.
+struct Setup {
+    cfg: grainfield_config::average::LoadedConfig,
+    /// The averager over every probe (rank 0 prepares the whole frames with it).
+    whole: Averager,
+    plan: Plan,
+    /// Per rank: the reach of its probes (`None` without probes).
+    reaches: Vec<Option<PartReach>>,
+    /// Per time group: the first and last of its output times (sorted).
+    group_times: Vec<Option<(f64, f64)>>,
+    /// This rank's averager (`None` without probes) and output times.
+    mine: Option<Averager>,
+    work_times: Vec<f64>,
+}
+
+/// The frame source, opened on rank 0 only.
+type Frames = Option<grainfield_formats::FrameIter>;
+
+fn setup(
+    config_path: &Path,
+    threads: Option<usize>,
+    space_parts: Option<usize>,
+    size: usize,
+    rank: usize,
+) -> Result<(Setup, Frames)> {
+    let (cfg, whole) = average::load(config_path, threads)?;
+    let mut times = cfg.times().to_vec();
+    times.sort_by(f64::total_cmp);
+    let plan = Plan::new(size, times.len(), whole.probes().len(), space_parts)?;
+    let reaches = (0..size).map(|r| PartReach::new(&whole, plan.work(r).probes)).collect();
+    let group_times = (0..plan.groups)
+        .map(|g| {
+            let range = plan.work(g * plan.parts).times;
+            (!range.is_empty()).then(|| (times[range.start], times[range.end - 1]))
+        })
+        .collect();
+    let work = plan.work(rank);
+    let mine = if work.probes.is_empty() {
+        None
+    } else {
+        Some(whole.with_probes(whole.probes().select(work.probes.clone())?)?)
+    };
+    let frames = if rank == 0 {
+        Some(grainfield_formats::open_frames(&cfg.config.input, &cfg.base_dir)?)
+    } else {
+        None
+    };
+    let setup = Setup {
+        work_times: times[work.times].to_vec(),
+        cfg,
+        whole,
+        plan,
+        reaches,
+        group_times,
+        mine,
+    };
+    Ok((setup, frames))
+}
+
+/// The worker: this rank's probes and times over the parts it receives.
+fn average_part(setup: &Setup, rx: mpsc::Receiver<PartItem>) -> FromRank {
+    let Some(mine) = &setup.mine else {
+        rx.into_iter().for_each(drop);
+        return FromRank::Rows(Vec::new());
+    };
+    let no_progress = |_: Progress| {};
+    match mine.run_on_grids(rx.into_iter(), &setup.work_times, &no_progress) {
+        Ok(table) => FromRank::Rows(table.rows),
+        Err(grainfield_cg::averager::RunError::Source(m)) => FromRank::Failed {
+            message: m,
+            stopped: true,
+        },
+        Err(grainfield_cg::averager::RunError::Average(e)) => FromRank::Failed {
+            message: e.to_string(),
+            stopped: false,
+        },
+    }
+}
+
+/// Rank 0's reader: the serial run's time window over the frame source; each frame it would
+/// prepare is prepared whole (its checks and grids) and each rank with probes gets its part
+/// while its time group's window may still take it. Returns the reader's error, if any
+/// (every rank was told to stop).
+fn dispatch(
+    world: &SimpleCommunicator,
+    setup: &Setup,
+    frames: Frames,
+    own: mpsc::SyncSender<PartItem>,
+) -> Option<String> {
+    let whole = &setup.whole;
+    let half = whole.time_kernel().half_width();
+    let mut times = setup.cfg.times().to_vec();
+    times.sort_by(f64::total_cmp);
+    let size = setup.reaches.len();
+    // A group has had its last frame once it got one past its last window (the tolerance is
+    // wider than the window's own, so a group may get one frame too many, never too few).
+    let mut group_done = vec![false; setup.group_times.len()];
+    let tol = |t: f64| 1e-6 * (t.abs() + half).max(1.0);
+    let mut send_parts = |frame: Frame| -> std::result::Result<f64, CgError> {
+        let pf = whole.prepare(frame)?;
+        let grids = pf.grids();
+        let periodic = whole.options().boundary.periodic_box(&pf.frame);
+        let t = pf.frame.time;
+        let wanted: Vec<bool> = setup
+            .group_times
+            .iter()
+            .zip(&group_done)
+            .map(|(g, done)| g.is_some_and(|(t0, _)| !done && t >= t0 - half - tol(t0)))
+            .collect();
+        for (r, reach) in setup.reaches.iter().enumerate() {
+            let Some(reach) = reach else { continue };
+            if !wanted[r / setup.plan.parts] {
+                continue;
+            }
+            let part = reach.part_of(&pf.frame, periodic.as_ref());
+            if r == 0 {
+                // The worker may have stopped already; the others still need their parts.
+                let _ = own.send(Ok((part, grids)));
+            } else {
+                let bytes = ToRank::Part(Box::new(part), grids).encode();
+                world.process_at_rank(r as i32).send_with_tag(&bytes[..], TAG_FRAME);
+            }
+        }
+        for (g, done) in group_done.iter_mut().enumerate() {
+            if let Some((_, t1)) = setup.group_times[g] {
+                *done |= t > t1 + half + tol(t1);
+            }
+        }
+        Ok(t)
+    };
+    let mut frames = frames.into_iter().flatten();
+    let mut window: FrameWindow<f64> = FrameWindow::new();
+    let mut failed = None;
+    for &t in &times {
+        if let Err(e) = window.advance(t, half, &mut frames, &mut send_parts, |t| *t) {
+            failed = Some(match e {
+                grainfield_cg::time::WindowError::Source(e) => chain(&anyhow::Error::new(e)),
+                grainfield_cg::time::WindowError::Order(e) => e.to_string(),
+            });
+            break;
+        }
+    }
+    let last = match &failed {
+        Some(m) => {
+            let _ = own.send(Err(format!("stopped: rank 0 failed reading the frames ({m})")));
+            ToRank::Abort(m.clone())
+        }
+        None => ToRank::End,
+    };
+    drop(own);
+    let bytes = last.encode();
+    for r in (1..size).filter(|&r| setup.reaches[r].is_some()) {
+        world.process_at_rank(r as i32).send_with_tag(&bytes[..], TAG_FRAME);
+    }
+    failed
+}
+
+/// A rank other than 0: parts from rank 0 to the worker until the end (or the reader's
+/// abort), also after the worker stopped.
+fn receive(world: &SimpleCommunicator, tx: mpsc::SyncSender<PartItem>) {
+    loop {
+        let (bytes, _) = world.process_at_rank(0).receive_vec_with_tag::<u8>(TAG_FRAME);
+        let item = match ToRank::decode(&bytes) {
+            Ok(ToRank::Part(frame, grids)) => Ok((*frame, grids)),
+            Ok(ToRank::End) => return,
+            Ok(ToRank::Abort(m)) => {
+                let _ = tx.send(Err(format!("stopped: rank 0 failed reading the frames ({m})")));
+                return;
+            }
+            Err(e) => Err(e.to_string()),
+        };
+        let _ = tx.send(item);
+    }
+}
+
+/// Every rank's `mine` at rank 0 (in rank order; `None` on the other ranks).
+fn gather(
+    world: &SimpleCommunicator,
+    rank: usize,
+    size: usize,
+    mine: FromRank,
+    tag: i32,
+) -> Result<Option<Vec<FromRank>>> {
+    if rank != 0 {
+        world.process_at_rank(0).send_with_tag(&mine.encode()[..], tag);
+        return Ok(None);
+    }
+    let mut all = vec![mine];
+    for r in 1..size {
+        let (bytes, _) = world.process_at_rank(r as i32).receive_vec_with_tag::<u8>(tag);
+        all.push(FromRank::decode(&bytes).with_context(|| format!("the result of rank {r}"))?);
+    }
+    Ok(Some(all))
+}
+
+/// The ranks' errors, once each with the ranks that raised it; ranks that only stopped
+/// because another failed are left out when a cause is known.
+fn failures(results: &[FromRank]) -> Option<String> {
+    let failed: Vec<(usize, &str, bool)> = results
+        .iter()
+        .enumerate()
+        .filter_map(|(r, x)| match x {
+            FromRank::Failed { message, stopped } => Some((r, message.as_str(), *stopped)),
+            FromRank::Rows(_) => None,
+        })
+        .collect();
+    if failed.is_empty() {
+        return None;
+    }
+    let causes: Vec<&(usize, &str, bool)> = match failed.iter().filter(|f| !f.2).collect::<Vec<_>>() {
+        c if c.is_empty() => failed.iter().collect(),
+        c => c,
+    };
+    let mut lines: Vec<(Vec<usize>, &str)> = Vec::new();
+    for (r, m, _) in causes {
+        match lines.iter_mut().find(|(_, x)| x == m) {
+            Some((ranks, _)) => ranks.push(*r),
+            None => lines.push((vec![*r], m)),
+        }
+    }
+    let text: Vec<String> = lines
+        .into_iter()
+        .map(|(ranks, m)| {
+            let names: Vec<String> = ranks.iter().map(|r| r.to_string()).collect();
+            let label = if ranks.len() == 1 { "rank" } else { "ranks" };
+            format!("{label} {}: {m}", names.join(", "))
+        })
+        .collect();
+    Some(text.join("\n"))
+}
+
+/// An error with its causes, as main prints them.
+fn chain(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1).map(|c| c.to_string()) {
+        if !text.contains(&cause) {
+            text.push_str(&format!(": {cause}"));
+        }
+    }
+    text
+}
+
+/// Peak resident memory of this process in kB (Linux `/proc/self/status` VmHWM).
+fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}

@@ -1,0 +1,444 @@
+//! `mpirun -np N grainfield average` writes the serial run's output bit for bit (docs/mpi.md):
+//! the same fields.csv and VTK files, for N = 1 … 4, with the output times split over the
+//! ranks and, with `--space-parts`, the probes of each frame too.
+//!
+//! The scenes are synthetic lattice beds (`grainfield_testkit::bed`) written as CSV frames:
+//! a bed periodic in x and y on a floor (periodic ghosts, time averaging over three frames,
+//! balance residuals), a bed between two side walls on a floor (Zhu–Yu rays, mirror images),
+//! and a bed in a cylinder on a floor with cylindrical probes averaged over several frames.
+//! Bit for bit holds because each rank's part of a frame is prepared on the whole frame's
+//! cell-list grids, so every probe sums the same items in the same order as the serial run.
+//!
+//! These tests need the binary built with `--features mpi` and `mpirun` on the PATH; without
+//! them they print why and pass, unless GRAINFIELD_REQUIRE_MPI=1 (set by .ci/run), when they
+//! fail instead.
+
+use grainfield_formats::registry::{create_writer, FrameFormat, WriteOptions};
+use grainfield_testkit::bed::{BedSpec, BedWalls};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Whether MPI runs are possible here; `None` after printing why not (or a panic when they
+/// are required).
+fn mpi_available() -> Option<()> {
+    let help = Command::new(env!("CARGO_BIN_EXE_grainfield"))
+        .args(["average", "--help"])
+        .output()
+        .expect("running grainfield");
+    let reason = if !String::from_utf8_lossy(&help.stdout).contains("--space-parts") {
+        "the grainfield binary was built without the `mpi` feature (cargo test --features grainfield/mpi)"
+    } else if Command::new("mpirun").arg("--version").output().is_err() {
+        "mpirun is not on the PATH (Debian: apt-get install openmpi-bin libopenmpi-dev)"
+    } else {
+        return Some(());
+    };
+    if std::env::var("GRAINFIELD_REQUIRE_MPI").is_ok_and(|v| v == "1") {
+        panic!("GRAINFIELD_REQUIRE_MPI=1 but {reason}");
+    }
+    eprintln!("skipping the MPI test: {reason}");
+    None
+}
+
+/// Writes the frames of `bed` at `times` (steps 0, 1, …) as CSV frames `dir/bed.*.csv`.
+fn write_bed(dir: &Path, bed: &BedSpec, times: &[f64]) {
+    let mut w = create_writer(
+        &dir.join("bed.particles.csv"),
+        FrameFormat::Csv,
+        &WriteOptions::default(),
+    )
+    .expect("creating the CSV frames");
+    for (k, t) in times.iter().enumerate() {
+        w.write_frame(&bed.frame(k as i64, *t)).expect("writing a frame");
+    }
+    w.finish().expect("finishing the CSV frames");
+}
+
+/// An average config over the CSV bed in its folder, with the given kernel, probes, boundary
+/// and walls tables.
+fn config(dir: &Path, body: &str) -> PathBuf {
+    let text = format!(
+        r#"version = 1
+
+[input]
+format = "csv"
+particles = "bed.particles.csv"
+
+{body}
+
+[output]
+dir = "out"
+fields = ["rho", "u", "omega", "T", "T_kin", "T_c", "M", "K"]
+units = "reduced"
+formats = ["csv", "vtk"]
+"#
+    );
+    let path = dir.join("average.toml");
+    std::fs::write(&path, text).expect("writing the config");
+    path
+}
+
+fn run(cmd: &mut Command) -> Output {
+    cmd.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("OMPI_MCA_rmaps_base_oversubscribe", "1")
+        .output()
+        .expect("running a command")
+}
+
+/// `grainfield -q average CONFIG --out OUT [extra]`, serially or under `mpirun -np ranks`.
+fn average(config: &Path, out: &Path, ranks: Option<usize>, extra: &[&str]) -> Output {
+    let bin = env!("CARGO_BIN_EXE_grainfield");
+    let mut cmd = match ranks {
+        None => Command::new(bin),
+        Some(n) => {
+            let mut c = Command::new("mpirun");
+            // A hang fails the test instead of stalling it (mpirun kills the job).
+            c.args(["--timeout", "120", "-np", &n.to_string(), "--oversubscribe", bin]);
+            c
+        }
+    };
+    cmd.args(["-q", "average"])
+        .arg(config)
+        .arg("--out")
+        .arg(out)
+        .args(extra);
+    run(&mut cmd)
+}
+
+/// Every file of folder `a` has a byte-identical twin in `b`, and no more files.
+fn assert_same_files(a: &Path, b: &Path, what: &str) {
+    let names = |d: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap_or_else(|e| panic!("{what}: reading {}: {e}", d.display()))
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let (na, nb) = (names(a), names(b));
+    assert_eq!(na, nb, "{what}: different files");
+    assert!(na.iter().any(|n| n == "fields.csv") && na.iter().any(|n| n.ends_with(".pvd")));
+    for n in &na {
+        let (x, y) = (std::fs::read(a.join(n)).unwrap(), std::fs::read(b.join(n)).unwrap());
+        assert!(x == y, "{what}: {n} differs from the serial run's");
+    }
+}
+
+/// The serial output of `config`, then under 1 … 4 ranks, each way of splitting the work:
+/// the times first (the default), the probes of each frame (`--space-parts N`), both.
+fn assert_mpi_equals_serial(dir: &Path, config: &Path) {
+    let serial = dir.join("serial");
+    let out = average(config, &serial, None, &["--threads", "1"]);
+    assert!(
+        out.status.success(),
+        "serial run: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for ranks in 1..=4usize {
+        let mut splits = vec![vec![], vec!["--space-parts".to_string(), ranks.to_string()]];
+        if ranks == 4 {
+            splits.push(vec!["--space-parts".into(), "2".into()]);
+        }
+        for split in splits {
+            let name = format!("np{ranks}{}", split.join(""));
+            let mut extra: Vec<&str> = split.iter().map(String::as_str).collect();
+            extra.extend(["--threads", "1"]);
+            let got = dir.join(&name);
+            let out = average(config, &got, Some(ranks), &extra);
+            assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+            assert_same_files(&serial, &got, &name);
+        }
+    }
+}
+
+/// A bed periodic in x and y on a floor: periodic ghosts of particles and contacts across
+/// the faces, time averaging over three frames per output time, the balance residuals.
+#[test]
+fn periodic_bed_equals_serial_bit_for_bit() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let bed = BedSpec {
+        sites: [6, 6, 3],
+        periodic: [true, true, false],
+        walls: BedWalls::Planes,
+        seed: 11,
+    };
+    write_bed(dir.path(), &bed, &[0.0, 0.1, 0.2, 0.3, 0.4]);
+    let config = config(
+        dir.path(),
+        r#"[kernel]
+space = { type = "gaussian", w = 0.5 }
+time = { type = "uniform", half_width = 0.15 }
+
+[probes]
+type = "grid"
+min = [0.0, 0.0, 0.0]
+max = [6.0, 6.0, 3.0]
+n = [6, 6, 3]
+times = [0.1, 0.2, 0.3]
+
+[boundary]
+treatment = "zhu-yu"
+
+[[walls]]
+type = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]"#,
+    );
+    let text = std::fs::read_to_string(&config).unwrap();
+    std::fs::write(
+        &config,
+        text.replace("units = \"reduced\"", "units = \"reduced\"\nbalance = true"),
+    )
+    .unwrap();
+    assert_mpi_equals_serial(dir.path(), &config);
+}
+
+/// A bed between the side walls x = 0 and x = 6 on a floor: Zhu–Yu boundary rays and mirror
+/// images (with corner images), two frames without time averaging.
+#[test]
+fn walled_bed_with_images_and_rays_equals_serial_bit_for_bit() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let bed = BedSpec {
+        sites: [6, 4, 4],
+        periodic: [false; 3],
+        walls: BedWalls::Planes,
+        seed: 12,
+    };
+    write_bed(dir.path(), &bed, &[0.0, 0.1]);
+    let config = config(
+        dir.path(),
+        r#"[kernel]
+space = { type = "johnson-sb", L = 1.5, sigma = 1.0 }
+time = { type = "none" }
+
+[probes]
+type = "grid"
+min = [0.0, 0.0, 0.0]
+max = [6.0, 4.0, 4.0]
+n = [12, 4, 8]
+times = [0.0, 0.1]
+
+[boundary]
+treatment = "zhu-yu"
+mirror = "volume-preserving"
+
+[[walls]]
+type = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+
+[[walls]]
+type = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [1.0, 0.0, 0.0]
+
+[[walls]]
+type = "plane"
+point = [6.0, 0.0, 0.0]
+normal = [-1.0, 0.0, 0.0]"#,
+    );
+    assert_mpi_equals_serial(dir.path(), &config);
+}
+
+/// The hopper case: a bed in a cylinder of radius 2.5 on a floor, cylindrical probes (rings
+/// averaged over θ) and a time window of three frames per output time.
+#[test]
+fn cylindrical_hopper_with_time_averaging_equals_serial_bit_for_bit() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let bed = BedSpec {
+        sites: [6, 6, 4],
+        periodic: [false; 3],
+        walls: BedWalls::Cylinder(2.5),
+        seed: 13,
+    };
+    write_bed(dir.path(), &bed, &[0.0, 0.1, 0.2, 0.3, 0.4, 0.5]);
+    let config = config(
+        dir.path(),
+        r#"[kernel]
+space = { type = "johnson-sb", L = 1.5, sigma = 1.0 }
+time = { type = "uniform", half_width = 0.15 }
+
+[probes]
+type = "cylindrical"
+origin = [3.0, 3.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+r = [0.0, 2.5, 6]
+z = [0.5, 3.5, 4]
+mode = "azimuthal"
+n_theta = 16
+times = [0.1, 0.2, 0.3, 0.4]
+
+[boundary]
+treatment = "zhu-yu"
+mirror = "volume-preserving"
+
+[[walls]]
+type = "cylinder"
+origin = [3.0, 3.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+radius = 2.5
+
+[[walls]]
+type = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]"#,
+    );
+    assert_mpi_equals_serial(dir.path(), &config);
+}
+
+/// Four probe parts over two probes: ranks 2 and 3 hold none, receive no frames and still
+/// take part; the output is the serial one.
+#[test]
+fn ranks_without_probes_take_part() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let bed = BedSpec {
+        sites: [4, 4, 3],
+        periodic: [true, true, false],
+        walls: BedWalls::Planes,
+        seed: 14,
+    };
+    write_bed(dir.path(), &bed, &[0.0]);
+    let config = config(
+        dir.path(),
+        r#"[kernel]
+space = { type = "gaussian", w = 0.5 }
+time = { type = "none" }
+
+[probes]
+type = "points"
+points = [[1.0, 1.0, 1.0], [3.0, 3.0, 2.0]]
+times = [0.0]
+
+[boundary]
+treatment = "zhu-yu"
+
+[[walls]]
+type = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]"#,
+    );
+    let serial = dir.path().join("serial");
+    assert!(average(&config, &serial, None, &[]).status.success());
+    let got = dir.path().join("np4");
+    let out = average(&config, &got, Some(4), &["--space-parts", "4"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_same_files(&serial, &got, "np4 with two probes");
+}
+
+/// An error on one rank only: the output time 9.0 has no frames in its window, and with one
+/// time per rank only rank 2 averages it. The run fails, prints the serial run's message once
+/// with the rank named, and writes nothing; the other ranks do not hang.
+#[test]
+fn an_error_on_one_rank_reaches_the_user_once() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let bed = BedSpec {
+        sites: [4, 4, 3],
+        periodic: [true, true, false],
+        walls: BedWalls::Planes,
+        seed: 15,
+    };
+    write_bed(dir.path(), &bed, &[0.0, 0.1, 0.2]);
+    let config = config(
+        dir.path(),
+        r#"[kernel]
+space = { type = "gaussian", w = 0.5 }
+time = { type = "uniform", half_width = 0.15 }
+
+[probes]
+type = "grid"
+min = [0.0, 0.0, 0.0]
+max = [4.0, 4.0, 3.0]
+n = [4, 4, 3]
+times = [0.05, 0.1, 9.0]
+
+[boundary]
+treatment = "zhu-yu"
+
+[[walls]]
+type = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]"#,
+    );
+    let serial = average(&config, &dir.path().join("serial"), None, &[]);
+    assert!(!serial.status.success());
+    let serial_err = String::from_utf8_lossy(&serial.stderr).into_owned();
+    let message = serial_err
+        .lines()
+        .next()
+        .unwrap()
+        .trim_start_matches("error: ")
+        .to_string();
+
+    let out = average(&config, &dir.path().join("np3"), Some(3), &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the MPI run succeeded: {err}");
+    assert!(
+        err.contains(&format!("rank 2: {message}")),
+        "expected «rank 2: {message}» in:\n{err}"
+    );
+    assert_eq!(err.matches(&message).count(), 1, "the message is printed once:\n{err}");
+    assert!(!dir.path().join("np3").join("fields.csv").exists());
+}
+
+/// A frame file that breaks after the first frame: rank 0's reader fails as the serial run
+/// does, every rank stops, and the reader's message is printed once.
+#[test]
+fn a_reader_error_stops_every_rank() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let bed = BedSpec {
+        sites: [4, 4, 3],
+        periodic: [true, true, false],
+        walls: BedWalls::Planes,
+        seed: 16,
+    };
+    write_bed(dir.path(), &bed, &[0.0, 0.1, 0.2]);
+    let particles = dir.path().join("bed.particles.csv");
+    let text = std::fs::read_to_string(&particles).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    let last = lines.len() - 1;
+    lines[last] = "this is not a number";
+    std::fs::write(&particles, lines.join("\n") + "\n").unwrap();
+    let config = config(
+        dir.path(),
+        r#"[kernel]
+space = { type = "gaussian", w = 0.5 }
+time = { type = "none" }
+
+[probes]
+type = "grid"
+min = [0.0, 0.0, 0.0]
+max = [4.0, 4.0, 3.0]
+n = [4, 4, 3]
+times = [0.0, 0.1, 0.2]
+
+[boundary]
+treatment = "zhu-yu"
+
+[[walls]]
+type = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]"#,
+    );
+    let serial = average(&config, &dir.path().join("serial"), None, &[]);
+    assert!(!serial.status.success());
+    let serial_err = String::from_utf8_lossy(&serial.stderr).into_owned();
+    let first = serial_err
+        .lines()
+        .next()
+        .unwrap()
+        .trim_start_matches("error: ")
+        .to_string();
+
+    let out = average(&config, &dir.path().join("np3"), Some(3), &["--space-parts", "1"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the MPI run succeeded: {err}");
+    assert!(err.contains("rank 0 (reading frames): "), "{err}");
+    assert!(err.contains(&first), "expected the serial message «{first}» in:\n{err}");
+    assert_eq!(err.matches(&first).count(), 1, "printed once:\n{err}");
+}
