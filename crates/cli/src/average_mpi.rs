@@ -259,7 +259,7 @@ fn dispatch(
                 // The worker may have stopped already; the others still need their parts.
                 let _ = own.send(Ok((part, grids)));
             } else {
-                let bytes = ToRank::Part(Box::new(part), grids).encode();
+                let bytes = ToRank::Part(Box::new((part, grids))).encode();
                 world.process_at_rank(r as i32).send_with_tag(&bytes[..], TAG_FRAME);
             }
         }
@@ -303,7 +303,7 @@ fn receive(world: &SimpleCommunicator, tx: mpsc::SyncSender<PartItem>) {
     loop {
         let (bytes, _) = world.process_at_rank(0).receive_vec_with_tag::<u8>(TAG_FRAME);
         let item = match ToRank::decode(&bytes) {
-            Ok(ToRank::Part(frame, grids)) => Ok((*frame, grids)),
+            Ok(ToRank::Part(part)) => Ok(*part),
             Ok(ToRank::End) => return,
             Ok(ToRank::Abort(m)) => {
                 let _ = tx.send(Err(format!("stopped: rank 0 failed reading the frames ({m})")));

@@ -3,7 +3,7 @@
 //! ranks and, with `--space-parts`, the probes of each frame too.
 //!
 //! The scenes are synthetic lattice beds (`grainfield_testkit::bed`) written as CSV frames:
-//! a bed periodic in x and y on a floor (periodic ghosts, time averaging over three frames,
+//! a bed periodic in every direction (periodic ghosts, time averaging over three frames,
 //! balance residuals), a bed between two side walls on a floor (Zhu–Yu rays, mirror images),
 //! and a bed in a cylinder on a floor with cylindrical probes averaged over several frames.
 //! Bit for bit holds because each rank's part of a frame is prepared on the whole frame's
@@ -151,16 +151,17 @@ fn assert_mpi_equals_serial(dir: &Path, config: &Path) {
     }
 }
 
-/// A bed periodic in x and y on a floor: periodic ghosts of particles and contacts across
-/// the faces, time averaging over three frames per output time, the balance residuals.
+/// A bed periodic in x, y and z: periodic ghosts of particles and contacts across the faces
+/// (the probe parts are z slabs, so a part's halo wraps around), time averaging over three
+/// frames per output time, the balance residuals.
 #[test]
 fn periodic_bed_equals_serial_bit_for_bit() {
     let Some(()) = mpi_available() else { return };
     let dir = tempfile::tempdir().unwrap();
     let bed = BedSpec {
-        sites: [6, 6, 3],
-        periodic: [true, true, false],
-        walls: BedWalls::Planes,
+        sites: [6, 6, 6],
+        periodic: [true; 3],
+        walls: BedWalls::None,
         seed: 11,
     };
     write_bed(dir.path(), &bed, &[0.0, 0.1, 0.2, 0.3, 0.4]);
@@ -173,17 +174,9 @@ time = { type = "uniform", half_width = 0.15 }
 [probes]
 type = "grid"
 min = [0.0, 0.0, 0.0]
-max = [6.0, 6.0, 3.0]
-n = [6, 6, 3]
-times = [0.1, 0.2, 0.3]
-
-[boundary]
-treatment = "zhu-yu"
-
-[[walls]]
-type = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]"#,
+max = [6.0, 6.0, 6.0]
+n = [6, 6, 6]
+times = [0.1, 0.2, 0.3]"#,
     );
     let text = std::fs::read_to_string(&config).unwrap();
     std::fs::write(

@@ -164,10 +164,8 @@ pub fn select(frame: &Frame, keep: &[bool], pairs: &[bool], walls: &[bool]) -> F
         sim_box,
     } = frame;
     let mut new_index = vec![u32::MAX; keep.len()];
-    let mut n = 0u32;
-    for (i, _) in keep.iter().enumerate().filter(|(_, k)| **k) {
-        new_index[i] = n;
-        n += 1;
+    for (n, (i, _)) in keep.iter().enumerate().filter(|(_, k)| **k).enumerate() {
+        new_index[i] = n as u32;
     }
     let Particles {
         id,

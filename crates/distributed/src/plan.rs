@@ -65,12 +65,12 @@ impl Plan {
             return Err(PlanError::Empty);
         }
         let parts = match parts {
-            Some(p) if ranks % p != 0 => return Err(PlanError::PartsNotDividing { parts: p, ranks }),
+            Some(p) if !ranks.is_multiple_of(p) => return Err(PlanError::PartsNotDividing { parts: p, ranks }),
             Some(p) => p,
             None => {
                 let groups = (1..=ranks)
                     .rev()
-                    .find(|g| ranks % g == 0 && *g <= times.max(1))
+                    .find(|g| ranks.is_multiple_of(*g) && *g <= times.max(1))
                     .unwrap_or(1);
                 ranks / groups
             }

@@ -17,7 +17,7 @@ use grainfield_core::{Frame, SimBox, Vec3};
 #[derive(Clone, Debug, PartialEq)]
 pub enum ToRank {
     /// The rank's part of the next frame, with the whole frame's grids.
-    Part(Box<Frame>, FrameGrids),
+    Part(Box<(Frame, FrameGrids)>),
     /// No more frames.
     End,
     /// The reader failed (its message); the rank stops.
@@ -48,7 +48,8 @@ impl ToRank {
     pub fn encode(&self) -> Vec<u8> {
         let mut w = Writer::default();
         match self {
-            ToRank::Part(frame, grids) => {
+            ToRank::Part(part) => {
+                let (frame, grids) = &**part;
                 w.u8(0);
                 w.grids(grids);
                 w.frame(frame);
@@ -68,7 +69,7 @@ impl ToRank {
         let m = match r.u8()? {
             0 => {
                 let grids = r.grids()?;
-                ToRank::Part(Box::new(r.frame()?), grids)
+                ToRank::Part(Box::new((r.frame()?, grids)))
             }
             1 => ToRank::End,
             2 => ToRank::Abort(r.str()?),
@@ -462,11 +463,12 @@ mod tests {
             contact_half_length: 0.5,
             ..FrameGrids::default()
         };
-        let m = ToRank::Part(Box::new(frame()), grids);
+        let m = ToRank::Part(Box::new((frame(), grids)));
         let back = ToRank::decode(&m.encode()).unwrap();
         // NaN ≠ NaN: compare the bytes of a second encoding.
         assert_eq!(back.encode(), m.encode());
-        let ToRank::Part(f, g) = back else { panic!("not a part") };
+        let ToRank::Part(part) = back else { panic!("not a part") };
+        let (f, g) = *part;
         assert_eq!(g, grids);
         assert_eq!(f.particles.id, vec![10, 11, 12]);
         assert_eq!(
@@ -492,7 +494,7 @@ mod tests {
         for m in [ToRank::End, ToRank::Abort("rank 0: no file".into())] {
             assert_eq!(ToRank::decode(&m.encode()).unwrap(), m);
         }
-        let bytes = ToRank::Part(Box::new(frame()), FrameGrids::default()).encode();
+        let bytes = ToRank::Part(Box::new((frame(), FrameGrids::default()))).encode();
         for cut in [1, 10, bytes.len() / 2, bytes.len() - 1] {
             assert!(ToRank::decode(&bytes[..cut]).is_err(), "cut at {cut}");
         }

@@ -125,7 +125,7 @@ impl Averager {
             time: self.time.clone(),
             probes,
             options: self.options.clone(),
-            needs: self.needs.clone(),
+            needs: self.needs,
             domain: self.domain,
             samples,
         })
