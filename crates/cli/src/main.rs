@@ -35,7 +35,7 @@ const AVERAGE_HELP: &str = "\
 Example:
   grainfield init average --preset lammps -o average.toml
   grainfield average average.toml --out fields
-  mpirun -np 4 grainfield average average.toml   (a build with --features mpi, docs/mpi.md)
+  mpirun -np 4 grainfield average average.toml  (built with --features mpi)
 
 Keys: `grainfield init average` writes a commented config with every section; the full
 reference is the README section \"Keys\" and the docs of crates/config/src/average.rs
