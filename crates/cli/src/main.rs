@@ -4,6 +4,8 @@
 //! library crates. Each subcommand lives in its own module.
 
 mod average;
+#[cfg(feature = "mpi")]
+mod average_mpi;
 mod convert;
 mod init;
 mod output_folder;
@@ -34,6 +36,7 @@ const AVERAGE_HELP: &str = "\
 Example:
   grainfield init average --preset lammps -o average.toml
   grainfield average average.toml --out fields
+  mpirun -np 4 grainfield average average.toml  (built with --features mpi)
 
 Keys: `grainfield init average` writes a commented config with every section; the full
 reference is the README section \"Keys\" and the docs of crates/config/src/average.rs
@@ -133,6 +136,11 @@ enum Command {
         /// are removed; README "Output folders").
         #[arg(long)]
         overwrite: bool,
+        /// Under mpirun: probe parts per time group (must divide the rank count; default:
+        /// as many time groups as the ranks and output times allow, docs/mpi.md).
+        #[cfg(feature = "mpi")]
+        #[arg(long, value_name = "K")]
+        space_parts: Option<usize>,
     },
     /// Run a DEM simulation (particles, walls, contact model) as a config file describes.
     #[command(after_help = SIMULATE_HELP)]
@@ -201,6 +209,25 @@ fn main() -> ExitCode {
             threads,
             overwrite,
         } => reproduce::run(quick, out.as_deref(), threads, overwrite),
+        #[cfg(feature = "mpi")]
+        Command::Average {
+            config,
+            out,
+            threads,
+            space_parts,
+            overwrite,
+        } if average_mpi::under_launcher() => {
+            average_mpi::run(&config, out.as_deref(), threads, space_parts, overwrite)
+        }
+        #[cfg(feature = "mpi")]
+        Command::Average {
+            config,
+            out,
+            threads,
+            overwrite,
+            ..
+        } => average::run(&config, out.as_deref(), threads, overwrite),
+        #[cfg(not(feature = "mpi"))]
         Command::Average {
             config,
             out,
