@@ -142,10 +142,14 @@ fn header_comments(cfg: &LoadedConfig, averager: &Averager) -> Vec<String> {
         ),
         format!("fluctuation: {:?}", averager.options().fluctuation),
         format!(
-            "boundary: treatment {:?}, mirror images {:?} ({:?} velocity; densities only, stresses use the plain kernel), {} walls",
+            "boundary: treatment {:?}, mirror images {:?} ({:?} velocity; {}), {} walls",
             averager.options().boundary.treatment,
             averager.options().boundary.mirror,
             averager.options().boundary.image_velocity,
+            match averager.options().boundary.images {
+                grainfield_cg::boundary::ImageScope::Densities => "densities only, stresses use the plain kernel",
+                grainfield_cg::boundary::ImageScope::All => "images for every field",
+            },
             averager.options().boundary.walls.len()
         ),
         format!("units: {units}"),

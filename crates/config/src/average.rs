@@ -27,7 +27,7 @@
 //! Lengths, times and densities in the config are in the input's units (see [`UnitsConfig`]).
 
 use crate::walls::WallConfig;
-use grainfield_cg::boundary::{BoundaryOptions, ImageVelocity, MirrorMode, Treatment};
+use grainfield_cg::boundary::{BoundaryOptions, ImageScope, ImageVelocity, MirrorMode, Treatment};
 use grainfield_cg::field::Field;
 use grainfield_cg::kernel::{SpaceKernel, TimeKernel};
 use grainfield_cg::probe::{linspace, CylindricalMode, ProbeSet};
@@ -84,6 +84,11 @@ pub struct BoundaryConfig {
     /// "reflected" (default) or "unchanged": the velocity images carry.
     #[serde(default)]
     pub image_velocity: ImageVelocity,
+    /// "densities" (default: images for ρ, ρu, ρι·ω, ρE and K′; stresses use the plain kernel
+    /// with the boundary rays) or "all" (images for every field, the paper's eq. 7, with the
+    /// image body force `b_image` in the momentum residual). "all" needs `mirror`.
+    #[serde(default)]
+    pub images: ImageScope,
     /// Periodic flags per axis; default: the dump's box flags (`pp`). Needs `box` unless the
     /// dump gives the bounds.
     pub periodic: Option<[bool; 3]>,
@@ -404,6 +409,12 @@ impl LoadedConfig {
         if self.config.boundary.mirror != MirrorMode::Off && self.config.walls.is_empty() {
             return Err(self.err("boundary.mirror", "mirror images need the vessel's [[walls]]"));
         }
+        if self.config.boundary.images == ImageScope::All && self.config.boundary.mirror == MirrorMode::Off {
+            return Err(self.err(
+                "boundary.images",
+                "images = \"all\" needs mirror images: set boundary.mirror = \"volume-preserving\" or \"naive\"",
+            ));
+        }
         self.probe_set()?;
         let needs_scales = self.config.units.input == InputUnits::Si || self.config.output.units == OutputUnits::Si;
         if needs_scales && self.config.units.scales().is_none() {
@@ -490,6 +501,7 @@ impl LoadedConfig {
             treatment: b.treatment,
             mirror: b.mirror,
             image_velocity: b.image_velocity,
+            images: b.images,
             walls: self.walls()?,
             periodic_box,
             periodic_flags: b.periodic,
@@ -731,6 +743,18 @@ mod tests {
                 e => panic!("{e}"),
             }
         }
+        let images = text.clone() + "\n[boundary]\nmirror = \"naive\"\nimages = \"all\"\n" + plane;
+        assert_eq!(
+            load(&images).unwrap().boundary_options().unwrap().images,
+            ImageScope::All
+        );
+        let e = load(&images.replace("mirror = \"naive\"\n", ""))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("boundary.images") && e.contains("needs mirror images"),
+            "{e}"
+        );
         let e = load(&(text.clone() + "\n[averaging]\nfluctuation = \"at-wall\"\n"))
             .unwrap_err()
             .to_string();

@@ -1,13 +1,17 @@
 //! Frame preparation: what a frame needs before it is averaged, built once per frame
 //! whatever the number of output times it serves. Entries of the particles (with periodic
-//! ghosts, and mirror images for the densities when asked), cell lists over particles,
+//! ghosts, and mirror images for the densities when asked, or the image-extended frame when
+//! images enter every field), cell lists over particles,
 //! contact midpoints and wall rays, the minimum-image branch vectors d_ij = r_j − r_i with
 //! their unit vectors and lengths, contact torques and powers, wall torques and powers; wall
 //! contacts missing their point or normal are completed from the configured walls, and a
 //! frame lacking what the fields need is refused here, before any averaging.
 
 use super::Averager;
-use crate::boundary::{imaged_entries, periodic_shifts, plain_entries, MirrorMode, ParticleEntries, Treatment};
+use crate::boundary::image_frame::image_frame;
+use crate::boundary::{
+    imaged_entries, periodic_shifts, plain_entries, ImageScope, MirrorMode, ParticleEntries, Treatment,
+};
 use crate::error::CgError;
 use crate::field::Field;
 use crate::kernel::SpaceKernel;
@@ -51,6 +55,9 @@ pub struct PreparedFrame {
     pub(super) wall_torque: Vec<Vec3>,
     /// W_i^b per wall contact: from the input or f·v_i + m·ω_i (static walls).
     pub(super) wall_power: Vec<f64>,
+    /// With images for every field, R g − g per particle of the extended frame (the image
+    /// body force per unit mass); empty otherwise.
+    pub(super) image_acceleration: Vec<Vec3>,
 }
 
 impl PreparedFrame {
@@ -61,6 +68,12 @@ impl PreparedFrame {
             Some((e, c)) => (e, c),
             None => (&self.plain, &self.plain_cells),
         }
+    }
+
+    /// R g − g of particle `i` of the (possibly image-extended) frame: zero for real particles.
+    #[inline]
+    pub(super) fn image_acceleration(&self, i: usize) -> Vec3 {
+        self.image_acceleration.get(i).copied().unwrap_or(Vec3::ZERO)
     }
 }
 
@@ -102,9 +115,26 @@ impl Averager {
     pub(super) fn prepare_frame(&self, frame: Frame) -> Result<PreparedFrame, CgError> {
         let mut frame = frame;
         self.complete_wall_contacts(&mut frame)?;
+        self.check_wall_contacts(&frame)?;
         let c = self.space.support_radius();
         let reach = self.probes.footprint().reach(&self.space).max_element();
         let bopt = &self.options.boundary;
+        // With images for every field the frame itself is extended; its plain entries are
+        // then the image-extended ones, and no separate density images are built.
+        let all_images = bopt.images == ImageScope::All && bopt.mirror != MirrorMode::Off;
+        let mut image_acceleration = Vec::new();
+        if all_images {
+            let extended = image_frame(
+                &frame,
+                &bopt.walls,
+                bopt.mirror,
+                bopt.image_velocity,
+                self.options.gravity,
+                reach,
+            );
+            frame = extended.frame;
+            image_acceleration = extended.image_acceleration;
+        }
         let periodic = bopt.periodic_box(&frame);
         let ps = &frame.particles;
         let pc = &frame.pairs;
@@ -113,6 +143,7 @@ impl Averager {
         let plain = plain_entries(&frame, periodic.as_ref(), reach);
         let plain_cells = CellList::new(&plain.position, 0.5 * c);
         let imaged = match bopt.mirror {
+            _ if all_images => None,
             MirrorMode::Off => None,
             mode => {
                 let e = imaged_entries(&plain, &bopt.walls, mode, bopt.image_velocity, reach);
@@ -188,27 +219,8 @@ impl Averager {
             None
         };
 
-        // Wall contacts: each must touch one of the configured walls, if any are configured.
         let wc = &frame.walls;
         let nw = wc.len();
-        if !bopt.walls.is_empty() {
-            for k in 0..nw {
-                let c = wc.point[k];
-                let gap = bopt
-                    .walls
-                    .iter()
-                    .map(|w| w.signed_distance(c).abs())
-                    .fold(f64::INFINITY, f64::min);
-                if gap > WALL_CONTACT_TOLERANCE {
-                    return Err(CgError::Frames(format!(
-                        "wall contact of particle {} at step {} (contact point {:?}) lies on no configured wall; the nearest is {gap:.3} away",
-                        ps.id[wc.particle[k] as usize],
-                        frame.step,
-                        c.to_array()
-                    )));
-                }
-            }
-        }
         let wall_torque = if self.needs.walls && self.needs.wall_torques && nw > 0 {
             match (&wc.torque, bopt.derive_wall_torque) {
                 (Some(t), _) => t.clone(),
@@ -262,7 +274,35 @@ impl Averager {
             walls,
             wall_torque,
             wall_power,
+            image_acceleration,
         })
+    }
+
+    /// Each wall contact of the real frame must touch one of the configured walls, if any are
+    /// configured (checked before images are added: an image contact may lie beyond a wall's
+    /// finite extent).
+    fn check_wall_contacts(&self, frame: &Frame) -> Result<(), CgError> {
+        let walls = &self.options.boundary.walls;
+        if walls.is_empty() {
+            return Ok(());
+        }
+        let wc = &frame.walls;
+        for k in 0..wc.len() {
+            let c = wc.point[k];
+            let gap = walls
+                .iter()
+                .map(|w| w.signed_distance(c).abs())
+                .fold(f64::INFINITY, f64::min);
+            if gap > WALL_CONTACT_TOLERANCE {
+                return Err(CgError::Frames(format!(
+                    "wall contact of particle {} at step {} (contact point {:?}) lies on no configured wall; the nearest is {gap:.3} away",
+                    frame.particles.id[wc.particle[k] as usize],
+                    frame.step,
+                    c.to_array()
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// Fills wall contacts whose input had no contact point (NaN) from the configured walls:

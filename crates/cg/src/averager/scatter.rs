@@ -366,7 +366,7 @@ impl Averager {
                     x,
                     h,
                     (wk, rk),
-                    self.options.gravity,
+                    (self.options.gravity, pf.image_acceleration(i)),
                 );
             });
             if wk == 0.0 {

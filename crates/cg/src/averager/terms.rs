@@ -191,7 +191,8 @@ pub(super) fn wall_weights(
 
 /// Balance residuals, particle `i` at x = r_i − r with h = φ(x), frame weight and rate
 /// (w_k, ẇ_k): with ∇_r φ = −∇φ(x), the ∂_t terms from the weight rates, ∇·(ρu),
-/// ∇·(Σ h m v⊗v), ∇·(Σ h v⊗Iω) and −ρg.
+/// ∇·(Σ h m v⊗v), ∇·(Σ h v⊗Iω), −ρg and, for an image with `(g, a)` = (gravity, R g − g),
+/// the image body force −h m a (also summed on its own as `b_image`).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn add_balance_particle(
@@ -202,12 +203,17 @@ pub(super) fn add_balance_particle(
     x: Vec3,
     h: f64,
     (wk, rk): (f64, f64),
-    g: Vec3,
+    (g, image_acceleration): (Vec3, Vec3),
 ) {
     let (m, v, inertia, s) = (ps.mass[i], ps.velocity[i], ps.inertia[i], ps.spin[i]);
     let vg = v.dot(kernel.gradient(x));
     b.mass += rk * h * m - wk * m * vg;
     b.momentum += (rk * h * m) * v - (wk * m * vg) * v - (wk * h * m) * g;
+    if image_acceleration != Vec3::ZERO {
+        let body = (wk * h * m) * image_acceleration;
+        b.momentum -= body;
+        b.image_force += body;
+    }
     b.angular += (rk * h * inertia) * s - (wk * vg * inertia) * s;
 }
 

@@ -10,11 +10,17 @@
 //!   double image in a corner), for the densities only (ρ, ρu, ρι, ρι·ω, ρE and K′). Stresses
 //!   and the balance residuals keep the plain kernel with the boundary rays (balance-exact).
 //!   No image exists across an orifice.
+//! - [`ImageScope`]: `Densities` (the default above), or `All`: every field, fluxes and
+//!   residuals included, averages the image-extended frame of `image_frame.rs` (the paper's
+//!   eq. 7 applied to every sum), with the image body force ρ″(Rg − g) in the momentum
+//!   balance (docs/method.md §6).
 //! - [`ImageVelocity`]: images carry the reflected velocity v − 2(v·n)n and the mirrored spin
 //!   −(ω − 2(ω·n)n) (an axial vector under a reflection) by default, or the unchanged ones.
 //! - Periodic directions: particles and contacts within the kernel's reach of a periodic face
 //!   get ghost copies shifted by the box length, so kernels see minimum images; branch
 //!   vectors are minimum images (`Frame::branch`).
+
+pub mod image_frame;
 
 use grainfield_core::wall::{MirrorMode as WallMirror, WallShape};
 use grainfield_core::{Frame, SimBox, Vec3};
@@ -56,6 +62,19 @@ pub enum ImageVelocity {
     Unchanged,
 }
 
+/// Which fields the mirror images enter (docs/method.md §6).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "kebab-case"))]
+pub enum ImageScope {
+    /// The densities (ρ, ρu, ρι, ρι·ω, ρE, K′) only; stresses, fluxes and residuals use the
+    /// plain kernel with the boundary rays (default).
+    #[default]
+    Densities,
+    /// Every field: image particles, image contacts and image wall rays (the paper's eq. 7
+    /// for every average); the momentum residual includes the image body force `b_image`.
+    All,
+}
+
 /// Boundary options of an averager.
 #[derive(Clone, Debug, Default)]
 pub struct BoundaryOptions {
@@ -65,6 +84,8 @@ pub struct BoundaryOptions {
     pub mirror: MirrorMode,
     /// Image velocities.
     pub image_velocity: ImageVelocity,
+    /// Which fields the images enter (only with `mirror` on).
+    pub images: ImageScope,
     /// Configured walls (for images, distances to walls and deriving missing contact data).
     pub walls: Vec<WallShape>,
     /// Periodic directions and box, overriding the frame's box when set.

@@ -25,8 +25,9 @@
 //! | `Gamma` | energy source Γ (minus the collisional dissipation) | scalar |
 //! | `eta` | heat source per unit mass η | scalar |
 //! | `res_mass` | mass residual ∂_tρ + ∇·(ρu) (plain kernel) | scalar |
-//! | `res_mom` | momentum residual ∂_t(ρu) + ∇·(ρu⊗u) − ∇·T − ρg (− t) | vector |
+//! | `res_mom` | momentum residual ∂_t(ρu) + ∇·(ρu⊗u) − ∇·T − ρg (− t) (− b_image) | vector |
 //! | `res_ang` | angular residual ∂_t(ρι·ω) + ∇·(u⊗ρι·ω) − ∇·M − M′ (− tq) | vector |
+//! | `b_image` | image body force Σ h″ m (Rg − g) of images for every field (zero otherwise) | vector |
 //!
 //! The residuals are computed exactly from kernel derivatives (∂_t of the renormalised time
 //! weights, ∇φ, and d·∇ψ = φ(r_j − r) − φ(r_i − r) for line and ray weights), not by finite
@@ -81,11 +82,12 @@ pub enum Field {
     ResMass,
     ResMom,
     ResAng,
+    ImageForce,
 }
 
 impl Field {
     /// Every field, in output order.
-    pub const ALL: [Field; 26] = [
+    pub const ALL: [Field; 27] = [
         Field::Rho,
         Field::Phi,
         Field::U,
@@ -112,6 +114,7 @@ impl Field {
         Field::ResMass,
         Field::ResMom,
         Field::ResAng,
+        Field::ImageForce,
     ];
 
     /// The config and column name.
@@ -143,6 +146,7 @@ impl Field {
             Field::ResMass => "res_mass",
             Field::ResMom => "res_mom",
             Field::ResAng => "res_ang",
+            Field::ImageForce => "b_image",
         }
     }
 
@@ -168,7 +172,8 @@ impl Field {
             | Field::ForceDensity
             | Field::TorqueDensity
             | Field::ResMom
-            | Field::ResAng => Rank::Vector,
+            | Field::ResAng
+            | Field::ImageForce => Rank::Vector,
             Field::T | Field::TKin | Field::TC | Field::TB | Field::M | Field::MKin | Field::MC | Field::MB => {
                 Rank::Tensor
             }
@@ -187,7 +192,7 @@ impl Field {
             Field::K | Field::Kf | Field::E | Field::UInt => Dimension::SPECIFIC_ENERGY,
             Field::T | Field::TKin | Field::TC | Field::TB => Dimension::STRESS,
             Field::M | Field::MKin | Field::MC | Field::MB => Dimension::COUPLE_STRESS,
-            Field::ForceDensity => Dimension::new(-2, 1, -2),
+            Field::ForceDensity | Field::ImageForce => Dimension::new(-2, 1, -2),
             Field::TorqueDensity | Field::Mp => Dimension::TORQUE_DENSITY,
             Field::ResMass => Dimension::new(-3, 1, -1),
             Field::ResMom => Dimension::new(-2, 1, -2),

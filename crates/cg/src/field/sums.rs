@@ -110,6 +110,9 @@ pub struct BalanceSums {
     pub momentum: Vec3,
     /// ∂_t(ρι·ω) + ∇·(u⊗ρι·ω) − ∇·M − M′ (− tq).
     pub angular: Vec3,
+    /// The image body force b_image = Σ h″ m (R g − g) of images for every field (in the
+    /// momentum residual; zero otherwise).
+    pub image_force: Vec3,
 }
 
 impl Default for BalanceSums {
@@ -118,6 +121,7 @@ impl Default for BalanceSums {
             mass: 0.0,
             momentum: Vec3::ZERO,
             angular: Vec3::ZERO,
+            image_force: Vec3::ZERO,
         }
     }
 }
@@ -225,6 +229,7 @@ impl BalanceSums {
         self.mass += w * other.mass;
         self.momentum += w * rotate_vector(q, other.momentum);
         self.angular += w * rotate_vector(q, other.angular);
+        self.image_force += w * rotate_vector(q, other.image_force);
     }
 }
 
@@ -294,6 +299,7 @@ pub fn field_values(
         Field::ResMass => out.push(b.mass),
         Field::ResMom => out.extend(b.momentum.to_array()),
         Field::ResAng => out.extend(b.angular.to_array()),
+        Field::ImageForce => out.extend(b.image_force.to_array()),
         Field::Mp => out.extend(f.spin_supply.to_array()),
         Field::QE => out.extend(f.energy_flux().to_array()),
         Field::Gamma => out.push(f.energy_source),
