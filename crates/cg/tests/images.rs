@@ -271,7 +271,8 @@ fn static_identities_with_images_for_every_field() {
 /// image of a trajectory is its reflection) the residuals with images equal the plain-kernel
 /// residuals of the real system summed over the image points, exactly: res_mom_all(r) =
 /// Σ_q R_q res_mom_plain(R_q r), res_ang_all(r) = Σ_q det(R_q) R_q res_ang_plain(R_q r),
-/// res_mass_all(r) = Σ_q res_mass_plain(R_q r), whatever the time quadrature error the plain
+/// res_mass_all(r) = Σ_q res_mass_plain(R_q r), likewise res_energy (with the image body
+/// force's power), whatever the time quadrature error the plain
 /// residuals carry (they are ~1e-2 ρg at Δs = 0.5). Tolerance 1e-10 relative to ρ|g| at the
 /// probe: the two sides are sums of the same terms in a different order.
 #[test]
@@ -286,7 +287,13 @@ fn dynamic_residuals_with_images_are_the_reflected_plain_ones() {
         }
     });
     let probes = corner_probes();
-    let fields = [Field::Rho, Field::ResMass, Field::ResMom, Field::ResAng];
+    let fields = [
+        Field::Rho,
+        Field::ResMass,
+        Field::ResMom,
+        Field::ResAng,
+        Field::ResEnergy,
+    ];
     let time = TimeKernel::johnson_sb(4.0, 1.0).unwrap();
     let all = run(
         frames.clone(),
@@ -305,10 +312,11 @@ fn dynamic_residuals_with_images_are_the_reflected_plain_ones() {
     let np = probes.len();
     let mut largest_plain = 0.0f64;
     for row in 0..np {
-        let (mut mass, mut mom, mut ang) = (0.0, Vec3::ZERO, Vec3::ZERO);
+        let (mut mass, mut mom, mut ang, mut energy) = (0.0, Vec3::ZERO, Vec3::ZERO, 0.0);
         for (q, (diag, det)) in MAPS.iter().enumerate() {
             let r = q * np + row;
             mass += plain.get(r, "res_mass");
+            energy += plain.get(r, "res_energy");
             mom += *diag * vector(&plain, r, "res_mom");
             ang += *det * *diag * vector(&plain, r, "res_ang");
         }
@@ -327,6 +335,11 @@ fn dynamic_residuals_with_images_are_the_reflected_plain_ones() {
         assert!(
             (res - ang).length() < 1e-10 * rho_g,
             "probe {row}: res_ang {res} vs {ang}"
+        );
+        let res = all.get(row, "res_energy");
+        assert!(
+            (res - energy).abs() < 1e-10 * rho_g,
+            "probe {row}: res_energy {res} vs {energy}"
         );
     }
     // The identity is not satisfied trivially: the plain residuals are not small at Δs = 0.5.

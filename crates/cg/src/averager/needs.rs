@@ -100,6 +100,12 @@ impl Needs {
                     n.torques = true;
                     n.wall_torques = true;
                 }
+                Field::ResEnergy => {
+                    n.balance = true;
+                    n.torques = true;
+                    n.powers = true;
+                    n.wall_torques = true;
+                }
                 _ => {}
             }
         }

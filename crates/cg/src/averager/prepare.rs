@@ -193,7 +193,15 @@ impl Averager {
                 }
                 _ => {
                     return Err(self.missing(
-                        &[Field::M, Field::MC, Field::Mp, Field::QE, Field::Gamma, Field::ResAng],
+                        &[
+                            Field::M,
+                            Field::MC,
+                            Field::Mp,
+                            Field::QE,
+                            Field::Gamma,
+                            Field::ResAng,
+                            Field::ResEnergy,
+                        ],
                         format!("pair contact torques m_ij and m_ji (frame at step {})", frame.step),
                     ))
                 }
@@ -229,7 +237,14 @@ impl Averager {
                     .collect(),
                 (None, false) => {
                     return Err(self.missing(
-                        &[Field::M, Field::MB, Field::TorqueDensity, Field::QE, Field::ResAng],
+                        &[
+                            Field::M,
+                            Field::MB,
+                            Field::TorqueDensity,
+                            Field::QE,
+                            Field::ResAng,
+                            Field::ResEnergy,
+                        ],
                         format!(
                             "wall-contact torques (frame at step {}); set boundary.derive_wall_torque = true to use \
                              (c − r_i) × f, which leaves out any rolling-resistance torque of the wall",

@@ -192,7 +192,8 @@ pub(super) fn wall_weights(
 /// Balance residuals, particle `i` at x = r_i − r with h = φ(x), frame weight and rate
 /// (w_k, ẇ_k): with ∇_r φ = −∇φ(x), the ∂_t terms from the weight rates, ∇·(ρu),
 /// ∇·(Σ h m v⊗v), ∇·(Σ h v⊗Iω), −ρg and, for an image with `(g, a)` = (gravity, R g − g),
-/// the image body force −h m a (also summed on its own as `b_image`).
+/// the image body force −h m a (also summed on its own as `b_image`). Energy likewise with
+/// E_i = ε_i + ½(m v·v + I ω·ω): ∂_t(Σ h E_i) + ∇·(Σ h E_i v_i) − Σ h (m (g + a)·v_i + H_i).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn add_balance_particle(
@@ -209,16 +210,23 @@ pub(super) fn add_balance_particle(
     let vg = v.dot(kernel.gradient(x));
     b.mass += rk * h * m - wk * m * vg;
     b.momentum += (rk * h * m) * v - (wk * m * vg) * v - (wk * h * m) * g;
+    let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
+    let heat = ps.heat_source.as_ref().map_or(0.0, |e| e[i]);
+    let energy = eps + 0.5 * (m * v.length_squared() + inertia * s.length_squared());
+    b.energy += rk * h * energy - wk * vg * energy - wk * h * (m * g.dot(v) + heat);
     if image_acceleration != Vec3::ZERO {
         let body = (wk * h * m) * image_acceleration;
         b.momentum -= body;
         b.image_force += body;
+        b.energy -= body.dot(v);
     }
     b.angular += (rk * h * inertia) * s - (wk * vg * inertia) * s;
 }
 
 /// Balance residuals, pair contact `k` with segment a + ρd (a = r_i − r): −∇·T_c =
-/// (d·∇_aψ) f = (φ(r_j − r) − φ(r_i − r)) f; likewise for M_c; −M′.
+/// (d·∇_aψ) f = (φ(r_j − r) − φ(r_i − r)) f; likewise for M_c; −M′. Energy (when the frame
+/// has powers): −∇·(ψ d ½(W_ij − W_ji + Q_ij − Q_ji)) − Γ, the u- and ω-free remainder of
+/// −∇·(T_c·u + M_c·ω + q_E,c) (docs/method.md §9).
 #[inline]
 pub(super) fn add_balance_contact(
     b: &mut BalanceSums,
@@ -234,10 +242,15 @@ pub(super) fn add_balance_contact(
     let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
     let (hi, hj) = (kernel.value(a), kernel.value(a + d));
     b.angular += (wk * 0.5 * dpsi) * (mi - mj) - (wk * 0.5 * (hi + hj)) * (mi + mj);
+    if let Some((wi, wj)) = &pf.powers {
+        let (qi, qj) = heat_pair(&pf.frame.pairs, k);
+        b.energy += wk * (0.5 * dpsi * (wi[k] - wj[k] + qi - qj) - 0.5 * (hi + hj) * (wi[k] + wj[k] + qi + qj));
+    }
 }
 
 /// Balance residuals, wall contact `k` seen from a = r_i − r: −∇·T_b along the Zhu–Yu ray, or
-/// Weinhart's branch minus its contact-point force density t.
+/// Weinhart's branch minus its contact-point force density t; energy likewise with the wall's
+/// power W_i^b + Q_i^b in place of the force.
 #[inline]
 pub(super) fn add_balance_wall(
     b: &mut BalanceSums,
@@ -250,6 +263,7 @@ pub(super) fn add_balance_wall(
 ) {
     let wc = &pf.frame.walls;
     let (force, torque) = (wc.force[k], pf.wall_torque[k]);
+    let power = pf.wall_power[k] + wc.heat.as_ref().map_or(0.0, |h| h[k]);
     match treatment {
         Treatment::Weinhart => {
             let d = wc.point[k] - pf.frame.particles.position[wc.particle[k] as usize];
@@ -257,12 +271,14 @@ pub(super) fn add_balance_wall(
             let hc = kernel.value(a + d);
             b.momentum += (wk * dpsi) * force - (wk * hc) * force;
             b.angular += (wk * dpsi) * torque - (wk * hc) * torque;
+            b.energy += wk * (dpsi - hc) * power;
         }
         _ => {
             let n = wc.normal[k];
             let dpsi = kernel.ray_weight_gradient(a, n).dot(n);
             b.momentum += (wk * dpsi) * force;
             b.angular += (wk * dpsi) * torque;
+            b.energy += wk * dpsi * power;
         }
     }
 }

@@ -27,6 +27,7 @@
 //! | `res_mass` | mass residual ∂_tρ + ∇·(ρu) (plain kernel) | scalar |
 //! | `res_mom` | momentum residual ∂_t(ρu) + ∇·(ρu⊗u) − ∇·T − ρg (− t) (− b_image) | vector |
 //! | `res_ang` | angular residual ∂_t(ρι·ω) + ∇·(u⊗ρι·ω) − ∇·M − M′ (− tq) | vector |
+//! | `res_energy` | energy residual ∂_t(ρE) + ∇·(uρE) − ∇·(T·u + M·ω) − ∇·q_E − ρg·u − ρη − Γ | scalar |
 //! | `b_image` | image body force Σ h″ m (Rg − g) of images for every field (zero otherwise) | vector |
 //!
 //! The residuals are computed exactly from kernel derivatives (∂_t of the renormalised time
@@ -82,12 +83,13 @@ pub enum Field {
     ResMass,
     ResMom,
     ResAng,
+    ResEnergy,
     ImageForce,
 }
 
 impl Field {
     /// Every field, in output order.
-    pub const ALL: [Field; 27] = [
+    pub const ALL: [Field; 28] = [
         Field::Rho,
         Field::Phi,
         Field::U,
@@ -114,6 +116,7 @@ impl Field {
         Field::ResMass,
         Field::ResMom,
         Field::ResAng,
+        Field::ResEnergy,
         Field::ImageForce,
     ];
 
@@ -146,6 +149,7 @@ impl Field {
             Field::ResMass => "res_mass",
             Field::ResMom => "res_mom",
             Field::ResAng => "res_ang",
+            Field::ResEnergy => "res_energy",
             Field::ImageForce => "b_image",
         }
     }
@@ -198,7 +202,7 @@ impl Field {
             Field::ResMom => Dimension::new(-2, 1, -2),
             Field::ResAng => Dimension::TORQUE_DENSITY,
             Field::QE => Dimension::ENERGY_FLUX,
-            Field::Gamma => Dimension::POWER_DENSITY,
+            Field::Gamma | Field::ResEnergy => Dimension::POWER_DENSITY,
             Field::Eta => Dimension::SPECIFIC_POWER,
         }
     }

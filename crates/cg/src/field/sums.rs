@@ -110,6 +110,10 @@ pub struct BalanceSums {
     pub momentum: Vec3,
     /// ∂_t(ρι·ω) + ∇·(u⊗ρι·ω) − ∇·M − M′ (− tq).
     pub angular: Vec3,
+    /// ∂_t(ρE) + ∇·(uρE) − ∇·(T·u + M·ω) − ∇·q_E − ρg·u − ρη − Γ, from the item sums of
+    /// docs/method.md §9 (with images for every field, minus the image body force's power
+    /// Σ″ h″ m (Rg − g)·v″ as well).
+    pub energy: f64,
     /// The image body force b_image = Σ h″ m (R g − g) of images for every field (in the
     /// momentum residual; zero otherwise).
     pub image_force: Vec3,
@@ -121,6 +125,7 @@ impl Default for BalanceSums {
             mass: 0.0,
             momentum: Vec3::ZERO,
             angular: Vec3::ZERO,
+            energy: 0.0,
             image_force: Vec3::ZERO,
         }
     }
@@ -230,6 +235,7 @@ impl BalanceSums {
         self.momentum += w * rotate_vector(q, other.momentum);
         self.angular += w * rotate_vector(q, other.angular);
         self.image_force += w * rotate_vector(q, other.image_force);
+        self.energy += w * other.energy;
     }
 }
 
@@ -300,6 +306,7 @@ pub fn field_values(
         Field::ResMom => out.extend(b.momentum.to_array()),
         Field::ResAng => out.extend(b.angular.to_array()),
         Field::ImageForce => out.extend(b.image_force.to_array()),
+        Field::ResEnergy => out.push(b.energy),
         Field::Mp => out.extend(f.spin_supply.to_array()),
         Field::QE => out.extend(f.energy_flux().to_array()),
         Field::Gamma => out.push(f.energy_source),
