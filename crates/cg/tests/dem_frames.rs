@@ -129,7 +129,10 @@ fn floor_images() -> BoundaryOptions {
 /// for every field at the floor, and at Δs = 0.0125 the momentum residual is below 0.1 % of ρg.
 #[test]
 fn dem_frames_residuals_fall_with_frame_spacing() {
-    for (name, b) in [("plain kernel + rays", BoundaryOptions::default()), ("images for every field", floor_images())] {
+    for (name, b) in [
+        ("plain kernel + rays", BoundaryOptions::default()),
+        ("images for every field", floor_images()),
+    ] {
         let r: Vec<[f64; 3]> = [8, 4, 2, 1].iter().map(|&s| residuals(s, b.clone())).collect();
         eprintln!("{name}: (mass, momentum, energy) at Δs = 0.1, 0.05, 0.025, 0.0125: {r:?}");
         for q in 0..3 {
@@ -142,6 +145,10 @@ fn dem_frames_residuals_fall_with_frame_spacing() {
                 );
             }
         }
-        assert!(r[3][1] < 1e-3, "{name}: momentum residual at Δs = 0.0125: {:e}", r[3][1]);
+        assert!(
+            r[3][1] < 1e-3,
+            "{name}: momentum residual at Δs = 0.0125: {:e}",
+            r[3][1]
+        );
     }
 }

@@ -221,46 +221,66 @@ fn mass_is_conserved_by_the_average() {
     assert!((sum / total - 1.0).abs() < 1e-6, "grid sum: {sum} vs {total}");
 }
 
-/// §12 case 2, pointwise: ∂_tρ + ∇·(ρu) = 0. ∂_tρ is the central difference of the averaged ρ
-/// between frames with r_i ∓ v_i δ (error O(δ²) ≈ 1e-8 relative for δ = 1e-4); ∇·(ρu) is
-/// −Σ m v_i·∇φ(r_i − r) from the kernel's analytic gradient.
+/// §12 case 2, pointwise, with exact derivatives: ∂_tρ + ∇·(ρu) = 0 at 1e-12. ∇·(ρu) is the
+/// engine's `res_mass` of one frame with time kernel `none` (the ∂_t term left out), computed
+/// from the kernel's analytic gradient; it must equal −Σ m v_i·∇φ(r_i − r) (brute force) and
+/// cancel ∂_tρ of the engine's own ρ along the motion r_i + v_i s. ∂_tρ is the eighth-order
+/// central difference (3ρ₋₄ − 32ρ₋₃ + 168ρ₋₂ − 672ρ₋₁ + 672ρ₁ − …)/(840δ) with δ = 6e-4: its
+/// truncation error is below its round-off, ≈ 2·1e-16 ρ/δ ≈ 3e-13 ρ (measured gaps 3e-14 to
+/// 3e-13), under the tolerance of 1e-12 ρ; ∇·(ρu) against the brute force at 1e-12 of 10 φ(0).
+/// (The frame-weighted ∂_t of a time
+/// kernel converges only algebraically here, 2.2e-3 at Δs = 0.25 and 2.4e-5 at 0.0625 relative
+/// to ρ: the S_B kernel is C^∞ but steep near its support edge; case 9 measures that.)
 #[test]
 fn mass_balance_holds_pointwise() {
     let f = random_frame(11, 80, 5.0);
-    let delta = 1e-4;
-    let shifted = |s: f64| {
+    let delta = 6e-4;
+    let probes: Vec<[f64; 3]> = (0..10)
+        .map(|k| [1.0 + 0.3 * k as f64, 2.5, 2.0 + 0.1 * k as f64])
+        .collect();
+    let rho_at = |s: f64| {
         let mut g = f.clone();
         for i in 0..g.particles.len() {
             g.particles.position[i] += s * delta * g.particles.velocity[i];
         }
-        g
+        average(vec![g], points(&probes), &[Field::Rho], 0.0, TimeKernel::None)
     };
-    let probes: Vec<[f64; 3]> = (0..10)
-        .map(|k| [1.0 + 0.3 * k as f64, 2.5, 2.0 + 0.1 * k as f64])
-        .collect();
-    let plus = average(
-        vec![shifted(1.0)],
+    let stencil = [
+        (-4.0, 3.0),
+        (-3.0, -32.0),
+        (-2.0, 168.0),
+        (-1.0, -672.0),
+        (1.0, 672.0),
+        (2.0, -168.0),
+        (3.0, 32.0),
+        (4.0, -3.0),
+    ];
+    let shifted: Vec<(f64, grainfield_cg::FieldTable)> = stencil.iter().map(|&(s, c)| (c, rho_at(s))).collect();
+    let single = average(
+        vec![f.clone()],
         points(&probes),
-        &[Field::Rho],
-        0.0,
-        TimeKernel::None,
-    );
-    let minus = average(
-        vec![shifted(-1.0)],
-        points(&probes),
-        &[Field::Rho],
+        &[Field::ResMass],
         0.0,
         TimeKernel::None,
     );
     let k = sb();
+    let scale = k.value_r2(0.0) * 10.0;
     for (row, p) in probes.iter().enumerate() {
         let p = Vec3::from_array(*p);
-        let drho_dt = (plus.get(row, "rho") - minus.get(row, "rho")) / (2.0 * delta);
-        let div: f64 = (0..f.particles.len())
+        let drho_dt: f64 = shifted.iter().map(|(c, t)| c * t.get(row, "rho")).sum::<f64>() / (840.0 * delta);
+        let div = single.get(row, "res_mass");
+        let brute: f64 = (0..f.particles.len())
             .map(|i| -f.particles.mass[i] * f.particles.velocity[i].dot(k.gradient(f.particles.position[i] - p)))
             .sum();
-        let scale = k.value_r2(0.0) * 10.0;
-        assert!((drho_dt + div).abs() < 1e-7 * scale, "probe {row}: {drho_dt} + {div}");
+        assert!(
+            (div - brute).abs() < 1e-12 * scale,
+            "probe {row}: ∇·(ρu) {div} vs {brute}"
+        );
+        let rho = rho_at(0.0).get(row, "rho");
+        assert!(
+            (drho_dt + div).abs() < 1e-12 * rho,
+            "probe {row}: {drho_dt} + {div} (rho {rho})"
+        );
     }
 }
 
@@ -529,15 +549,19 @@ fn objectivity_under_rotation() {
 }
 
 /// §12 case 14: ideal gas, random centres, Maxwellian velocities of variance θ. For fixed
-/// positions E[T_kin] = −θ(ρ − Σh²m²/ρ)·1 exactly (the probe-point mean u absorbs one degree
-/// of freedom per N_eff), and Σh²/ρ² ≈ 1/N_eff with N_eff = n·151.108 (= n/∫φ²). Averaged over
-/// 400 velocity draws at 8 probes (3 components each), the relative standard error is
-/// ≈ √(2/151)/√(9600) ≈ 1.2e-3 against a finite-N_eff effect of 6.6e-3: a 5σ tolerance
-/// (6e-3) separates them.
+/// positions E[T_kin,aa] = −θ(ρ − Σh²m²/ρ) for each diagonal component and E[T_kin,ab] = 0
+/// off the diagonal, exactly (the probe-point mean u absorbs one degree of freedom per N_eff);
+/// Σh²/ρ² ≈ 1/N_eff with N_eff = n·151.108 (= n/∫φ²). A dilute gas (n = 1/4, N_eff ≈ 38) makes
+/// the finite-N_eff effect 2.6 %; 8 probes 8 apart (kernel supports that do not overlap, so the
+/// samples are independent) and 500 velocity draws give 4000 samples per component, a standard
+/// error near 0.23/√4000 ≈ 3.6e-3 of the ratio −T_aa/(θρ): each diagonal component is then
+/// asserted within 4σ of the exact conditional mean 1 − Σh²/ρ² and at least 5σ away from 1
+/// (the effect is resolved component by component), each off-diagonal one within 4σ of 0,
+/// with σ the measured standard error.
 #[test]
 fn ideal_gas_kinetic_stress() {
-    let box_len = 14.0;
-    let n = 2744;
+    let box_len = 16.0;
+    let n = 1024;
     let mut rng = Rng::new(21);
     let pts: Vec<Vec3> = (0..n)
         .map(|_| Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * box_len)
@@ -545,16 +569,33 @@ fn ideal_gas_kinetic_stress() {
     let probes: Vec<[f64; 3]> = (0..8)
         .map(|k| {
             [
-                5.0 + 4.0 * (k % 2) as f64,
-                5.0 + 4.0 * ((k / 2) % 2) as f64,
-                5.0 + 4.0 * (k / 4) as f64,
+                4.0 + 8.0 * (k % 2) as f64,
+                4.0 + 8.0 * ((k / 2) % 2) as f64,
+                4.0 + 8.0 * (k / 4) as f64,
             ]
         })
         .collect();
     let k = sb();
     let theta: f64 = 0.7;
-    let mut ratio_sum = vec![0.0; probes.len()];
-    let draws = 400;
+    let draws = 500;
+    // Per component (xx, yy, zz, xy, xz, yz): sums of the sample and of its square, where the
+    // diagonal sample is the ratio minus its exact conditional mean, the off-diagonal one the
+    // ratio itself.
+    let comps = ["xx", "yy", "zz", "xy", "xz", "yz"];
+    let mut sum = [0.0f64; 6];
+    let mut sum2 = [0.0f64; 6];
+    let mut gap_from_one = 0.0;
+    let expect: Vec<f64> = probes
+        .iter()
+        .map(|p| {
+            let p = Vec3::from_array(*p);
+            let (s1, s2) = pts.iter().fold((0.0, 0.0), |(a, b), x| {
+                let h = k.value(*x - p);
+                (a + h, b + h * h)
+            });
+            1.0 - s2 / (s1 * s1)
+        })
+        .collect();
     let mut base = frame(particles_at(&pts));
     for _ in 0..draws {
         for i in 0..n {
@@ -568,29 +609,36 @@ fn ideal_gas_kinetic_stress() {
             TimeKernel::None,
         );
         for row in 0..probes.len() {
-            let tr = t.get(row, "T_kin_xx") + t.get(row, "T_kin_yy") + t.get(row, "T_kin_zz");
-            ratio_sum[row] += -tr / (3.0 * theta * t.get(row, "rho"));
+            let rho = t.get(row, "rho");
+            for (c, name) in comps.iter().enumerate() {
+                let ratio = -t.get(row, &format!("T_kin_{name}")) / (theta * rho);
+                let x = if c < 3 { ratio - expect[row] } else { ratio };
+                sum[c] += x;
+                sum2[c] += x * x;
+            }
         }
     }
-    let mut mean_gap = 0.0;
-    let mut mean_neff_gap = 0.0;
-    for (row, p) in probes.iter().enumerate() {
-        let p = Vec3::from_array(*p);
-        let (s1, s2) = pts.iter().fold((0.0, 0.0), |(a, b), x| {
-            let h = k.value(*x - p);
-            (a + h, b + h * h)
-        });
-        let expect = 1.0 - s2 / (s1 * s1);
-        mean_gap += ratio_sum[row] / draws as f64 - expect;
-        mean_neff_gap += s2 / (s1 * s1) * (n as f64 / box_len.powi(3)) * 151.108;
+    let count = (draws * probes.len()) as f64;
+    for p in &expect {
+        gap_from_one += (1.0 - p) / probes.len() as f64;
     }
-    mean_gap /= probes.len() as f64;
-    mean_neff_gap /= probes.len() as f64;
-    assert!(
-        mean_gap.abs() < 6e-3,
-        "mean T_kin ratio off the exact conditional mean by {mean_gap}"
-    );
-    assert!((mean_neff_gap - 1.0).abs() < 0.25, "Σh²/ρ² · N_eff = {mean_neff_gap}");
+    for (c, name) in comps.iter().enumerate() {
+        let mean = sum[c] / count;
+        let sigma = ((sum2[c] / count - mean * mean) / count).sqrt();
+        assert!(
+            mean.abs() < 4.0 * sigma,
+            "T_kin_{name}: mean off by {mean:e}, σ {sigma:e}"
+        );
+        if c < 3 {
+            assert!(
+                gap_from_one > 5.0 * sigma,
+                "T_kin_{name}: effect {gap_from_one:e} vs σ {sigma:e}"
+            );
+        }
+    }
+    // Σh²/ρ² · N_eff ≈ 1 (the prediction of the effect's size, not exact: random centres).
+    let neff_gap: f64 = gap_from_one * (n as f64 / box_len.powi(3)) * 151.108;
+    assert!((neff_gap - 1.0).abs() < 0.25, "Σh²/ρ² · N_eff = {neff_gap}");
 }
 
 /// E = K + K′ + U exactly (§3), also under time averaging; and the parallel path matches the

@@ -166,8 +166,9 @@ fn cylinder_wall_weights_naive_and_volume_preserving() {
     }
 }
 
-/// §12 case 4, corner where the cylinder (R = 15) meets the floor: with the single images of
-/// both walls and the double image behind the corner the weight is 1.0000 (cells 0.05 in ρ and
+/// §12 case 4, corner where the cylinder (R = 15) meets the floor: one image per wall gives
+/// 0.7403 at the corner; with the single images of both walls and the double image behind the
+/// corner the weight is 1.0000 (cells 0.05 in ρ and
 /// z: boundary terms ~2e-5, tolerance 1e-4). The medium starts at ρ = 9.4 because the
 /// volume-preserving images of points down to ρ = 9.43 land within the kernel's reach.
 #[test]
@@ -181,11 +182,22 @@ fn corner_weight_with_double_image() {
         probes.clone(),
         mirror(vec![cyl.clone(), floor()], MirrorMode::VolumePreserving),
     );
-    let plain = density(f, probes, BoundaryOptions::default());
+    let plain = density(f.clone(), probes.clone(), BoundaryOptions::default());
     for row in 0..2 {
         assert!((vp.get(row, "rho") - 1.0).abs() < 1e-4, "{}", vp.get(row, "rho"));
     }
     assert!(plain.get(0, "rho") < 0.3, "plain corner weight {}", plain.get(0, "rho"));
+    // One image per wall, no double image: the plain weight plus each wall's image part,
+    // ρ(cylinder images) + ρ(floor images) − ρ(plain) = 0.7403 on the corner line (four
+    // digits: half a unit of the fourth plus the cells' 2e-5).
+    let cyl_only = density(
+        f.clone(),
+        probes.clone(),
+        mirror(vec![cyl], MirrorMode::VolumePreserving),
+    );
+    let floor_only = density(f, probes, mirror(vec![floor()], MirrorMode::VolumePreserving));
+    let single = cyl_only.get(0, "rho") + floor_only.get(0, "rho") - plain.get(0, "rho");
+    assert!((single - 0.7403).abs() < 7e-5, "single-image corner weight {single}");
 }
 
 /// Random particles above a floor, random pair forces and torques, and wall contacts on the
