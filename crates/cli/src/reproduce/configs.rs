@@ -1,7 +1,7 @@
 //! The TOML configs `reproduce` writes and runs: the built-in hopper with the output windows
 //! the averaging needs, and the averaging configs of the profiles and the map (the paper's
-//! S_B kernel, L_p = L_t = 4, σ = 1; volume-preserving images for the densities, the Zhu–Yu
-//! boundary rays for the stresses: docs/method.md §4–§6).
+//! S_B kernel, L_p = L_t = 4, σ = 1), in one of the two constructions at the walls of
+//! docs/method.md §6 ([`Construction`]).
 
 use super::Case;
 use anyhow::{Context, Result};
@@ -101,6 +101,37 @@ pub(super) fn map_probes(case: &Case, top: f64) -> String {
     )
 }
 
+/// The two constructions at the walls the profiles are averaged with (docs/method.md §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Construction {
+    /// Densities with volume-preserving images; stresses and residuals with the plain kernel
+    /// and the Zhu–Yu boundary rays.
+    PlainWithRays,
+    /// The paper's eq. 7 for every field, at its literal symmetric point (the naive image
+    /// 2R − ρ at the cylinder), with the boundary rays of real and image particles.
+    ImagesEverywhere,
+}
+
+impl Construction {
+    /// The `[boundary]` table of the construction.
+    fn boundary(self) -> &'static str {
+        match self {
+            Construction::PlainWithRays => "\n[boundary]\ntreatment = \"zhu-yu\"\nmirror = \"volume-preserving\"\n",
+            Construction::ImagesEverywhere => {
+                "\n[boundary]\ntreatment = \"zhu-yu\"\nmirror = \"naive\"\nimages = \"all\"\n"
+            }
+        }
+    }
+
+    /// How the report and the captions name it.
+    pub(super) fn describe(self) -> &'static str {
+        match self {
+            Construction::PlainWithRays => "plain kernel + boundary rays (densities with volume-preserving images)",
+            Construction::ImagesEverywhere => "images for every field at the paper's symmetric point (naive 2R - r)",
+        }
+    }
+}
+
 /// An averaging config (`version = 1`) writing `fields` into `dir` in paper units.
 pub(super) fn averaging(
     input: &toml::Table,
@@ -109,12 +140,13 @@ pub(super) fn averaging(
     fields: &str,
     dir: &str,
     balance: bool,
+    construction: Construction,
 ) -> Result<String> {
     let mut text = String::from("version = 1\n\n[input]\n");
     text += &toml::to_string(input)?;
     text += "\n[kernel]\nspace = { type = \"johnson-sb\", L = 4.0, sigma = 1.0 }\ntime = { type = \"johnson-sb\", L = 4.0, sigma = 1.0 }\n";
     text += &format!("\n[probes]\n{probes}");
-    text += "\n[boundary]\ntreatment = \"zhu-yu\"\nmirror = \"volume-preserving\"\n";
+    text += construction.boundary();
     let mut wt = toml::Table::new();
     wt.insert("walls".into(), toml::Value::Array(walls.to_vec()));
     text += &format!("\n{}", toml::to_string(&wt)?);

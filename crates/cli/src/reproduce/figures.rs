@@ -4,36 +4,57 @@
 
 use super::analysis::{beverloo, BEVERLOO_C, BEVERLOO_K};
 use super::outputs::{self, Table};
+use super::report::PAPER_PHI;
 use super::Case;
 use anyhow::Result;
-use grainfield_plot::{Figure, LinePlot, MapPlot, ScatterPlot, Series};
+use grainfield_plot::{Figure, LegendPosition, LinePlot, MapPlot, ScatterPlot, Series};
 use std::path::Path;
 
-/// One panel of radial profiles at z = 4 and 8: the paper-mode table solid with markers,
-/// the azimuthal one dashed.
-fn profile_plot(
-    title: &str,
-    y_label: &str,
-    paper: &Table,
-    azim: &Table,
-    names: &[(&str, &str)],
-    caption: &str,
-) -> LinePlot {
+/// The profile tables a figure draws: the paper-mode and azimuthal profiles of the plain
+/// construction and the paper-mode profiles with images for every field.
+pub(super) struct Profiles<'a> {
+    pub paper: &'a Table,
+    pub azim: &'a Table,
+    pub images: &'a Table,
+}
+
+/// The caption parts: what every profile figure shares (time, kernel, probes, constructions,
+/// units), and the stress convention, stated only on the figures of T and M.
+pub(super) struct Captions {
+    pub common: String,
+    pub tensor: String,
+}
+
+/// The colours of the two heights, named in every caption (legends are off: on these panels
+/// every corner has data in it).
+const Z4: [u8; 3] = [31, 119, 180];
+const Z8: [u8; 3] = [214, 39, 40];
+const HEIGHTS: &str = "blue z = 4, red z = 8";
+
+/// One panel of radial profiles at z = 4 and 8: the paper-mode table of the plain
+/// construction with markers, its azimuthal average dashed, the images construction as a
+/// thin line; `scale` multiplies every value (ρ̄ from the density column is scale 1).
+fn profile_plot(title: &str, y_label: &str, t: &Profiles, name: &str, scale: f64) -> LinePlot {
     let mut series = Vec::new();
-    for (name, label) in names {
-        for z in [4.0, 8.0] {
-            let (r, v) = paper.profile(z, name);
-            series.push(Series::line_markers(format!("{label}, z = {z}"), r, v));
-            let (r, v) = azim.profile(z, name);
-            series.push(Series::line(format!("{label}, z = {z} (azimuthal)"), r, v).dashed());
-        }
+    for (z, color) in [(4.0, Z4), (8.0, Z8)] {
+        let scaled = |(r, v): (Vec<f64>, Vec<f64>)| (r, v.into_iter().map(|x| x * scale).collect::<Vec<f64>>());
+        let (r, v) = scaled(t.paper.profile(z, name));
+        series.push(Series::line_markers(format!("z = {z}"), r, v).with_color(color));
+        let (r, v) = scaled(t.azim.profile(z, name));
+        series.push(
+            Series::line(format!("z = {z}, azimuthal"), r, v)
+                .dashed()
+                .with_color(color),
+        );
+        let (r, v) = scaled(t.images.profile(z, name));
+        series.push(Series::line(format!("z = {z}, images"), r, v).with_color(color));
     }
     LinePlot {
         title: title.into(),
-        caption: caption.into(),
         x_label: "r / d".into(),
         y_label: y_label.into(),
         series,
+        legend: LegendPosition::Hidden,
         ..Default::default()
     }
 }
@@ -51,53 +72,57 @@ fn save_figure(f: &Figure, dir: &Path, name: &str) -> Result<()> {
 }
 
 /// Figs. 4–7 (density, velocity, stress, couple stress) and the azimuthal couple stresses.
-pub(super) fn profile_figures(dir: &Path, paper: &Table, azim: &Table, caption: &str) -> Result<()> {
-    save_line(
-        &profile_plot(
-            "Fig. 4: packing fraction",
-            "phi",
-            paper,
-            azim,
-            &[("phi", "phi")],
-            caption,
-        ),
-        dir,
-        "fig4-density",
-    )?;
+/// Fig. 4 is in the paper's units, ρ̄ = ρ/(πρ_p/6) = (6/π)φ, with the paper's packing
+/// fractions on the axis and at the wall as black points (its peak values, at radii the paper
+/// does not give, are in the caption).
+pub(super) fn profile_figures(dir: &Path, t: &Profiles, c: &Captions, case: &Case) -> Result<()> {
+    let rho_bar = 6.0 / std::f64::consts::PI;
+    let mut fig4 = profile_plot("Fig. 4: density", "rho_bar = rho / (pi rho_p / 6)", t, "phi", rho_bar);
+    let paper_points = |z: f64| -> Vec<f64> {
+        let at = |label: &str| {
+            PAPER_PHI
+                .iter()
+                .find(|(l, _)| *l == format!("z = {z}, {label}"))
+                .map_or(f64::NAN, |p| p.1 * rho_bar)
+        };
+        vec![at("axis (r = 0)"), at("wall")]
+    };
+    if case.name == "full" {
+        for (z, color) in [(4.0, Z4), (8.0, Z8)] {
+            let s = Series::markers(format!("paper, z = {z}"), vec![0.0, case.radius], paper_points(z));
+            fig4.series.push(s.with_color(color.map(|x| x / 3)));
+        }
+    }
+    fig4.caption = format!(
+        "{}; {HEIGHTS}; phi = (pi/6) rho_bar. Dark points: the paper's packing fractions on the axis and at the wall (z = 4: 0.532, 0.543; z = 8: 0.563, 0.534), its peaks 0.604 (z = 4) and 0.59 (z = 8) at radii it does not state",
+        c.common
+    );
+    save_line(&fig4, dir, "fig4-density")?;
     let fig5 = Figure {
         title: "Fig. 5: velocity".into(),
-        caption: caption.into(),
+        caption: format!("{}; {HEIGHTS}", c.common),
         rows: 1,
         cols: 2,
         panels: vec![
-            profile_plot("u_z", "u_z / sqrt(g d)", paper, azim, &[("u_z", "u_z")], ""),
-            profile_plot("u_r", "u_r / sqrt(g d)", paper, azim, &[("u_r", "u_r")], ""),
+            profile_plot("u_z", "u_z / sqrt(g d)", t, "u_z", 1.0),
+            profile_plot("u_r", "u_r / sqrt(g d)", t, "u_r", 1.0),
         ],
     };
     save_figure(&fig5, dir, "fig5-velocity")?;
-    let panels = |prefix: &str, comps: [&str; 4], y: &str| -> Vec<LinePlot> {
-        comps
-            .iter()
-            .map(|c| {
-                profile_plot(
-                    &format!("{prefix}_{c}"),
-                    y,
-                    paper,
-                    azim,
-                    &[(&format!("{prefix}_{c}"), &format!("{prefix}_{c}"))],
-                    "",
-                )
-            })
-            .collect()
-    };
-    // The three 2×2 figures of tensor components.
+    // The 2×2 figures of tensor components.
     let grid = |title: &str, prefix: &str, comps: [&str; 4], y: &str, name: &str| {
         let fig = Figure {
             title: title.into(),
-            caption: caption.into(),
+            caption: format!("{}; {HEIGHTS}; {}", c.common, c.tensor),
             rows: 2,
             cols: 2,
-            panels: panels(prefix, comps, y),
+            panels: comps
+                .iter()
+                .map(|comp| {
+                    let field = format!("{prefix}_{comp}");
+                    profile_plot(&field, y, t, &field, 1.0)
+                })
+                .collect(),
         };
         save_figure(&fig, dir, name)
     };
@@ -161,15 +186,28 @@ pub(super) fn map_figures(dir: &Path, map: &Table, caption: &str) -> Result<()> 
     Ok(())
 }
 
-/// Fig. 3: a slice |y| < 0.5 of the particles at each of `times`, coloured by speed.
-pub(super) fn side_views(dir: &Path, sim_dir: &Path, times: &[f64], caption: &str) -> Result<()> {
+/// Fig. 3: a slice |y| < 0.5 of the particles at each of `times`, coloured by speed; each
+/// caption gives its own frame's time.
+pub(super) fn side_views(dir: &Path, sim_dir: &Path, times: &[f64], case: &Case) -> Result<()> {
     for (k, &t) in times.iter().enumerate() {
         let f = outputs::frame_at(sim_dir, t, false)?;
         let ps = &f.particles;
         let keep: Vec<usize> = (0..ps.len()).filter(|&i| ps.position[i].y.abs() < 0.5).collect();
+        let state = if f.time < case.t_open {
+            format!("the settled bed before the orifice opens at t = {}", case.t_open)
+        } else {
+            format!(
+                "discharging through the orifice of diameter {} (|x| < {}) in the floor z = 0",
+                case.orifice,
+                0.5 * case.orifice
+            )
+        };
         let p = ScatterPlot {
             title: format!("Fig. 3{}: side view at t = {:.1}", ["a", "b"][k.min(1)], f.time),
-            caption: caption.into(),
+            caption: format!(
+                "t = {:.1}; {state}; particles with centres in |y| < 0.5, no averaging; cylinder wall at |x| = {}",
+                f.time, case.radius
+            ),
             x_label: "x / d".into(),
             y_label: "z / d".into(),
             points: keep.iter().map(|&i| (ps.position[i].x, ps.position[i].z)).collect(),

@@ -9,7 +9,9 @@
 //!    `discharge.csv` always;
 //! 2. `profiles-paper/`, `profiles-azimuthal/`, `map/`: `grainfield average` runs with the
 //!    paper's S_B kernel (L_p = L_t = 4, σ = 1), densities with volume-preserving images,
-//!    stresses with the boundary rays, balance residuals on the profiles;
+//!    stresses with the boundary rays, balance residuals on the profiles; `profiles-images/`:
+//!    the paper-mode profiles again with images for every field at the paper's symmetric
+//!    point (docs/method.md §6), the other construction the report sets beside the first;
 //! 3. `figures/`: Figs. 3–7 of the paper and r–z maps, couple stresses and the discharge curve,
 //!    PNG and SVG, each with a caption line;
 //! 4. `report.md`: the table paper | grainfield and the qualitative trends checked one by one.
@@ -93,33 +95,42 @@ pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>) -> Result<()
     // Step 3: figures.
     let paper = Table::read(&avg.paper.join("fields.csv"))?;
     let azim = Table::read(&avg.azimuthal.join("fields.csv"))?;
+    let images = Table::read(&avg.images.join("fields.csv"))?;
     let map = Table::read(&avg.map.join("fields.csv"))?;
     let discharge = Table::read(&sim.dir.join("discharge.csv"))?;
     let fig = out.join("figures");
     std::fs::create_dir_all(&fig)?;
-    let caption = |mode: &str| {
-        format!(
-            "S_B kernel L_p = L_t = 4, sigma = 1; t = {}; {mode}; T, M tension positive, first index = plane normal; paper units",
-            case.t_avg
-        )
-    };
+    let kernel = "S_B kernel L_p = L_t = 4, sigma = 1";
+    let probes = format!(
+        "markers: paper two-point probes, {}; dashed: azimuthal average over {} points, same construction; thin: paper two-point, {}",
+        configs::Construction::PlainWithRays.describe(),
+        case.n_theta,
+        configs::Construction::ImagesEverywhere.describe()
+    );
     figures::profile_figures(
         &fig,
-        &paper,
-        &azim,
-        &caption("cylindrical probes: paper two-point (solid) and azimuthal (dashed)"),
+        &figures::Profiles {
+            paper: &paper,
+            azim: &azim,
+            images: &images,
+        },
+        &figures::Captions {
+            common: format!("t = {}; {kernel}; {probes}; paper units", case.t_avg),
+            tensor: "tension positive; first index = plane normal, second = force direction".into(),
+        },
+        &case,
     )?;
     figures::map_figures(
         &fig,
         &map,
-        &caption(&format!("azimuthal average over {} points", case.n_theta_map)),
+        &format!(
+            "t = {}; {kernel}; azimuthal average over {} points; {}; paper units; T tension positive",
+            case.t_avg,
+            case.n_theta_map,
+            configs::Construction::PlainWithRays.describe()
+        ),
     )?;
-    figures::side_views(
-        &fig,
-        &sim.dir,
-        &[case.t_settled(), case.t_avg],
-        &caption("particles with centres in |y| < 0.5"),
-    )?;
+    figures::side_views(&fig, &sim.dir, &[case.t_settled(), case.t_avg], &case)?;
     let rate = analysis::discharge_rate(
         &discharge.col("t"),
         &discharge.col("particles"),
@@ -135,12 +146,15 @@ pub fn run(quick: bool, out: Option<&Path>, threads: Option<usize>) -> Result<()
         case: &case,
         paper: &paper,
         azim: &azim,
+        images: &images,
         discharge: &discharge,
         rate,
         bottom,
         timing: report::Timing {
             simulation: sim.seconds,
             averaging: avg.seconds,
+            profiles_plain: avg.seconds_plain,
+            profiles_images: avg.seconds_images,
             total: started.elapsed().as_secs_f64(),
             threads: sim.threads,
         },
@@ -188,8 +202,13 @@ fn simulate(case: &Case, out: &Path, threads: Option<usize>) -> Result<Simulated
 struct Averaged {
     paper: PathBuf,
     azimuthal: PathBuf,
+    /// The paper-mode profiles with images for every field.
+    images: PathBuf,
     map: PathBuf,
     seconds: f64,
+    /// Wall times of the paper-mode profiles in the two constructions (one run each).
+    seconds_plain: f64,
+    seconds_images: f64,
 }
 
 /// Step 2: the profiles in the paper's two-point mode and azimuthally averaged (with the
@@ -199,28 +218,48 @@ fn average_all(case: &Case, out: &Path, sim: &Simulated) -> Result<Averaged> {
     let input = configs::averaging_input(&input_text, &sim.cfg)?;
     let walls = configs::walls_at(&sim.cfg, case.t_avg);
     let t1 = Instant::now();
-    let profile = |mode: &str, n_theta: usize, dir: &str| -> Result<PathBuf> {
+    let profile = |mode: &str, n_theta: usize, dir: &str, construction| -> Result<(PathBuf, f64)> {
         let probes = configs::profile_probes(case, mode, n_theta);
-        average_in(
-            out,
+        let config = configs::averaging(
+            &input,
+            &walls,
+            &probes,
+            configs::PROFILE_FIELDS,
             dir,
-            &configs::averaging(&input, &walls, &probes, configs::PROFILE_FIELDS, dir, true)?,
-        )
+            true,
+            construction,
+        )?;
+        let t = Instant::now();
+        let path = average_in(out, dir, &config)?;
+        Ok((path, t.elapsed().as_secs_f64()))
     };
-    let paper = profile("paper", 2, "profiles-paper")?;
-    let azimuthal = profile("azimuthal", case.n_theta, "profiles-azimuthal")?;
+    use configs::Construction::{ImagesEverywhere, PlainWithRays};
+    let (paper, seconds_plain) = profile("paper", 2, "profiles-paper", PlainWithRays)?;
+    let (images, seconds_images) = profile("paper", 2, "profiles-images", ImagesEverywhere)?;
+    let (azimuthal, _) = profile("azimuthal", case.n_theta, "profiles-azimuthal", PlainWithRays)?;
     let top = outputs::bed_top(&sim.dir, case.t_avg).unwrap_or(2.0 * case.radius);
     let probes = configs::map_probes(case, top);
     let map = average_in(
         out,
         "map",
-        &configs::averaging(&input, &walls, &probes, configs::MAP_FIELDS, "map", false)?,
+        &configs::averaging(
+            &input,
+            &walls,
+            &probes,
+            configs::MAP_FIELDS,
+            "map",
+            false,
+            PlainWithRays,
+        )?,
     )?;
     Ok(Averaged {
         paper,
         azimuthal,
+        images,
         map,
         seconds: t1.elapsed().as_secs_f64(),
+        seconds_plain,
+        seconds_images,
     })
 }
 

@@ -1,14 +1,16 @@
 //! `report.md`: the paper's numbers against grainfield's, section by section — the packing
-//! fractions, the discharge and bottom stress, the balance residual, the qualitative trends of
+//! fractions, the two constructions at the walls side by side (docs/method.md §6), the
+//! discharge and bottom stress, the balance residual, the qualitative trends of
 //! docs/method.md §11, the files written, and the run's timing.
 
 use super::analysis::{self, BEVERLOO_C, BEVERLOO_K, INTERNAL_FRICTION, WALL_FRICTION};
+use super::configs::Construction;
 use super::outputs::Table;
 use super::Case;
 use std::fmt::Write as _;
 
 /// The paper's packing fractions at t = 240 (docs/method.md §11), in the order of the table.
-const PAPER_PHI: [(&str, f64); 6] = [
+pub(super) const PAPER_PHI: [(&str, f64); 6] = [
     ("z = 4, axis (r = 0)", 0.532),
     ("z = 4, peak", 0.604),
     ("z = 4, wall", 0.543),
@@ -23,6 +25,8 @@ pub(super) struct Inputs<'a> {
     /// The profiles with the paper's two-point probes and with the azimuthal average.
     pub paper: &'a Table,
     pub azim: &'a Table,
+    /// The paper-mode profiles with images for every field.
+    pub images: &'a Table,
     pub discharge: &'a Table,
     /// The fitted discharge rate, particles per unit time.
     pub rate: f64,
@@ -36,6 +40,9 @@ pub(super) struct Inputs<'a> {
 pub(super) struct Timing {
     pub simulation: f64,
     pub averaging: f64,
+    /// The paper-mode profiles in the two constructions (one run each).
+    pub profiles_plain: f64,
+    pub profiles_images: f64,
     pub total: f64,
     pub threads: usize,
 }
@@ -45,9 +52,10 @@ pub(super) fn text(inp: &Inputs) -> String {
     let mut s = String::new();
     header(&mut s, inp.case);
     packing_fraction(&mut s, inp.case, inp.paper, inp.azim);
+    constructions(&mut s, inp.case, inp.paper, inp.images);
     discharge(&mut s, inp);
     residuals(&mut s, inp.paper, inp.azim);
-    trends(&mut s, inp.case, inp.paper);
+    trends(&mut s, inp.paper, inp.azim);
     files(&mut s);
     run(&mut s, &inp.timing);
     s
@@ -57,7 +65,7 @@ fn header(s: &mut String, case: &Case) {
     let _ = writeln!(s, "# grainfield reproduces Zhu & Yu (2002) §III ({} run)\n", case.name);
     let _ = writeln!(
         s,
-        "Hopper: cylinder D = {} d, orifice D0 = {} d opened at t = {}, fields at t = {} (S_B kernel, L_p = L_t = 4, sigma = 1; densities with volume-preserving images, stresses with the Zhu-Yu boundary rays). Units: the paper's (phi, u/sqrt(gd), T/(pi rho_p d g/6)).\n",
+        "Hopper: cylinder D = {} d, orifice D0 = {} d opened at t = {}, fields at t = {} (S_B kernel, L_p = L_t = 4, sigma = 1). Unless a table says otherwise: densities with volume-preserving images, stresses with the Zhu-Yu boundary rays. Units: the paper's (phi, u/sqrt(gd), T/(pi rho_p d g/6)).\n",
         2.0 * case.radius, case.orifice, case.t_open, case.t_avg
     );
     if case.name == "quick" {
@@ -114,6 +122,79 @@ fn packing_fraction(s: &mut String, case: &Case, paper: &Table, azim: &Table) {
     }
 }
 
+/// The two constructions at the walls side by side (docs/method.md §6), both in the paper's
+/// two-point mode: the six packing fractions against the paper's, |T_zz| and |T_rr| at
+/// r = R − 2.5 (r̄ = 12.5 in the full case) and at the wall at both heights with the wall's
+/// share of the inner value, and each construction's momentum residual; then which one is
+/// nearer the paper's packing fractions, and whether the tangential stress keeps its value at
+/// the wall (the paper's Fig. 6: |T_zz| and |T_rr| grow with r but for a small change close to
+/// the wall).
+fn constructions(s: &mut String, case: &Case, plain: &Table, images: &Table) {
+    let (a, b) = (our_phi(plain, case.radius), our_phi(images, case.radius));
+    let _ = writeln!(
+        s,
+        "\n## The two constructions at the walls (docs/method.md §6), paper two-point probes\n\nA: {}. B: {}.\n\n| quantity | paper | A | B |\n|---|---|---|---|",
+        Construction::PlainWithRays.describe(),
+        Construction::ImagesEverywhere.describe()
+    );
+    let (mut gap_a, mut gap_b) = (0.0, 0.0);
+    for (k, (label, value)) in PAPER_PHI.iter().enumerate() {
+        gap_a += (a[k].0 - value).abs() / 6.0;
+        gap_b += (b[k].0 - value).abs() / 6.0;
+        let _ = writeln!(
+            s,
+            "| phi, {label} | {value} | {:.3} ({:+.3}) | {:.3} ({:+.3}) |",
+            a[k].0,
+            a[k].0 - value,
+            b[k].0,
+            b[k].0 - value
+        );
+    }
+    let inner = case.radius - 2.5;
+    let mut wall_share = [[0.0f64; 2]; 2];
+    for (zi, z) in [4.0, 8.0].into_iter().enumerate() {
+        for (ci, comp) in ["T_zz", "T_rr"].into_iter().enumerate() {
+            let (ia, wa) = (at(plain, z, inner, comp).abs(), at(plain, z, case.radius, comp).abs());
+            let (ib, wb) = (at(images, z, inner, comp).abs(), at(images, z, case.radius, comp).abs());
+            if ci == 0 {
+                wall_share[zi] = [wa / ia, wb / ib];
+            }
+            let _ = writeln!(
+                s,
+                "| abs({comp}), z = {z}: r = {inner} / wall (wall / inner) | grows with r, small change at the wall | {ia:.2} / {wa:.2} ({:.2}) | {ib:.2} / {wb:.2} ({:.2}) |",
+                wa / ia,
+                wb / ib
+            );
+        }
+    }
+    let res = |t: &Table| {
+        let (x, y, z) = (t.col("res_mom_r"), t.col("res_mom_theta"), t.col("res_mom_z"));
+        analysis::residual_stats(&t.col("rho"), [&x, &y, &z])
+    };
+    let ((ma, ra), (mb, rb)) = (res(plain), res(images));
+    let _ = writeln!(s, "| momentum residual / (rho g), max / rms | 0 | {ma:.2e} / {ra:.2e} | {mb:.2e} / {rb:.2e} (includes b_image; the naive cylinder image is not an isometry) |");
+    let nearer = if gap_b < gap_a { "B" } else { "A" };
+    let _ = writeln!(
+        s,
+        "\nMean |phi - paper| over the six values: A {gap_a:.3}, B {gap_b:.3}: **{nearer} is nearer the paper's packing fractions.** At the wall |T_zz| keeps {:.0} % (z = 4) and {:.0} % (z = 8) of its value at r = {inner} with A, {:.0} % and {:.0} % with B.",
+        100.0 * wall_share[0][0],
+        100.0 * wall_share[1][0],
+        100.0 * wall_share[0][1],
+        100.0 * wall_share[1][1]
+    );
+    let small_change = |x: f64| x > 0.85;
+    let verdict = match (small_change(wall_share[0][0].min(wall_share[1][0])), small_change(wall_share[0][1].min(wall_share[1][1]))) {
+        (false, true) => "Only B shows the paper's \"small change close to the wall\" in |T_zz|: A's drop is the mixture of imaged densities and plain-kernel stresses.",
+        (true, true) => "Both keep |T_zz| within 15 % at the wall.",
+        (false, false) => "Neither keeps |T_zz| within 15 % at the wall.",
+        (true, false) => "A keeps |T_zz| within 15 % at the wall, B does not.",
+    };
+    let _ = writeln!(
+        s,
+        "{verdict} The paper figures show A (markers, dashed) and B (thin lines) together."
+    );
+}
+
 /// The discharge table: rate against Beverloo, particles gone, bottom stress against Janssen.
 fn discharge(s: &mut String, inp: &Inputs) {
     let (case, rate) = (inp.case, inp.rate);
@@ -133,8 +214,9 @@ fn discharge(s: &mut String, inp: &Inputs) {
     let (t, n) = (inp.discharge.col("t"), inp.discharge.col("particles"));
     let _ = writeln!(
         s,
-        "| particles gone by t = {} | about 11 500 (full case) | {:.0} |",
+        "| particles gone by t = {} | not given by the paper; Beverloo's rate over t - t_open: {:.0} | {:.0} |",
         case.t_avg,
+        w * (case.t_avg - case.t_open),
         analysis::particles_gone(&t, &n, case.t_avg)
     );
     bottom_stress(s, case, inp.bottom);
@@ -168,7 +250,7 @@ fn residuals(s: &mut String, paper: &Table, azim: &Table) {
 
 /// The qualitative trends of docs/method.md §11, checked on the paper-mode profiles at z = 4
 /// ("near the wall" is the last probe inside it, one radial step from the wall).
-fn trends(s: &mut String, case: &Case, paper: &Table) {
+fn trends(s: &mut String, paper: &Table, azim: &Table) {
     let _ = writeln!(
         s,
         "\n## Qualitative trends (docs/method.md §11), checked on the paper-mode profiles\n"
@@ -210,15 +292,17 @@ fn trends(s: &mut String, case: &Case, paper: &Table) {
     }
     let trz = prof(4.0, "T_rz");
     let tzr = prof(4.0, "T_zr");
-    let _ = writeln!(s, "- T_rz against T_zr at z = 4 (paper: equal in the centre, different near the wall): r = 0: {:.3} / {:.3}; r = {}: {:.3} / {:.3}", trz.first().unwrap_or(&f64::NAN), tzr.first().unwrap_or(&f64::NAN), case.radius - 1.0, trz.get(last).unwrap_or(&f64::NAN), tzr.get(last).unwrap_or(&f64::NAN));
-    let m_abs = |name: &str| max_abs(&prof(4.0, name));
-    let _ = writeln!(s, "- couple stresses (paper: small except M_rr and M_rz near the wall): max |M_rr| {:.3e}, |M_rz| {:.3e}, |M_zr| {:.3e}, |M_zz| {:.3e}; azimuthal |M_rtheta| {:.3e}, |M_thetar| {:.3e}", m_abs("M_rr"), m_abs("M_rz"), m_abs("M_zr"), m_abs("M_zz"), m_abs("M_rtheta"), m_abs("M_thetar"));
+    // The radius of the probe the "near the wall" checks use (index `last`).
+    let r_last = paper.profile(4.0, "T_rz").0.get(last).copied().unwrap_or(f64::NAN);
+    let _ = writeln!(s, "- T_rz against T_zr at z = 4 (paper: equal in the centre, different near the wall): r = 0: {:.3} / {:.3}; r = {r_last}: {:.3} / {:.3}", trz.first().unwrap_or(&f64::NAN), tzr.first().unwrap_or(&f64::NAN), trz.get(last).unwrap_or(&f64::NAN), tzr.get(last).unwrap_or(&f64::NAN));
+    let m_abs = |t: &Table, name: &str| max_abs(&t.profile(4.0, name).1);
+    let _ = writeln!(s, "- couple stresses at z = 4 (paper: small except M_rr and M_rz near the wall), paper mode: max |M_rr| {:.3e}, |M_rz| {:.3e}, |M_zr| {:.3e}, |M_zz| {:.3e}, |M_rtheta| {:.3e}, |M_thetar| {:.3e}; azimuthal average: |M_rtheta| {:.3e}, |M_thetar| {:.3e}", m_abs(paper, "M_rr"), m_abs(paper, "M_rz"), m_abs(paper, "M_zr"), m_abs(paper, "M_zz"), m_abs(paper, "M_rtheta"), m_abs(paper, "M_thetar"), m_abs(azim, "M_rtheta"), m_abs(azim, "M_thetar"));
 }
 
 fn files(s: &mut String) {
-    let _ = writeln!(s, "\nFigures: `figures/` (fig3a/b side views, fig4 density, fig5 velocity, fig6 stress, fig7 couple stress, maps, azimuthal couple stresses, discharge). Profiles: `profiles-paper/fields.csv`, `profiles-azimuthal/fields.csv`, `map/fields.csv`.\n");
+    let _ = writeln!(s, "\nFigures: `figures/` (fig3a/b side views, fig4 density, fig5 velocity, fig6 stress, fig7 couple stress, maps, azimuthal couple stresses, discharge). Profiles: `profiles-paper/fields.csv`, `profiles-azimuthal/fields.csv`, `profiles-images/fields.csv` (images for every field), `map/fields.csv`.\n");
 }
 
 fn run(s: &mut String, t: &Timing) {
-    let _ = writeln!(s, "## Run\n\n| | |\n|---|---|\n| simulation | {:.1} s |\n| averaging | {:.1} s |\n| total wall time | {:.1} s |\n| threads | {} |\n| grainfield | {} |", t.simulation, t.averaging, t.total, t.threads, env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(s, "## Run\n\n| | |\n|---|---|\n| simulation | {:.1} s |\n| averaging | {:.1} s |\n| paper-mode profiles, plain kernel + rays / images for every field (one run each, not a benchmark) | {:.1} s / {:.1} s |\n| total wall time | {:.1} s |\n| threads | {} |\n| grainfield | {} |", t.simulation, t.averaging, t.profiles_plain, t.profiles_images, t.total, t.threads, env!("CARGO_PKG_VERSION"));
 }
