@@ -210,9 +210,11 @@ fn corner_probes() -> Vec<[f64; 3]> {
 /// residual −Σ_q Σ_i φ(R_q r_i − r) R_q(F_i + m_i g) over the real particles (q = identity) and
 /// their three images, and the angular residual −Σ_q Σ_i φ(R_q r_i − r) det(R_q) R_q τ_i, brute
 /// force here, both to 1e-10 relative to Σ φ|F|. The image body force b_image is
-/// Σ_q Σ_i φ(R_q r_i − r) m_i (R_q g − g). Images carry their wall rays, so the wall forces,
-/// tangential parts included, balance exactly; what the reflection does not carry is gravity,
-/// and without b_image in the residual the identity fails by 2ρ″g within L of the floor.
+/// Σ_q Σ_i φ(R_q r_i − r) m_i (R_q g − g). The wall contacts become contacts between each
+/// particle and its image; what the reflection does not carry is gravity (b_image; without it
+/// the identity fails by 2ρ″g within L of the floor) and the tangential wall traction, which
+/// the image does not oppose (t_image; without it the identity fails by the tangential parts of
+/// the wall forces).
 #[test]
 fn static_identities_with_images_for_every_field() {
     let f = corner_bed(3);

@@ -86,7 +86,7 @@ pub struct BoundaryConfig {
     pub image_velocity: ImageVelocity,
     /// "densities" (default: images for ρ, ρu, ρι·ω, ρE and K′; stresses use the plain kernel
     /// with the boundary rays) or "all" (images for every field, the paper's eq. 7, with the
-    /// image body force `b_image` in the momentum residual). "all" needs `mirror`.
+    /// image terms `b_image` and `t_image` in the momentum residual). "all" needs `mirror`.
     #[serde(default)]
     pub images: ImageScope,
     /// Periodic flags per axis; default: the dump's box flags (`pp`). Needs `box` unless the

@@ -290,7 +290,7 @@ impl Averager {
                     x,
                     h,
                     (*wk, *rk),
-                    (self.options.gravity, pf.image_acceleration(i)),
+                    (self.options.gravity, pf.image_terms(i)),
                 );
             });
             if *wk == 0.0 {

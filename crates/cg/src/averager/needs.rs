@@ -94,7 +94,7 @@ impl Needs {
                     n.powers = true;
                     n.torques = true;
                 }
-                Field::ResMass | Field::ResMom | Field::ImageForce => n.balance = true,
+                Field::ResMass | Field::ResMom | Field::ImageForce | Field::ImageTraction => n.balance = true,
                 Field::ResAng => {
                     n.balance = true;
                     n.torques = true;

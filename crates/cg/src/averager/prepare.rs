@@ -56,8 +56,10 @@ pub struct PreparedFrame {
     /// W_i^b per wall contact: from the input or f·v_i + m·ω_i (static walls).
     pub(super) wall_power: Vec<f64>,
     /// With images for every field, R g − g per particle of the extended frame (the image
-    /// body force per unit mass); empty otherwise.
+    /// body force per unit mass) and the unopposed wall traction 2 f_t (a force); empty
+    /// otherwise.
     pub(super) image_acceleration: Vec<Vec3>,
+    pub(super) image_traction: Vec<Vec3>,
 }
 
 impl PreparedFrame {
@@ -70,10 +72,14 @@ impl PreparedFrame {
         }
     }
 
-    /// R g − g of particle `i` of the (possibly image-extended) frame: zero for real particles.
+    /// (R g − g, 2 f_t) of particle `i` of the (possibly image-extended) frame: zero for real
+    /// particles.
     #[inline]
-    pub(super) fn image_acceleration(&self, i: usize) -> Vec3 {
-        self.image_acceleration.get(i).copied().unwrap_or(Vec3::ZERO)
+    pub(super) fn image_terms(&self, i: usize) -> (Vec3, Vec3) {
+        (
+            self.image_acceleration.get(i).copied().unwrap_or(Vec3::ZERO),
+            self.image_traction.get(i).copied().unwrap_or(Vec3::ZERO),
+        )
     }
 }
 
@@ -122,7 +128,7 @@ impl Averager {
         // With images for every field the frame itself is extended; its plain entries are
         // then the image-extended ones, and no separate density images are built.
         let all_images = bopt.images == ImageScope::All && bopt.mirror != MirrorMode::Off;
-        let mut image_acceleration = Vec::new();
+        let (mut image_acceleration, mut image_traction) = (Vec::new(), Vec::new());
         if all_images {
             let extended = image_frame(
                 &frame,
@@ -134,6 +140,7 @@ impl Averager {
             );
             frame = extended.frame;
             image_acceleration = extended.image_acceleration;
+            image_traction = extended.image_traction;
         }
         let periodic = bopt.periodic_box(&frame);
         let ps = &frame.particles;
@@ -290,6 +297,7 @@ impl Averager {
             wall_torque,
             wall_power,
             image_acceleration,
+            image_traction,
         })
     }
 

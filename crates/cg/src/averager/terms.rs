@@ -191,8 +191,9 @@ pub(super) fn wall_weights(
 
 /// Balance residuals, particle `i` at x = r_i − r with h = φ(x), frame weight and rate
 /// (w_k, ẇ_k): with ∇_r φ = −∇φ(x), the ∂_t terms from the weight rates, ∇·(ρu),
-/// ∇·(Σ h m v⊗v), ∇·(Σ h v⊗Iω), −ρg and, for an image with `(g, a)` = (gravity, R g − g),
-/// the image body force −h m a (also summed on its own as `b_image`). Energy likewise with
+/// ∇·(Σ h m v⊗v), ∇·(Σ h v⊗Iω), −ρg and, for an image with `(g, (a, t))` = (gravity,
+/// (R g − g, 2 f_t)), the image body force −h m a (summed on its own as `b_image`) and the
+/// unopposed wall traction −h t (`t_image`). Energy likewise with
 /// E_i = ε_i + ½(m v·v + I ω·ω): ∂_t(Σ h E_i) + ∇·(Σ h E_i v_i) − Σ h (m (g + a)·v_i + H_i).
 #[inline]
 #[allow(clippy::too_many_arguments)]
@@ -204,7 +205,7 @@ pub(super) fn add_balance_particle(
     x: Vec3,
     h: f64,
     (wk, rk): (f64, f64),
-    (g, image_acceleration): (Vec3, Vec3),
+    (g, (image_acceleration, image_traction)): (Vec3, (Vec3, Vec3)),
 ) {
     let (m, v, inertia, s) = (ps.mass[i], ps.velocity[i], ps.inertia[i], ps.spin[i]);
     let vg = v.dot(kernel.gradient(x));
@@ -219,6 +220,12 @@ pub(super) fn add_balance_particle(
         b.momentum -= body;
         b.image_force += body;
         b.energy -= body.dot(v);
+    }
+    if image_traction != Vec3::ZERO {
+        let t = (wk * h) * image_traction;
+        b.momentum -= t;
+        b.image_traction += t;
+        b.energy -= t.dot(v);
     }
     b.angular += (rk * h * inertia) * s - (wk * vg * inertia) * s;
 }

@@ -1,24 +1,27 @@
 //! The image-extended frame of the paper's eq. 7 for every field (`[boundary] images = "all"`,
 //! docs/method.md §6): the real frame plus, behind each wall within the kernel's reach, the
-//! image of the particles near it with their contacts and wall contacts, and the double image
-//! behind a corner of two walls.
+//! image of the particles near it with their contacts, and the double image behind a corner of
+//! two walls. The wall itself is replaced by the images: a wall contact becomes a pair contact
+//! between the particle and its image across that wall.
 //!
 //! Conventions of the map of one wall (or of the chain of two walls of a corner image), at the
 //! real point x with the wall normal n = n_w(x) (for a cylinder the radial direction, which the
 //! image shares):
 //! - positions: the wall's mirror map (`WallShape::mirror`; plane and cone reflections, the
 //!   cylinder's volume-preserving or naive radial image);
-//! - polar vectors (velocity, force, wall normal, gravity): the reflection R v = v − 2(v·n)n;
+//! - polar vectors (velocity, force, gravity): the reflection R v = v − 2(v·n)n;
 //! - axial vectors (spin, torque): det(R) R v = −R v, so that r × f maps as the cross product of
 //!   the mapped vectors;
 //! - scalars (mass, inertia, powers, heat flows, energies) are copied.
 //!
 //! Branch vectors of image contacts are taken from the image positions (r″_j − r″_i), so every
-//! per-item identity of the fields (d·∇ψ = h_j − h_i along a segment, the ray's divergence)
-//! holds for the images as it does for the real items. At a flat wall the map is an isometry
-//! and the image system obeys the reflected equations of motion exactly, with one exception:
-//! gravity is not reflected with it. [`ImageFrame::image_acceleration`] is R g − g per
-//! particle (zero for the real ones), which the momentum balance adds as the image body force.
+//! per-item identity of the fields (d·∇ψ = h_j − h_i along a segment) holds for the images as
+//! it does for the real items. At a flat wall the map is an isometry and the image system obeys
+//! the reflected equations of motion exactly, with two exceptions, recorded per particle:
+//! gravity is not reflected with it ([`ImageFrame::image_acceleration`], R g − g), and the
+//! pair contact that replaces a wall contact gives the image −f where its reflected wall force
+//! is R f ([`ImageFrame::image_traction`], R f + f = 2 f_t, the tangential traction the image
+//! does not oppose). The momentum balance adds both as image body forces.
 
 use super::{ImageVelocity, MirrorMode};
 use grainfield_core::wall::{MirrorMode as WallMirror, WallShape};
@@ -33,6 +36,10 @@ pub struct ImageFrame {
     /// Per particle, R g − g: the acceleration its image's gravity lacks (zero for real
     /// particles and wherever the map leaves g unchanged, e.g. behind a vertical wall).
     pub image_acceleration: Vec<Vec3>,
+    /// Per particle, the tangential wall traction its image does not oppose, R f + f = 2 f_t
+    /// summed over the wall contacts that became pair contacts with it (zero for real
+    /// particles).
+    pub image_traction: Vec<Vec3>,
     /// Number of real particles (the first ones of `frame`).
     pub real_particles: usize,
 }
@@ -128,6 +135,8 @@ pub fn image_frame(
     }
     let mut out = frame.clone();
     let mut accel = vec![Vec3::ZERO; n];
+    let mut indices: Vec<Vec<u32>> = Vec::new();
+    let mut normals: Vec<Vec<[Vec3; 2]>> = Vec::new();
     let pc = &frame.pairs;
     let wc = &frame.walls;
     for (ids, chain) in &chains {
@@ -205,39 +214,130 @@ pub fn image_frame(
                 }
             }
         }
-        for k in 0..wc.len() {
-            let i = wc.particle[k] as usize;
-            if index[i] == u32::MAX {
-                continue;
+        indices.push(index);
+        normals.push(normals_of);
+    }
+    // Wall contacts: the wall is replaced by the image (the paper's picture). The contact of a
+    // copy (real, or the image under chain C) with wall b becomes a pair contact between that
+    // copy and its image across b (chain C + b), with the wall force on the copy; the image
+    // receives its opposite. The image's own (reflected) wall force R f differs from −f by
+    // R f + f = 2 f_t, the tangential traction the image does not oppose: it is recorded per
+    // image particle (`image_traction`). Without such a partner a real contact keeps its ray;
+    // an image's contact without one is dropped (that image lies beyond the probes' reach).
+    let mut traction = vec![Vec3::ZERO; out.particles.len()];
+    let mut keep_wall = vec![true; wc.len()];
+    let chain_of = |set: &[usize]| -> Option<usize> {
+        let mut sorted = set.to_vec();
+        sorted.sort_unstable();
+        chains.iter().position(|(ids, _)| *ids == sorted)
+    };
+    for k in 0..wc.len() {
+        let i = wc.particle[k] as usize;
+        // The configured wall the contact lies on (the frame's wall index may count walls the
+        // config leaves out).
+        let Some(b) = (0..walls.len()).min_by(|&x, &y| {
+            walls[x]
+                .signed_distance(wc.point[k])
+                .abs()
+                .total_cmp(&walls[y].signed_distance(wc.point[k]).abs())
+        }) else {
+            continue;
+        };
+        let torque = wc
+            .torque
+            .as_ref()
+            .map_or_else(|| (wc.point[k] - ps.position[i]).cross(wc.force[k]), |t| t[k]);
+        let power = wc
+            .power
+            .as_ref()
+            .map_or_else(|| wc.force[k].dot(ps.velocity[i]) + torque.dot(ps.spin[i]), |w| w[k]);
+        let heat = wc.heat.as_ref().map_or(0.0, |h| h[k]);
+        // (copy index, chain that made it or None for the real particle, chain of its image across b)
+        let mut copies: Vec<(usize, Option<usize>, Option<usize>)> = vec![(i, None, chain_of(&[b]))];
+        for (c, (ids, _)) in chains.iter().enumerate() {
+            if ids.len() == 1 && ids[0] != b && indices[c][i] != u32::MAX {
+                copies.push((indices[c][i] as usize, Some(c), chain_of(&[ids[0], b])));
             }
-            let nrm = &normals_of[i];
-            let o = &mut out.walls;
-            o.particle.push(index[i]);
-            o.wall.push(wc.wall[k]);
-            o.force.push(chain.polar(nrm, wc.force[k]));
-            // A contact point on the wall maps onto the wall; at a rim edge, where the plate
-            // has no mirror, the image centre plus the mapped centre-to-point vector.
-            let centre = out.particles.position[index[i] as usize];
-            let arm = wc.point[k] - ps.position[i];
-            o.point.push(
-                chain
-                    .point(wc.point[k])
-                    .map_or_else(|| centre + chain.polar(nrm, arm), |(y, _)| y),
-            );
-            o.normal.push(chain.polar(nrm, wc.normal[k]));
-            if let (Some(dst), Some(src)) = (&mut o.torque, &wc.torque) {
-                dst.push(chain.axial(nrm, src[k]));
+        }
+        for (copy, made_by, across) in copies {
+            let partner = across.map(|c| indices[c][i]).filter(|&p| p != u32::MAX);
+            let Some(p) = partner else { continue };
+            if made_by.is_none() {
+                keep_wall[k] = false;
             }
-            for (dst, src) in [(&mut o.power, &wc.power), (&mut o.heat, &wc.heat)] {
-                if let (Some(dst), Some(src)) = (dst, src) {
-                    dst.push(src[k]);
+            // The copy's wall force and torque: mapped by the chain that made the copy.
+            let (f, m) = match made_by {
+                None => (wc.force[k], torque),
+                Some(c) => {
+                    let (_, chain) = &chains[c];
+                    let nrm = &normals[c][i];
+                    (chain.polar(nrm, wc.force[k]), chain.axial(nrm, torque))
                 }
+            };
+            let p = p as usize;
+            let n_b = walls[b].normal(out.particles.position[copy]);
+            let reflect = |v: Vec3| v - 2.0 * v.dot(n_b) * n_b;
+            let (f_image, m_image) = (reflect(f), -reflect(m));
+            traction[p] += f_image + f;
+            let (vc, wcpy) = (out.particles.velocity[copy], out.particles.spin[copy]);
+            let (vp, wp) = (out.particles.velocity[p], out.particles.spin[p]);
+            let o = &mut out.pairs;
+            o.i.push(copy as u32);
+            o.j.push(p as u32);
+            o.force.push(f);
+            if let Some(dst) = &mut o.point {
+                let y = out.particles.position[copy];
+                let arm = wc.point[k] - ps.position[i];
+                dst.push(y + made_by.map_or(arm, |c| chains[c].1.polar(&normals[c][i], arm)));
+            }
+            if let (Some(ti), Some(tj)) = (&mut o.torque_i, &mut o.torque_j) {
+                ti.push(m);
+                tj.push(m_image);
+            }
+            if let (Some(wi), Some(wj)) = (&mut o.power_i, &mut o.power_j) {
+                // W on the copy as the wall's (static wall), the image's from the pair force.
+                let w_copy = if made_by.is_none() {
+                    power
+                } else {
+                    f.dot(vc) + m.dot(wcpy)
+                };
+                wi.push(w_copy);
+                wj.push(-f.dot(vp) + m_image.dot(wp));
+            }
+            if let (Some(qi), Some(qj)) = (&mut o.heat_i, &mut o.heat_j) {
+                qi.push(heat);
+                qj.push(heat);
             }
         }
     }
+    let walls_kept = &mut out.walls;
+    let mut kept = grainfield_core::WallContacts {
+        torque: walls_kept.torque.as_ref().map(|_| Vec::new()),
+        power: walls_kept.power.as_ref().map(|_| Vec::new()),
+        heat: walls_kept.heat.as_ref().map(|_| Vec::new()),
+        ..Default::default()
+    };
+    for k in (0..wc.len()).filter(|&k| keep_wall[k]) {
+        kept.particle.push(wc.particle[k]);
+        kept.wall.push(wc.wall[k]);
+        kept.force.push(wc.force[k]);
+        kept.point.push(wc.point[k]);
+        kept.normal.push(wc.normal[k]);
+        if let (Some(d), Some(s)) = (&mut kept.torque, &wc.torque) {
+            d.push(s[k]);
+        }
+        if let (Some(d), Some(s)) = (&mut kept.power, &wc.power) {
+            d.push(s[k]);
+        }
+        if let (Some(d), Some(s)) = (&mut kept.heat, &wc.heat) {
+            d.push(s[k]);
+        }
+    }
+    *walls_kept = kept;
     ImageFrame {
         frame: out,
         image_acceleration: accel,
+        image_traction: traction,
         real_particles: n,
     }
 }

@@ -12,8 +12,9 @@
 //!   No image exists across an orifice.
 //! - [`ImageScope`]: `Densities` (the default above), or `All`: every field, fluxes and
 //!   residuals included, averages the image-extended frame of `image_frame.rs` (the paper's
-//!   eq. 7 applied to every sum), with the image body force ρ″(Rg − g) in the momentum
-//!   balance (docs/method.md §6).
+//!   eq. 7 applied to every sum; wall contacts become contacts with the image), with the
+//!   image body force ρ″(Rg − g) and the unopposed wall traction in the momentum balance
+//!   (docs/method.md §6).
 //! - [`ImageVelocity`]: images carry the reflected velocity v − 2(v·n)n and the mirrored spin
 //!   −(ω − 2(ω·n)n) (an axial vector under a reflection) by default, or the unchanged ones.
 //! - Periodic directions: particles and contacts within the kernel's reach of a periodic face
@@ -71,7 +72,8 @@ pub enum ImageScope {
     #[default]
     Densities,
     /// Every field: image particles, image contacts and image wall rays (the paper's eq. 7
-    /// for every average); the momentum residual includes the image body force `b_image`.
+    /// for every average; a wall contact becomes a contact with the image); the momentum
+    /// residual includes the image body force `b_image` and the wall traction `t_image`.
     All,
 }
 

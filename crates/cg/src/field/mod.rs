@@ -25,10 +25,11 @@
 //! | `Gamma` | energy source Γ (minus the collisional dissipation) | scalar |
 //! | `eta` | heat source per unit mass η | scalar |
 //! | `res_mass` | mass residual ∂_tρ + ∇·(ρu) (plain kernel) | scalar |
-//! | `res_mom` | momentum residual ∂_t(ρu) + ∇·(ρu⊗u) − ∇·T − ρg (− t) (− b_image) | vector |
+//! | `res_mom` | momentum residual ∂_t(ρu) + ∇·(ρu⊗u) − ∇·T − ρg (− t) (− b_image − t_image) | vector |
 //! | `res_ang` | angular residual ∂_t(ρι·ω) + ∇·(u⊗ρι·ω) − ∇·M − M′ (− tq) | vector |
 //! | `res_energy` | energy residual ∂_t(ρE) + ∇·(uρE) − ∇·(T·u + M·ω) − ∇·q_E − ρg·u − ρη − Γ | scalar |
 //! | `b_image` | image body force Σ h″ m (Rg − g) of images for every field (zero otherwise) | vector |
+//! | `t_image` | unopposed wall traction Σ h″ 2f_t of images for every field (zero otherwise) | vector |
 //!
 //! The residuals are computed exactly from kernel derivatives (∂_t of the renormalised time
 //! weights, ∇φ, and d·∇ψ = φ(r_j − r) − φ(r_i − r) for line and ray weights), not by finite
@@ -85,11 +86,12 @@ pub enum Field {
     ResAng,
     ResEnergy,
     ImageForce,
+    ImageTraction,
 }
 
 impl Field {
     /// Every field, in output order.
-    pub const ALL: [Field; 28] = [
+    pub const ALL: [Field; 29] = [
         Field::Rho,
         Field::Phi,
         Field::U,
@@ -118,6 +120,7 @@ impl Field {
         Field::ResAng,
         Field::ResEnergy,
         Field::ImageForce,
+        Field::ImageTraction,
     ];
 
     /// The config and column name.
@@ -151,6 +154,7 @@ impl Field {
             Field::ResAng => "res_ang",
             Field::ResEnergy => "res_energy",
             Field::ImageForce => "b_image",
+            Field::ImageTraction => "t_image",
         }
     }
 
@@ -177,7 +181,8 @@ impl Field {
             | Field::TorqueDensity
             | Field::ResMom
             | Field::ResAng
-            | Field::ImageForce => Rank::Vector,
+            | Field::ImageForce
+            | Field::ImageTraction => Rank::Vector,
             Field::T | Field::TKin | Field::TC | Field::TB | Field::M | Field::MKin | Field::MC | Field::MB => {
                 Rank::Tensor
             }
@@ -196,7 +201,7 @@ impl Field {
             Field::K | Field::Kf | Field::E | Field::UInt => Dimension::SPECIFIC_ENERGY,
             Field::T | Field::TKin | Field::TC | Field::TB => Dimension::STRESS,
             Field::M | Field::MKin | Field::MC | Field::MB => Dimension::COUPLE_STRESS,
-            Field::ForceDensity | Field::ImageForce => Dimension::new(-2, 1, -2),
+            Field::ForceDensity | Field::ImageForce | Field::ImageTraction => Dimension::new(-2, 1, -2),
             Field::TorqueDensity | Field::Mp => Dimension::TORQUE_DENSITY,
             Field::ResMass => Dimension::new(-3, 1, -1),
             Field::ResMom => Dimension::new(-2, 1, -2),

@@ -117,6 +117,9 @@ pub struct BalanceSums {
     /// The image body force b_image = Σ h″ m (R g − g) of images for every field (in the
     /// momentum residual; zero otherwise).
     pub image_force: Vec3,
+    /// The unopposed wall traction t_image = Σ h″ 2 f_t of images for every field (in the
+    /// momentum residual; zero otherwise).
+    pub image_traction: Vec3,
 }
 
 impl Default for BalanceSums {
@@ -127,6 +130,7 @@ impl Default for BalanceSums {
             angular: Vec3::ZERO,
             energy: 0.0,
             image_force: Vec3::ZERO,
+            image_traction: Vec3::ZERO,
         }
     }
 }
@@ -235,6 +239,7 @@ impl BalanceSums {
         self.momentum += w * rotate_vector(q, other.momentum);
         self.angular += w * rotate_vector(q, other.angular);
         self.image_force += w * rotate_vector(q, other.image_force);
+        self.image_traction += w * rotate_vector(q, other.image_traction);
         self.energy += w * other.energy;
     }
 }
@@ -306,6 +311,7 @@ pub fn field_values(
         Field::ResMom => out.extend(b.momentum.to_array()),
         Field::ResAng => out.extend(b.angular.to_array()),
         Field::ImageForce => out.extend(b.image_force.to_array()),
+        Field::ImageTraction => out.extend(b.image_traction.to_array()),
         Field::ResEnergy => out.push(b.energy),
         Field::Mp => out.extend(f.spin_supply.to_array()),
         Field::QE => out.extend(f.energy_flux().to_array()),
