@@ -265,6 +265,19 @@ fn static_identities_with_images_for_every_field() {
             "probe {row}: b_image {b} vs {body}"
         );
     }
+    // The wall contacts are contacts with the images, not rays: nothing of them reaches a probe
+    // farther than the kernel's reach from both walls (a ray of an image would cross it).
+    let far = run(
+        vec![f.clone()],
+        &[[4.6, 2.5, 4.6]],
+        &[Field::TB, Field::T],
+        TimeKernel::None,
+        boundary(ImageScope::All),
+        g,
+    );
+    for c in ["xx", "xz", "zx", "zz"] {
+        assert_eq!(far.get(0, &format!("T_b_{c}")), 0.0, "T_b_{c} far from the walls");
+    }
     // Near the floor the images carry mass, so b_image is not zero there: the test sees it.
     assert!(vector(&t, probes.len() - 1, "b_image").length() > 0.1);
 }
