@@ -93,10 +93,12 @@ pub(super) fn profile_figures(dir: &Path, t: &Profiles, c: &Captions, case: &Cas
             fig4.series.push(s.with_color(color.map(|x| x / 3)));
         }
     }
-    fig4.caption = format!(
-        "{}; {HEIGHTS}; phi = (pi/6) rho_bar. Dark points: the paper's packing fractions on the axis and at the wall (z = 4: 0.532, 0.543; z = 8: 0.563, 0.534), its peaks 0.604 (z = 4) and 0.59 (z = 8) at radii it does not state",
-        c.common
-    );
+    let paper_note = if case.name == "full" {
+        "Dark points: the paper's packing fractions on the axis and at the wall (z = 4: 0.532, 0.543; z = 8: 0.563, 0.534), its peaks 0.604 (z = 4) and 0.59 (z = 8) at radii it does not state"
+    } else {
+        "the paper's values belong to the full hopper and are not drawn on this scaled case"
+    };
+    fig4.caption = format!("{}; {HEIGHTS}; phi = (pi/6) rho_bar. {paper_note}", c.common);
     save_line(&fig4, dir, "fig4-density")?;
     let fig5 = Figure {
         title: "Fig. 5: velocity".into(),
