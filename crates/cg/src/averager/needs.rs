@@ -100,10 +100,16 @@ impl Needs {
                     n.powers = true;
                     n.torques = true;
                 }
-                Field::ResMass | Field::ResMom => n.balance = true,
+                Field::ResMass | Field::ResMom | Field::ImageForce | Field::ImageTraction => n.balance = true,
                 Field::ResAng => {
                     n.balance = true;
                     n.torques = true;
+                    n.wall_torques = true;
+                }
+                Field::ResEnergy => {
+                    n.balance = true;
+                    n.torques = true;
+                    n.powers = true;
                     n.wall_torques = true;
                 }
                 _ => n.add_derived(*f),

@@ -1,13 +1,17 @@
 //! Frame preparation: what a frame needs before it is averaged, built once per frame
 //! whatever the number of output times it serves. Entries of the particles (with periodic
-//! ghosts, and mirror images for the densities when asked), cell lists over particles,
+//! ghosts, and mirror images for the densities when asked, or the image-extended frame when
+//! images enter every field), cell lists over particles,
 //! contact midpoints and wall rays, the minimum-image branch vectors d_ij = r_j − r_i with
 //! their unit vectors and lengths, contact torques and powers, wall torques and powers; wall
 //! contacts missing their point or normal are completed from the configured walls, and a
 //! frame lacking what the fields need is refused here, before any averaging.
 
 use super::Averager;
-use crate::boundary::{imaged_entries, periodic_shifts, plain_entries, MirrorMode, ParticleEntries, Treatment};
+use crate::boundary::image_frame::image_frame;
+use crate::boundary::{
+    imaged_entries, periodic_shifts, plain_entries, ImageScope, MirrorMode, ParticleEntries, Treatment,
+};
 use crate::error::CgError;
 use crate::field::Field;
 use crate::kernel::SpaceKernel;
@@ -51,6 +55,11 @@ pub struct PreparedFrame {
     pub(super) wall_torque: Vec<Vec3>,
     /// W_i^b per wall contact: from the input or f·v_i + m·ω_i (static walls).
     pub(super) wall_power: Vec<f64>,
+    /// With images for every field, R g − g per particle of the extended frame (the image
+    /// body force per unit mass) and the unopposed wall traction 2 f_t (a force); empty
+    /// otherwise.
+    pub(super) image_acceleration: Vec<Vec3>,
+    pub(super) image_traction: Vec<Vec3>,
 }
 
 impl PreparedFrame {
@@ -61,6 +70,16 @@ impl PreparedFrame {
             Some((e, c)) => (e, c),
             None => (&self.plain, &self.plain_cells),
         }
+    }
+
+    /// (R g − g, 2 f_t) of particle `i` of the (possibly image-extended) frame: zero for real
+    /// particles.
+    #[inline]
+    pub(super) fn image_terms(&self, i: usize) -> (Vec3, Vec3) {
+        (
+            self.image_acceleration.get(i).copied().unwrap_or(Vec3::ZERO),
+            self.image_traction.get(i).copied().unwrap_or(Vec3::ZERO),
+        )
     }
 }
 
@@ -150,9 +169,27 @@ impl Averager {
     pub(super) fn prepare_frame_on(&self, frame: Frame, grids: Option<&FrameGrids>) -> Result<PreparedFrame, CgError> {
         let mut frame = frame;
         self.complete_wall_contacts(&mut frame)?;
+        self.check_wall_contacts(&frame)?;
         let c = self.space.support_radius();
         let reach = self.probes.footprint().reach(&self.space).max_element();
         let bopt = &self.options.boundary;
+        // With images for every field the frame itself is extended; its plain entries are
+        // then the image-extended ones, and no separate density images are built.
+        let all_images = bopt.images == ImageScope::All && bopt.mirror != MirrorMode::Off;
+        let (mut image_acceleration, mut image_traction) = (Vec::new(), Vec::new());
+        if all_images {
+            let extended = image_frame(
+                &frame,
+                &bopt.walls,
+                bopt.mirror,
+                bopt.image_velocity,
+                self.options.gravity,
+                reach,
+            );
+            frame = extended.frame;
+            image_acceleration = extended.image_acceleration;
+            image_traction = extended.image_traction;
+        }
         let periodic = bopt.periodic_box(&frame);
         let ps = &frame.particles;
         let pc = &frame.pairs;
@@ -161,6 +198,7 @@ impl Averager {
         let plain = plain_entries(&frame, periodic.as_ref(), reach);
         let plain_cells = cells_on(&plain.position, 0.5 * c, grids.map(|g| g.plain));
         let imaged = match bopt.mirror {
+            _ if all_images => None,
             MirrorMode::Off => None,
             mode => {
                 let e = imaged_entries(&plain, &bopt.walls, mode, bopt.image_velocity, reach);
@@ -211,7 +249,15 @@ impl Averager {
                 }
                 _ => {
                     return Err(self.missing(
-                        &[Field::M, Field::MC, Field::Mp, Field::QE, Field::Gamma, Field::ResAng],
+                        &[
+                            Field::M,
+                            Field::MC,
+                            Field::Mp,
+                            Field::QE,
+                            Field::Gamma,
+                            Field::ResAng,
+                            Field::ResEnergy,
+                        ],
                         format!("pair contact torques m_ij and m_ji (frame at step {})", frame.step),
                     ))
                 }
@@ -237,27 +283,8 @@ impl Averager {
             None
         };
 
-        // Wall contacts: each must touch one of the configured walls, if any are configured.
         let wc = &frame.walls;
         let nw = wc.len();
-        if !bopt.walls.is_empty() {
-            for k in 0..nw {
-                let c = wc.point[k];
-                let gap = bopt
-                    .walls
-                    .iter()
-                    .map(|w| w.signed_distance(c).abs())
-                    .fold(f64::INFINITY, f64::min);
-                if gap > WALL_CONTACT_TOLERANCE {
-                    return Err(CgError::Frames(format!(
-                        "wall contact of particle {} at step {} (contact point {:?}) lies on no configured wall; the nearest is {gap:.3} away",
-                        ps.id[wc.particle[k] as usize],
-                        frame.step,
-                        c.to_array()
-                    )));
-                }
-            }
-        }
         let wall_torque = if self.needs.walls && self.needs.wall_torques && nw > 0 {
             match (&wc.torque, bopt.derive_wall_torque) {
                 (Some(t), _) => t.clone(),
@@ -266,7 +293,14 @@ impl Averager {
                     .collect(),
                 (None, false) => {
                     return Err(self.missing(
-                        &[Field::M, Field::MB, Field::TorqueDensity, Field::QE, Field::ResAng],
+                        &[
+                            Field::M,
+                            Field::MB,
+                            Field::TorqueDensity,
+                            Field::QE,
+                            Field::ResAng,
+                            Field::ResEnergy,
+                        ],
                         format!(
                             "wall-contact torques (frame at step {}); set boundary.derive_wall_torque = true to use \
                              (c − r_i) × f, which leaves out any rolling-resistance torque of the wall",
@@ -311,7 +345,36 @@ impl Averager {
             walls,
             wall_torque,
             wall_power,
+            image_acceleration,
+            image_traction,
         })
+    }
+
+    /// Each wall contact of the real frame must touch one of the configured walls, if any are
+    /// configured (checked before images are added: an image contact may lie beyond a wall's
+    /// finite extent).
+    fn check_wall_contacts(&self, frame: &Frame) -> Result<(), CgError> {
+        let walls = &self.options.boundary.walls;
+        if walls.is_empty() {
+            return Ok(());
+        }
+        let wc = &frame.walls;
+        for k in 0..wc.len() {
+            let c = wc.point[k];
+            let gap = walls
+                .iter()
+                .map(|w| w.signed_distance(c).abs())
+                .fold(f64::INFINITY, f64::min);
+            if gap > WALL_CONTACT_TOLERANCE {
+                return Err(CgError::Frames(format!(
+                    "wall contact of particle {} at step {} (contact point {:?}) lies on no configured wall; the nearest is {gap:.3} away",
+                    frame.particles.id[wc.particle[k] as usize],
+                    frame.step,
+                    c.to_array()
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// Fills wall contacts whose input had no contact point (NaN) from the configured walls:

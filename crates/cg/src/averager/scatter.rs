@@ -418,7 +418,7 @@ impl Averager {
                     x,
                     h,
                     (wk, rk),
-                    self.options.gravity,
+                    (self.options.gravity, pf.image_terms(i)),
                 );
             });
             if wk == 0.0 {

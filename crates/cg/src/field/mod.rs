@@ -25,8 +25,11 @@
 //! | `Gamma` | energy source Γ (minus the collisional dissipation) | scalar |
 //! | `eta` | heat source per unit mass η | scalar |
 //! | `res_mass` | mass residual ∂_tρ + ∇·(ρu) (plain kernel) | scalar |
-//! | `res_mom` | momentum residual ∂_t(ρu) + ∇·(ρu⊗u) − ∇·T − ρg (− t) | vector |
+//! | `res_mom` | momentum residual ∂_t(ρu) + ∇·(ρu⊗u) − ∇·T − ρg (− t) (− b_image − t_image) | vector |
 //! | `res_ang` | angular residual ∂_t(ρι·ω) + ∇·(u⊗ρι·ω) − ∇·M − M′ (− tq) | vector |
+//! | `res_energy` | energy residual ∂_t(ρE) + ∇·(uρE) − ∇·(T·u + M·ω) − ∇·q_E − ρg·u − ρη − Γ | scalar |
+//! | `b_image` | image body force Σ h″ m (Rg − g) of images for every field (zero otherwise) | vector |
+//! | `t_image` | unopposed wall traction Σ h″ 2f_t of images for every field (zero otherwise) | vector |
 //!
 //! Derived fields (docs/method.md §13; formed from the sums in [`derived`]): `grad_u`
 //! (∂_a u_b, tensor), `D`, `W` (its symmetric and antisymmetric parts), `shear_rate`, `p`,
@@ -87,6 +90,9 @@ pub enum Field {
     ResMass,
     ResMom,
     ResAng,
+    ResEnergy,
+    ImageForce,
+    ImageTraction,
     // Derived fields (docs/method.md §13).
     GradU,
     StrainRate,
@@ -107,7 +113,7 @@ pub enum Field {
 
 impl Field {
     /// Every field, in output order.
-    pub const ALL: [Field; 41] = [
+    pub const ALL: [Field; 44] = [
         Field::Rho,
         Field::Phi,
         Field::U,
@@ -134,6 +140,9 @@ impl Field {
         Field::ResMass,
         Field::ResMom,
         Field::ResAng,
+        Field::ResEnergy,
+        Field::ImageForce,
+        Field::ImageTraction,
         Field::GradU,
         Field::StrainRate,
         Field::Spin,
@@ -180,6 +189,9 @@ impl Field {
             Field::ResMass => "res_mass",
             Field::ResMom => "res_mom",
             Field::ResAng => "res_ang",
+            Field::ResEnergy => "res_energy",
+            Field::ImageForce => "b_image",
+            Field::ImageTraction => "t_image",
             Field::GradU => "grad_u",
             Field::StrainRate => "D",
             Field::Spin => "W",
@@ -220,7 +232,9 @@ impl Field {
             | Field::ForceDensity
             | Field::TorqueDensity
             | Field::ResMom
-            | Field::ResAng => Rank::Vector,
+            | Field::ResAng
+            | Field::ImageForce
+            | Field::ImageTraction => Rank::Vector,
             Field::T | Field::TKin | Field::TC | Field::TB | Field::M | Field::MKin | Field::MC | Field::MB => {
                 Rank::Tensor
             }
@@ -246,13 +260,13 @@ impl Field {
             Field::K | Field::Kf | Field::E | Field::UInt => Dimension::SPECIFIC_ENERGY,
             Field::T | Field::TKin | Field::TC | Field::TB => Dimension::STRESS,
             Field::M | Field::MKin | Field::MC | Field::MB => Dimension::COUPLE_STRESS,
-            Field::ForceDensity => Dimension::new(-2, 1, -2),
+            Field::ForceDensity | Field::ImageForce | Field::ImageTraction => Dimension::new(-2, 1, -2),
             Field::TorqueDensity | Field::Mp => Dimension::TORQUE_DENSITY,
             Field::ResMass => Dimension::new(-3, 1, -1),
             Field::ResMom => Dimension::new(-2, 1, -2),
             Field::ResAng => Dimension::TORQUE_DENSITY,
             Field::QE => Dimension::ENERGY_FLUX,
-            Field::Gamma => Dimension::POWER_DENSITY,
+            Field::Gamma | Field::ResEnergy => Dimension::POWER_DENSITY,
             Field::Eta => Dimension::SPECIFIC_POWER,
             Field::GradU | Field::StrainRate | Field::Spin | Field::ShearRate => Dimension::new(0, 0, -1),
             Field::Pressure | Field::DeviatoricStress | Field::ShearStress | Field::TCNormal | Field::TCTangential => {

@@ -55,6 +55,7 @@ pub(super) fn run(case: &Case, out: &Path, sim: &Simulated, fig: &Path, overwrit
             fields,
             "rheology-map",
             false,
+            configs::Construction::PlainWithRays,
         )?,
         overwrite,
     )?;
@@ -93,6 +94,7 @@ pub(super) fn run(case: &Case, out: &Path, sim: &Simulated, fig: &Path, overwrit
             r#"["rho", "T", "p"]"#,
             "janssen",
             false,
+            configs::Construction::PlainWithRays,
         )?)?,
         overwrite,
     )?;
@@ -130,6 +132,7 @@ pub(super) fn run(case: &Case, out: &Path, sim: &Simulated, fig: &Path, overwrit
             r#"["phi", "u", "p", "mu", "I"]"#,
             "above-orifice",
             false,
+            configs::Construction::PlainWithRays,
         )?)?,
         overwrite,
     )?;
