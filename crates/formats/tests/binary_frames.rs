@@ -40,7 +40,11 @@ impl Rng {
 /// Its pair contacts are those of [`random_frame_raw`] without self-contacts and repeated
 /// pairs, which every reader refuses (`Frame::validate`).
 fn random_frame(rng: &mut Rng, np: usize, nc: usize, nw: usize, opt: u32, with_box: bool) -> Frame {
-    let mut f = random_frame_raw(rng, np, nc, nw, opt, with_box);
+    without_repeated_pairs(random_frame_raw(rng, np, nc, nw, opt, with_box))
+}
+
+/// `f` without its self-contacts and repeated pairs (the first of each pair kept).
+fn without_repeated_pairs(mut f: Frame) -> Frame {
     let c = &f.pairs;
     let mut seen = std::collections::HashSet::new();
     let keep: Vec<usize> = (0..c.len())
@@ -881,7 +885,9 @@ fn version_4_zstd_planes_and_checksums_refuse_every_flipped_bit() {
     let dir = tempfile::tempdir().unwrap();
     let good = dir.path().join("good.gfb");
     let mut rng = Rng(0x5eed_0004);
-    let mut frames: Vec<Frame> = (0..2).map(|_| dem_like_frame(&mut rng, 300, 800, 40)).collect();
+    let mut frames: Vec<Frame> = (0..2)
+        .map(|_| without_repeated_pairs(dem_like_frame(&mut rng, 300, 800, 40)))
+        .collect();
     for f in &mut frames {
         f.particles.mass.iter_mut().for_each(|m| *m = 1.0);
     }
