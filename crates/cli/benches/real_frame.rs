@@ -1,5 +1,5 @@
-//! End to end (read, average, write) on one real frame: issue 12's case (docs/benchmarks.md,
-//! "Real frame").
+//! End to end (read, average, write) on one real frame: the case measured against MercuryCG
+//! (docs/benchmarks.md, "`real_frame`").
 //!
 //! The scene: the settled bed of `benches/settled-bed.toml` (Zhu & Yu's Table II hopper run
 //! with grainfield's own DEM up to the opening, t = 80: 24 000 spheres in the cylinder of

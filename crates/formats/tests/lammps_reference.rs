@@ -1,4 +1,4 @@
-//! The LAMMPS reader against real LAMMPS output (/work/shared/reference/lammps, written by
+//! The LAMMPS reader against real LAMMPS output (`examples/lammps-small-hopper`, written by
 //! LAMMPS 29 Sep 2021 from a 100-sphere hopper; see its README.md).
 //!
 //! What these tests prove: the reader maps every LAMMPS column to the right quantity with the

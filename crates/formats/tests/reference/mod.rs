@@ -1,4 +1,4 @@
-//! The real LAMMPS output of the shared reference folder, loaded the same way by every test
+//! The real LAMMPS output in `examples/lammps-small-hopper`, loaded the same way by every test
 //! that uses it.
 #![allow(dead_code)]
 
@@ -11,8 +11,7 @@ pub fn ref_dir() -> PathBuf {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/lammps-small-hopper");
     assert!(
         dir.join("particles.dump").is_file(),
-        "reference LAMMPS output not found at {} (expected the shared folder /work/shared/reference/lammps \
-         three levels above crates/io)",
+        "reference LAMMPS output not found at {} (the repository's examples/lammps-small-hopper)",
         dir.display()
     );
     dir
