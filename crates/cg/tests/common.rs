@@ -96,3 +96,22 @@ pub fn average_with(
 pub fn points(p: &[[f64; 3]]) -> ProbeSet {
     ProbeSet::points(p).unwrap()
 }
+
+/// Net force and torque on each particle (pairs + walls; pair and wall torques required).
+pub fn net_loads(f: &Frame) -> (Vec<Vec3>, Vec<Vec3>) {
+    let n = f.particles.len();
+    let (mut force, mut torque) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+    for k in 0..f.pairs.len() {
+        let (i, j) = (f.pairs.i[k] as usize, f.pairs.j[k] as usize);
+        force[i] += f.pairs.force[k];
+        force[j] -= f.pairs.force[k];
+        torque[i] += f.pairs.torque_i.as_ref().unwrap()[k];
+        torque[j] += f.pairs.torque_j.as_ref().unwrap()[k];
+    }
+    for k in 0..f.walls.len() {
+        let i = f.walls.particle[k] as usize;
+        force[i] += f.walls.force[k];
+        torque[i] += f.walls.torque.as_ref().unwrap()[k];
+    }
+    (force, torque)
+}

@@ -134,25 +134,6 @@ fn corner_bed(seed: u64) -> Frame {
     f
 }
 
-/// Net force and torque on each particle (pairs + walls).
-fn net_loads(f: &Frame) -> (Vec<Vec3>, Vec<Vec3>) {
-    let n = f.particles.len();
-    let (mut force, mut torque) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
-    for k in 0..f.pairs.len() {
-        let (i, j) = (f.pairs.i[k] as usize, f.pairs.j[k] as usize);
-        force[i] += f.pairs.force[k];
-        force[j] -= f.pairs.force[k];
-        torque[i] += f.pairs.torque_i.as_ref().unwrap()[k];
-        torque[j] += f.pairs.torque_j.as_ref().unwrap()[k];
-    }
-    for k in 0..f.walls.len() {
-        let i = f.walls.particle[k] as usize;
-        force[i] += f.walls.force[k];
-        torque[i] += f.walls.torque.as_ref().unwrap()[k];
-    }
-    (force, torque)
-}
-
 /// Frames at s = −4, −4 + Δs, …, 4 of `base` on prescribed smooth trajectories
 /// r(s) = r₀ + v₀s + ½as², ω(s) = ω₀ + αs (random v₀, ω₀), with the loads of `base` scaled by
 /// `scale` and m a = F + m g·scale, I α = τ (as in walls.rs, case 9); wall contact points follow

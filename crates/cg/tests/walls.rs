@@ -247,25 +247,6 @@ fn static_bed_with_floor(seed: u64) -> Frame {
     f
 }
 
-/// Net force and torque on each particle (pairs + walls).
-fn net_loads(f: &Frame) -> (Vec<Vec3>, Vec<Vec3>) {
-    let n = f.particles.len();
-    let (mut force, mut torque) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
-    for k in 0..f.pairs.len() {
-        let (i, j) = (f.pairs.i[k] as usize, f.pairs.j[k] as usize);
-        force[i] += f.pairs.force[k];
-        force[j] -= f.pairs.force[k];
-        torque[i] += f.pairs.torque_i.as_ref().unwrap()[k];
-        torque[j] += f.pairs.torque_j.as_ref().unwrap()[k];
-    }
-    for k in 0..f.walls.len() {
-        let i = f.walls.particle[k] as usize;
-        force[i] += f.walls.force[k];
-        torque[i] += f.walls.torque.as_ref().unwrap()[k];
-    }
-    (force, torque)
-}
-
 /// §12 case 8: static momentum identity, pointwise: Σ_i φ(r_i − r)(Σ_j f_ij + f_i^b) =
 /// ∇·(T_c + T_b). At rest and without gravity the momentum residual is −∇·T, so it must equal
 /// −Σ_i φ_i F_i (brute force here) to 1e-10 relative with the Zhu–Yu rays and with Weinhart's

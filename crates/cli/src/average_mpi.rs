@@ -18,7 +18,6 @@ use anyhow::{anyhow, Context, Result};
 use grainfield_cg::averager::{FrameGrids, Progress, READ_AHEAD};
 use grainfield_cg::time::FrameWindow;
 use grainfield_cg::{Averager, CgError};
-use grainfield_core::field_table::{FieldColumns, FieldTable};
 use grainfield_core::Frame;
 use grainfield_distributed::wire::{FromRank, ToRank};
 use grainfield_distributed::{PartReach, Plan};
@@ -136,15 +135,7 @@ pub fn run(
         .assemble(per_rank)
         .ok_or_else(|| anyhow!("the ranks' rows do not fit the split (a bug)"))?;
     let (columns, fields) = setup.whole.columns();
-    let fields = fields
-        .into_iter()
-        .map(|(f, start)| FieldColumns {
-            name: f.name().to_string(),
-            start,
-            width: f.width(),
-        })
-        .collect();
-    let table = FieldTable { columns, rows, fields };
+    let table = grainfield_cg::field::table(columns, rows, fields);
     average::write(&setup.cfg, &setup.whole, table, out, started)
 }
 

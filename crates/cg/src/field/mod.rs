@@ -311,7 +311,7 @@ impl Field {
 pub use grainfield_core::{FieldColumns, FieldTable};
 
 /// Builds the table from its columns, rows and the fields with their first column index.
-pub(crate) fn table(columns: Vec<String>, rows: Vec<Vec<f64>>, fields: Vec<(Field, usize)>) -> FieldTable {
+pub fn table(columns: Vec<String>, rows: Vec<Vec<f64>>, fields: Vec<(Field, usize)>) -> FieldTable {
     let fields = fields
         .into_iter()
         .map(|(f, start)| FieldColumns {
