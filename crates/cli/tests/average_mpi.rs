@@ -105,7 +105,8 @@ fn average(config: &Path, out: &Path, ranks: Option<usize>, extra: &[&str]) -> O
     run(&mut cmd)
 }
 
-/// Every file of folder `a` has a byte-identical twin in `b`, and no more files.
+/// Every file of folder `a` has a twin in `b`, and no more files; all but the run manifest
+/// byte for byte.
 fn assert_same_files(a: &Path, b: &Path, what: &str) {
     let names = |d: &Path| {
         let mut v: Vec<String> = std::fs::read_dir(d)
@@ -118,7 +119,8 @@ fn assert_same_files(a: &Path, b: &Path, what: &str) {
     let (na, nb) = (names(a), names(b));
     assert_eq!(na, nb, "{what}: different files");
     assert!(na.iter().any(|n| n == "fields.csv") && na.iter().any(|n| n.ends_with(".pvd")));
-    for n in &na {
+    // The run manifest holds each run's own id (README "Output folders"); the rest must match.
+    for n in na.iter().filter(|n| *n != "grainfield-run.toml") {
         let (x, y) = (std::fs::read(a.join(n)).unwrap(), std::fs::read(b.join(n)).unwrap());
         assert!(x == y, "{what}: {n} differs from the serial run's");
     }
