@@ -105,6 +105,16 @@ fn average(config: &Path, out: &Path, ranks: Option<usize>, extra: &[&str]) -> O
     run(&mut cmd)
 }
 
+/// The first line of a failed run's stderr without its `error: ` prefix: the message itself.
+fn first_error_line(out: &Output) -> String {
+    let err = String::from_utf8_lossy(&out.stderr);
+    err.lines()
+        .next()
+        .expect("a failed run prints its error")
+        .trim_start_matches("error: ")
+        .to_string()
+}
+
 /// Every file of folder `a` has a twin in `b`, and no more files; all but the run manifest
 /// byte for byte.
 fn assert_same_files(a: &Path, b: &Path, what: &str) {
@@ -361,13 +371,7 @@ normal = [0.0, 0.0, 1.0]"#,
     );
     let serial = average(&config, &dir.path().join("serial"), None, &[]);
     assert!(!serial.status.success());
-    let serial_err = String::from_utf8_lossy(&serial.stderr).into_owned();
-    let message = serial_err
-        .lines()
-        .next()
-        .unwrap()
-        .trim_start_matches("error: ")
-        .to_string();
+    let message = first_error_line(&serial);
 
     let out = average(&config, &dir.path().join("np3"), Some(3), &[]);
     let err = String::from_utf8_lossy(&out.stderr);
@@ -422,13 +426,7 @@ normal = [0.0, 0.0, 1.0]"#,
     );
     let serial = average(&config, &dir.path().join("serial"), None, &[]);
     assert!(!serial.status.success());
-    let serial_err = String::from_utf8_lossy(&serial.stderr).into_owned();
-    let first = serial_err
-        .lines()
-        .next()
-        .unwrap()
-        .trim_start_matches("error: ")
-        .to_string();
+    let first = first_error_line(&serial);
 
     let out = average(&config, &dir.path().join("np3"), Some(3), &["--space-parts", "1"]);
     let err = String::from_utf8_lossy(&out.stderr);
