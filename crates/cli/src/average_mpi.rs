@@ -3,15 +3,18 @@
 //!
 //! The split and the messages are `grainfield_distributed`'s; this module only moves them.
 //! Every rank loads the config and builds the whole averager, then the rank-0 status of that
-//! is agreed on by all ranks (a rank that fails there stops every rank). Rank 0 reads the
-//! frames with the serial run's own time window (so it reads, checks and prepares exactly
-//! the frames the serial run would, and fails where it would), and sends each rank with
-//! probes the part of each frame its time group needs, with the whole frame's grids. On each
-//! rank the main thread does all MPI calls (`Threading::Funneled`) and a worker thread
-//! averages the rank's probes and times from a bounded channel; a rank whose worker stopped
-//! keeps receiving until the end, so no sender waits forever. Rank 0 then gathers every
-//! rank's rows or error: errors are printed once, naming their ranks; rows are put in the
-//! serial order and written as the serial run writes them.
+//! is agreed on by all ranks (a rank that fails there stops every rank). The frames are read
+//! one of two ways ([`Reading`]): when the input can be read by time (binary frames, LAMMPS
+//! dumps one file per step) the first rank of each time group reads its group's frames
+//! alone; otherwise rank 0 reads them all with the serial run's own time window (so it
+//! reads, checks and prepares exactly the frames the serial run would, and fails where it
+//! would). A reader averages whole frames itself when its group is one rank, and otherwise
+//! sends each rank of its group with probes the part of each frame it needs, with the whole
+//! frame's grids. On each rank the main thread does all MPI calls (`Threading::Funneled`) and
+//! a worker thread averages the rank's probes and times from a bounded channel; a rank whose
+//! worker stopped keeps receiving until the end, so no sender waits forever. Rank 0 then
+//! gathers every rank's rows or error: errors are printed once, naming their ranks; rows are
+//! put in the serial order and written as the serial run writes them.
 
 use crate::average;
 use anyhow::{anyhow, Context, Result};
@@ -22,6 +25,7 @@ use grainfield_cg::{Averager, CgError};
 use grainfield_core::Frame;
 use grainfield_distributed::wire::{FromRank, ToRank};
 use grainfield_distributed::{PartReach, Plan};
+use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use std::path::Path;
@@ -147,7 +151,16 @@ pub fn run(
             None => Ok(()), // not rank 0: rank 0 reports
         };
     }
-    let (setup, frames) = setup.expect("setup failed on some rank, yet all agreed to go on");
+    let (mut setup, frames, by_time) = setup.expect("setup failed on some rank, yet all agreed to go on");
+    // Every group's reader must be able to read by time, else rank 0 reads for all.
+    let able = u8::from(by_time.as_ref().is_none_or(Option::is_some));
+    let mut all_able = 0u8;
+    world.all_reduce_into(&able, &mut all_able, SystemOperation::min());
+    let (reading, frames) = match (all_able == 1, by_time) {
+        (true, own) => (Reading::Groups, own.flatten()),
+        (false, _) => (Reading::RankZero, frames),
+    };
+    setup.reading = reading;
 
     tracing::info!(
         "rank {rank} of {size}: {} output times, probes {:?}",
@@ -156,11 +169,12 @@ pub fn run(
     );
     let (tx, rx) = mpsc::sync_channel::<PartItem>(READ_AHEAD);
     let stop = Stop::new();
-    let (result, reader_error) = if setup.own_reading {
+    let reader = setup.reader_of(rank);
+    let (result, reader_error) = if setup.reading == Reading::Groups && setup.plan.parts == 1 {
         drop((tx, rx));
         // Each rank reads its own frames; a failing rank asks every other to stop.
         std::thread::scope(|scope| {
-            let worker = scope.spawn(|| stop.note(average_own_frames(&setup, rank, &stop)));
+            let worker = scope.spawn(|| stop.note(average_own_frames(&setup, rank, &stop, frames)));
             while !worker.is_finished() {
                 stop.poll(&world);
                 std::thread::sleep(POLL);
@@ -175,14 +189,15 @@ pub fn run(
     } else {
         std::thread::scope(|scope| {
             let worker = scope.spawn(|| stop.note(average_part(&setup, rank, rx)));
-            // Rank 0 reads; the other ranks with probes receive their parts; a rank without
-            // probes is sent nothing (its worker sees the channel closed at once). A failing
-            // rank asks rank 0 to stop, which then stops reading and tells every rank.
-            let reader_error = if rank == 0 {
+            // The reader (rank 0, or the group's first rank) reads; the other ranks with
+            // probes receive their parts; a rank without probes is sent nothing (its worker
+            // sees the channel closed at once). A failing rank asks every rank to stop: the
+            // readers then stop reading and tell the ranks they feed.
+            let reader_error = if rank == reader {
                 dispatch(&world, &setup, frames, tx, &stop)
             } else {
                 match setup.mine {
-                    Some(_) => receive(&world, tx, &stop, rank),
+                    Some(_) => receive(&world, tx, &stop, rank, reader),
                     None => drop(tx),
                 }
                 None
@@ -203,6 +218,18 @@ pub fn run(
         ))
     );
 
+    // A group's reader reports its reading error as its own (rank 0's reading error, when it
+    // reads for every rank, is reported as such below).
+    let (result, reader_error) = match reader_error {
+        Some(message) if setup.reading == Reading::Groups => (
+            FromRank::Failed {
+                message,
+                stopped: false,
+            },
+            None,
+        ),
+        e => (result, e),
+    };
     let results = gather(&world, rank, size, result, TAG_RESULT)?;
     // Stop requests still in flight are taken before MPI is finalised.
     world.barrier();
@@ -245,13 +272,67 @@ struct Setup {
     /// This rank's averager (`None` without probes) and output times.
     mine: Option<Averager>,
     work_times: Vec<f64>,
-    /// Every rank reads its own frames: each time group is one rank with every probe, and
-    /// the input is the seekable binary format, so a rank decodes only its windows' frames.
-    own_reading: bool,
+    /// Who reads the frames.
+    reading: Reading,
 }
 
-/// The frame source, opened on rank 0 only.
+/// Who reads the frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Reading {
+    /// The first rank of each time group reads that group's frames alone: the input can be
+    /// read by time (`grainfield_formats::open_frames_between`: binary frames by their header
+    /// times, LAMMPS dumps one file per step by their first headers), so it opens or decodes
+    /// only its windows' frames. A group of one rank averages them whole.
+    Groups,
+    /// Rank 0 reads every frame, as the serial run does, and feeds every rank.
+    RankZero,
+}
+
+impl Setup {
+    /// The rank that feeds `rank` its frames or parts.
+    fn reader_of(&self, rank: usize) -> usize {
+        match self.reading {
+            Reading::Groups => rank - rank % self.plan.parts,
+            Reading::RankZero => 0,
+        }
+    }
+
+    /// The ranks a reader feeds: its time group, or every rank.
+    fn fed_by(&self, reader: usize) -> std::ops::Range<usize> {
+        match self.reading {
+            Reading::Groups => reader..reader + self.plan.parts,
+            Reading::RankZero => 0..self.plan.ranks,
+        }
+    }
+
+    /// The output times a reader's window runs over (sorted): its group's, or all.
+    fn times_read_by(&self, reader: usize) -> Vec<f64> {
+        let mut times = self.cfg.times().to_vec();
+        times.sort_by(f64::total_cmp);
+        match self.reading {
+            Reading::Groups => times[self.plan.work(reader).times].to_vec(),
+            Reading::RankZero => times,
+        }
+    }
+}
+
+/// The frame source: on rank 0, the whole input (in case rank 0 reads for every rank).
 type Frames = Option<grainfield_formats::FrameIter>;
+
+/// On the first rank of each time group with output times: that group's frames read by time,
+/// or `None` when the input cannot be read so (then rank 0 reads for every rank).
+type FramesByTime = Option<Option<grainfield_formats::FrameIter>>;
+
+/// The time range whose frames group `g`'s windows can take: its first and last output times
+/// widened by the time kernel's half width and a tolerance (never one frame too few).
+fn group_range(setup: &Setup, g: usize) -> Option<(f64, f64)> {
+    let (t0, t1) = setup.group_times.get(g).copied().flatten()?;
+    let half = setup.whole.time_kernel().half_width();
+    Some((
+        t0 - half - window_tolerance(t0, half),
+        t1 + half + window_tolerance(t1, half),
+    ))
+}
 
 fn setup(
     config_path: &Path,
@@ -260,7 +341,7 @@ fn setup(
     size: usize,
     rank: usize,
     claim: Option<(Option<&Path>, bool)>,
-) -> Result<(Setup, Frames)> {
+) -> Result<(Setup, Frames, FramesByTime)> {
     let (cfg, whole) = average::load(config_path, threads, claim)?;
     let mut times = cfg.times().to_vec();
     times.sort_by(f64::total_cmp);
@@ -278,14 +359,13 @@ fn setup(
     } else {
         Some(whole.with_probes(whole.probes().select(work.probes.clone())?)?)
     };
-    let own_reading = plan.parts == 1 && cfg.config.input.format == grainfield_formats::FrameFormat::Binary;
-    let frames = if rank == 0 && !own_reading {
+    let frames = if rank == 0 {
         Some(grainfield_formats::open_frames(&cfg.config.input, &cfg.base_dir)?)
     } else {
         None
     };
     let setup = Setup {
-        own_reading,
+        reading: Reading::RankZero,
         work_times: times[work.times].to_vec(),
         cfg,
         whole,
@@ -294,7 +374,25 @@ fn setup(
         group_times,
         mine,
     };
-    Ok((setup, frames))
+    // A group's first rank tries to read its frames by time. Failing to (an error opening
+    // them too) only means rank 0 reads, and then fails where the serial run fails.
+    let by_time = rank
+        .is_multiple_of(setup.plan.parts)
+        .then(|| group_range(&setup, work.group))
+        .flatten()
+        .map(|(lo, hi)| {
+            let frames = grainfield_formats::open_frames_between(&setup.cfg.config.input, &setup.cfg.base_dir, lo, hi);
+            let frames = frames.ok().flatten();
+            tracing::info!(
+                "rank {rank}: {}",
+                match frames {
+                    Some(_) => format!("reads the frames of t = {lo} to {hi} by time"),
+                    None => "cannot read its frames by time".into(),
+                }
+            );
+            frames
+        });
+    Ok((setup, frames, by_time))
 }
 
 /// The worker: this rank's probes and times over the parts it receives.
@@ -320,10 +418,11 @@ fn average_part(setup: &Setup, rank: usize, rx: mpsc::Receiver<PartItem>) -> Fro
     }
 }
 
-/// Rank 0's reader: the serial run's time window over the frame source; each frame it would
-/// prepare is prepared whole (its checks and grids) and each rank with probes gets its part
-/// while its time group's window may still take it. Returns the reader's error, if any
-/// (every rank was told to stop).
+/// A reader (rank 0 for every rank, or a group's first rank for its group): its output
+/// times' window over its frame source (rank 0's: the serial run's); each frame it would
+/// prepare is prepared whole (its checks and grids) and each rank it feeds with probes gets
+/// its part while its time group's window may still take it. Returns the reader's error, if
+/// any (every rank it feeds was told to stop).
 fn dispatch(
     world: &SimpleCommunicator,
     setup: &Setup,
@@ -333,9 +432,9 @@ fn dispatch(
 ) -> Option<String> {
     let whole = &setup.whole;
     let half = whole.time_kernel().half_width();
-    let mut times = setup.cfg.times().to_vec();
-    times.sort_by(f64::total_cmp);
-    let size = setup.reaches.len();
+    let me = setup.reader_of(world.rank() as usize);
+    let times = setup.times_read_by(me);
+    let fed = setup.fed_by(me);
     // A group has had its last frame once it got one past its last window.
     let mut group_done = vec![false; setup.group_times.len()];
     let tol = |t: f64| window_tolerance(t, half);
@@ -362,13 +461,13 @@ fn dispatch(
             .zip(&group_done)
             .map(|(g, done)| g.is_some_and(|(t0, _)| !done && t >= t0 - half - tol(t0)))
             .collect();
-        for (r, reach) in setup.reaches.iter().enumerate() {
-            let Some(reach) = reach else { continue };
+        for r in fed.clone() {
+            let Some(reach) = &setup.reaches[r] else { continue };
             if !wanted[r / setup.plan.parts] {
                 continue;
             }
             let part = reach.part_of(source, periodic.as_ref());
-            if r == 0 {
+            if r == me {
                 // The worker may have stopped already; the others still need their parts.
                 let _ = own.send(Ok((part, grids)));
             } else {
@@ -383,11 +482,14 @@ fn dispatch(
         }
         Ok(t)
     };
-    // Before each frame: a rank that failed (rank 0's own worker, or another's request)
+    // Before each frame: a rank that failed (this reader's own worker, or another's request)
     // ends the reading; the window's complaint about the missing frames is then moot.
     let stopped = std::cell::Cell::new(None);
+    let ranks = world.size() as usize;
     let mut frames = frames.into_iter().flatten().take_while(|_| {
-        let by = stop.poll(world).or(stop.failed.load(Relaxed).then_some(0));
+        // This reader's own worker failing stops every rank, not only the ones it feeds.
+        stop.announce(world, me, 0..ranks);
+        let by = stop.poll(world).or(stop.failed.load(Relaxed).then_some(me));
         stopped.set(by);
         by.is_none()
     });
@@ -408,19 +510,19 @@ fn dispatch(
     }
     let last = match (&failed, stopped.get()) {
         (_, Some(r)) => {
-            tracing::info!("rank 0: {}, the reading stopped", stopped_by(r));
+            tracing::info!("rank {me}: {}, the reading stopped", stopped_by(r));
             let _ = own.send(Err(stopped_by(r)));
             ToRank::Stop(r as u64)
         }
         (Some(m), None) => {
-            let _ = own.send(Err(format!("stopped: rank 0 failed reading the frames ({m})")));
+            let _ = own.send(Err(failed_reading(me, m)));
             ToRank::Abort(m.clone())
         }
         (None, None) => ToRank::End,
     };
     drop(own);
     let bytes = last.encode();
-    for r in (1..size).filter(|&r| setup.reaches[r].is_some()) {
+    for r in fed.filter(|&r| r != me && setup.reaches[r].is_some()) {
         world.process_at_rank(r as i32).send_with_tag(&bytes[..], TAG_FRAME);
     }
     failed
@@ -472,30 +574,17 @@ fn window_tolerance(t: f64, half: f64) -> f64 {
     1e-6 * (t.abs() + half).max(1.0)
 }
 
-/// A rank reading its own frames ([`Setup::own_reading`]): its time group's frames, found by
-/// their header times in the binary file and decoded alone, through the serial run's
-/// averager over every probe (the whole frames, so the serial sums).
-fn average_own_frames(setup: &Setup, rank: usize, stop: &Stop) -> FromRank {
-    let Some(mine) = &setup.mine else {
+/// What a rank fed by `reader` is told when that reader's input failed with `m`.
+fn failed_reading(reader: usize, m: &str) -> String {
+    format!("stopped: rank {reader} failed reading the frames ({m})")
+}
+
+/// A rank reading its own frames (a time group of one rank, [`Reading::Groups`]): its
+/// group's frames, read by time, through the serial run's averager over every probe (the
+/// whole frames, so the serial sums).
+fn average_own_frames(setup: &Setup, rank: usize, stop: &Stop, frames: Frames) -> FromRank {
+    let (Some(mine), Some(frames)) = (&setup.mine, frames) else {
         return FromRank::Rows(Vec::new());
-    };
-    let Some(Some((t0, t1))) = setup.group_times.get(rank / setup.plan.parts) else {
-        return FromRank::Rows(Vec::new());
-    };
-    let half = mine.time_kernel().half_width();
-    let (lo, hi) = (
-        t0 - half - window_tolerance(*t0, half),
-        t1 + half + window_tolerance(*t1, half),
-    );
-    let path = setup.cfg.base_dir.join(&setup.cfg.config.input.particles);
-    let frames = match frames_between(&path, lo, hi) {
-        Ok(f) => f,
-        Err(e) => {
-            return FromRank::Failed {
-                message: chain(&anyhow::Error::new(e)),
-                stopped: false,
-            }
-        }
     };
     let bar = RankBar::new(setup, rank);
     let progress = |p: Progress| bar.update(p);
@@ -526,37 +615,17 @@ fn average_own_frames(setup: &Setup, rank: usize, stop: &Stop) -> FromRank {
     }
 }
 
-/// The frames of the binary file `path` whose header time is in `lo..=hi`, in file order,
-/// each decoded and checked only when reached; then, if the range reaches the last complete
-/// frame, the error of a cut-short tail (as the serial reader ends).
-fn frames_between(
-    path: &Path,
-    lo: f64,
-    hi: f64,
-) -> std::result::Result<
-    impl Iterator<Item = std::result::Result<Frame, grainfield_formats::IoError>> + Send,
-    grainfield_formats::IoError,
-> {
-    let mut file = grainfield_formats::binary::BinaryFrames::open(path)?;
-    let mut wanted = Vec::new();
-    for k in 0..file.len() {
-        let t = file.time(k)?;
-        if (lo..=hi).contains(&t) {
-            wanted.push(k);
-        }
-    }
-    let to_end = wanted.last().is_none_or(|&k| k + 1 == file.len());
-    let tail = if to_end { file.tail_error() } else { None };
-    Ok(wanted.into_iter().map(move |k| file.frame(k)).chain(tail.map(Err)))
-}
-
-/// A rank other than 0: parts from rank 0 to the worker until the end (or the reader's
-/// abort), also after the worker stopped.
-fn receive(world: &SimpleCommunicator, tx: mpsc::SyncSender<PartItem>, stop: &Stop, rank: usize) {
+/// A rank fed by `reader`: parts from the reader to the worker until the end (or the
+/// reader's abort), also after the worker stopped.
+fn receive(world: &SimpleCommunicator, tx: mpsc::SyncSender<PartItem>, stop: &Stop, rank: usize, reader: usize) {
+    let ranks = world.size() as usize;
     loop {
-        // Polling, so that a failure of this rank's worker reaches rank 0 at once.
-        stop.announce(world, rank, std::iter::once(0));
-        let Some(matched) = world.process_at_rank(0).immediate_matched_probe_with_tag(TAG_FRAME) else {
+        // Polling, so that a failure of this rank's worker reaches the readers at once.
+        stop.announce(world, rank, 0..ranks);
+        let Some(matched) = world
+            .process_at_rank(reader as i32)
+            .immediate_matched_probe_with_tag(TAG_FRAME)
+        else {
             std::thread::sleep(POLL);
             continue;
         };
@@ -565,7 +634,7 @@ fn receive(world: &SimpleCommunicator, tx: mpsc::SyncSender<PartItem>, stop: &St
             Ok(ToRank::Part(part)) => Ok(*part),
             Ok(ToRank::End) => return,
             Ok(ToRank::Abort(m)) => {
-                let _ = tx.send(Err(format!("stopped: rank 0 failed reading the frames ({m})")));
+                let _ = tx.send(Err(failed_reading(reader, &m)));
                 return;
             }
             Ok(ToRank::Stop(r)) => {

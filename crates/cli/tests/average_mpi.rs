@@ -342,22 +342,101 @@ fn lammps_pieces_equal_the_single_dump_bit_for_bit() {
     }
 }
 
+/// Makes the mass of the last row of the dump `path` negative; `name:line` of that row.
+fn negate_last_mass(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let last = lines.len() - 1;
+    let (rest, mass) = lines[last].rsplit_once(' ').unwrap();
+    lines[last] = format!("{rest} -{mass}");
+    std::fs::write(path, lines.join("\n") + "\n").unwrap();
+    format!("{}:{}", path.file_name().unwrap().to_string_lossy(), last + 1)
+}
+
+/// The walled bed's tables over seven frames (t = 0, 0.1, …, 0.6), with the time kernel
+/// and output times given.
+fn walled_bed_tables_over(time: &str, times: &str) -> String {
+    walled_bed_tables("densities")
+        .replace("time = { type = \"none\" }", &format!("time = {time}"))
+        .replace("times = [0.0, 0.1]", &format!("times = {times}"))
+}
+
+/// LAMMPS dumps one file per step and processor (`dump … file.*.%`), with time averaging over
+/// three frames at four output times: the first rank of each time group reads only its
+/// group's files (found by their first headers) and averages them, or feeds its group's
+/// ranks their parts; under every split the output is the serial one bit for bit.
+#[test]
+fn lammps_step_files_read_by_their_groups_equal_serial_bit_for_bit() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    write_bed_in_pieces(dir.path(), &WALLED_BED, &[0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]);
+    let tables = walled_bed_tables_over("{ type = \"uniform\", half_width = 0.15 }", "[0.1, 0.2, 0.4, 0.5]");
+    let config = lammps_config(dir.path(), "pieces", ".%", &tables);
+    assert_mpi_equals_serial(dir.path(), &config);
+}
+
+/// A group's reader opens only its group's files: with a piece of a step that no window
+/// needs made bad (t = 0.3; output times 0.1 and 0.5 without time averaging), the serial run,
+/// which reads every step up to its last window, refuses it; on two ranks (one time each)
+/// and on four (two groups of two ranks, each fed by its first rank) the output is the
+/// serial output of the intact files. A bad piece inside group 1's window is then reported
+/// once, by that group's reader, rank 2, with the serial run's message, and no rank hangs.
+#[test]
+fn group_readers_read_only_their_groups_step_files() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    write_bed_in_pieces(dir.path(), &WALLED_BED, &[0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]);
+    let tables = walled_bed_tables_over("{ type = \"none\" }", "[0.1, 0.5]");
+    let config = lammps_config(dir.path(), "pieces", ".%", &tables);
+    let serial = dir.path().join("serial");
+    let out = average(&config, &serial, None, &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    let step_3 = dir.path().join("pieces/particles.3.2.dump");
+    let intact = std::fs::read(&step_3).unwrap();
+    let outside = negate_last_mass(&step_3);
+    let out = average(&config, &dir.path().join("serial-bad"), None, &[]);
+    assert!(
+        first_error_line(&out).contains(&outside),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for (ranks, split) in [(2, "1"), (4, "2")] {
+        let got = dir.path().join(format!("np{ranks}"));
+        let out = average(&config, &got, Some(ranks), &["--space-parts", split]);
+        assert!(
+            out.status.success(),
+            "np{ranks}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_same_files(&serial, &got, &format!("np{ranks} over a bad step no window needs"));
+    }
+
+    std::fs::write(&step_3, intact).unwrap();
+    let inside = negate_last_mass(&dir.path().join("pieces/particles.5.2.dump"));
+    let out = average(&config, &dir.path().join("serial-bad-5"), None, &[]);
+    let message = first_error_line(&out);
+    assert!(message.contains(&inside), "{message}");
+    let out = average(&config, &dir.path().join("np4-bad"), Some(4), &["--space-parts", "2"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the run over a bad step 5 succeeded: {err}");
+    assert!(
+        err.contains(&format!("rank 2: {message}")),
+        "expected «rank 2: {message}» in:\n{err}"
+    );
+    assert_eq!(err.matches(&inside).count(), 1, "printed once:\n{err}");
+    assert!(!dir.path().join("np4-bad").join("fields.csv").exists());
+}
+
 /// A bad piece (a negative mass in piece 2 at step 1) is named by its file, serially and
-/// under MPI, where rank 0's reader reports it.
+/// under MPI, where the reader of that step reports it.
 #[test]
 fn a_bad_piece_names_its_file() {
     let Some(()) = mpi_available() else { return };
     let dir = tempfile::tempdir().unwrap();
     write_bed_in_pieces(dir.path(), &WALLED_BED, &[0.0, 0.1]);
-    let bad = dir.path().join("pieces/particles.1.2.dump");
-    let text = std::fs::read_to_string(&bad).unwrap();
-    let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    let last = lines.len() - 1;
-    let (rest, mass) = lines[last].rsplit_once(' ').unwrap();
-    lines[last] = format!("{rest} -{mass}");
-    std::fs::write(&bad, lines.join("\n") + "\n").unwrap();
+    let where_ = negate_last_mass(&dir.path().join("pieces/particles.1.2.dump"));
     let pieces = lammps_config(dir.path(), "pieces", ".%", &walled_bed_tables("densities"));
-    let where_ = format!("particles.1.2.dump:{}", last + 1);
     let serial = average(&pieces, &dir.path().join("serial"), None, &[]);
     let err = String::from_utf8_lossy(&serial.stderr);
     assert!(!serial.status.success() && err.contains(&where_), "serial: {err}");

@@ -136,6 +136,37 @@ fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
     PathBuf::from(format!("{}{suffix}", stem.to_string_lossy()))
 }
 
+/// The frames of the `[input]` table that can lie in the time range `lo..=hi`, read without
+/// the others, when the format allows it: the binary format (every frame's time from its
+/// header, [`crate::binary::BinaryFrames::between`]) and LAMMPS dumps written one file per
+/// step ([`crate::lammps::by_time`]: only the files that can hold such a frame are opened;
+/// the frames of those files outside the range come too, for the caller's time window to
+/// drop). `None` when the input must be read whole ([`open_frames`]). Defects in frames or
+/// files outside the range are not seen.
+pub fn open_frames_between(
+    input: &InputConfig,
+    base_dir: &Path,
+    lo: f64,
+    hi: f64,
+) -> Result<Option<FrameIter>, IoError> {
+    input.validate(base_dir)?;
+    match input.format {
+        FrameFormat::Binary => {
+            let frames = crate::binary::BinaryFrames::open(&base_dir.join(&input.particles))?;
+            Ok(Some(Box::new(frames.between(lo, hi)?)))
+        }
+        FrameFormat::Lammps => {
+            let builder = input.builder(base_dir)?;
+            Ok(match builder.files_between(lo, hi) {
+                None => None,
+                Some(range) if range.is_empty() => Some(Box::new(std::iter::empty())),
+                Some(range) => Some(Box::new(builder.keep_files(range).open()?)),
+            })
+        }
+        _ => Ok(None),
+    }
+}
+
 /// Opens the frames that the `[input]` table describes; relative paths are relative to
 /// `base_dir` (the config file's folder). The table is validated first; its errors name
 /// `base_dir`: call [`InputConfig::validate`] with the config file's path beforehand for

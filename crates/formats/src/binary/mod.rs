@@ -761,6 +761,23 @@ impl BinaryFrames {
     pub fn iter(&mut self) -> Iter<'_> {
         Iter { frames: self, next: 0 }
     }
+
+    /// The frames whose header time lies in `lo..=hi`, in file order, each decoded and
+    /// checked only when reached (the others' headers are read, their bodies never); then,
+    /// when the range reaches the last complete frame, the error of a cut-short tail, as
+    /// [`Self::iter`] ends. For a reader of one time window (docs/mpi.md).
+    pub fn between(mut self, lo: f64, hi: f64) -> Result<impl Iterator<Item = Result<Frame, IoError>> + Send, IoError> {
+        let mut wanted = Vec::new();
+        for k in 0..self.len() {
+            let t = self.time(k)?;
+            if (lo..=hi).contains(&t) {
+                wanted.push(k);
+            }
+        }
+        let to_end = wanted.last().is_none_or(|&k| k + 1 == self.len());
+        let tail = if to_end { self.tail_error() } else { None };
+        Ok(wanted.into_iter().map(move |k| self.frame(k)).chain(tail.map(Err)))
+    }
 }
 
 /// Iterator over the frames of a [`BinaryFrames`] borrowed mutably.

@@ -178,6 +178,34 @@ impl FrameStreamBuilder {
         self
     }
 
+    /// The files (indices into every piece's file list) that can hold a frame whose time lies
+    /// in `lo..=hi`, from their first headers, when every input is one file per step cut
+    /// alike; `None` when the series must be read whole ([`super::by_time`]).
+    pub fn files_between(&self, lo: f64, hi: f64) -> Option<std::ops::Range<usize>> {
+        let mut inputs: Vec<&[Vec<PathBuf>]> = vec![&self.particles];
+        inputs.extend(self.contacts.iter().map(|(p, _)| p.as_slice()));
+        inputs.extend(self.walls.iter().map(|(p, _)| p.as_slice()));
+        super::by_time::files_between(&inputs, self.timestep, lo, hi)
+    }
+
+    /// Keeps only the files `range` of every piece of every input (as [`Self::files_between`]
+    /// found them).
+    pub fn keep_files(mut self, range: std::ops::Range<usize>) -> Self {
+        let keep = |pieces: &mut Vec<Vec<PathBuf>>| {
+            for files in pieces.iter_mut() {
+                *files = files.get(range.clone()).map(<[PathBuf]>::to_vec).unwrap_or_default();
+            }
+        };
+        keep(&mut self.particles);
+        if let Some((pieces, _)) = self.contacts.as_mut() {
+            keep(pieces);
+        }
+        for (pieces, _) in self.walls.iter_mut() {
+            keep(pieces);
+        }
+        self
+    }
+
     /// Opens the first file of every input and returns the stream.
     pub fn open(self) -> Result<FrameStream, IoError> {
         let config = |key: &str, message: String| IoError::Config {
