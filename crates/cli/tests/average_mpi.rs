@@ -598,15 +598,8 @@ fn ranks_reading_their_own_frames_skip_the_others() {
     let serial = dir.path().join("serial");
     let out = average(&config, &serial, None, &[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    // Frame 3 (t = 0.3) is in no window: flip a byte of its body.
-    let gfb = dir.path().join("bed.gfb");
-    let at = grainfield_formats::binary::BinaryFrames::open(&gfb)
-        .unwrap()
-        .offset(3)
-        .unwrap();
-    let mut bytes = std::fs::read(&gfb).unwrap();
-    bytes[at as usize + 200] ^= 0x40;
-    std::fs::write(&gfb, bytes).unwrap();
+    // Frame 3 (t = 0.3) is in no window.
+    corrupt_frame(&dir.path().join("bed.gfb"), 3);
     let out = average(&config, &dir.path().join("serial-corrupt"), None, &[]);
     assert!(!out.status.success(), "the serial run reads frame 3");
     assert!(first_error_line(&out).contains("CRC-32"), "{}", first_error_line(&out));
@@ -616,29 +609,26 @@ fn ranks_reading_their_own_frames_skip_the_others() {
     assert_same_files(&serial, &got, "np2 over the file with frame 3 corrupt");
 }
 
-/// Four probe parts over two probes: ranks 2 and 3 hold none, receive no frames and still
-/// take part; the output is the serial one.
-#[test]
-fn ranks_without_probes_take_part() {
-    let Some(()) = mpi_available() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let bed = BedSpec {
+/// A 4 × 4 × 3 bed periodic in x and y on a floor (the error tests' small scene).
+fn floor_bed(seed: u64) -> BedSpec {
+    BedSpec {
         sites: [4, 4, 3],
         periodic: [true, true, false],
         walls: BedWalls::Planes,
-        seed: 14,
-    };
-    write_bed(dir.path(), &bed, &[0.0]);
-    let config = config(
-        dir.path(),
+        seed,
+    }
+}
+
+/// The floor bed's tables: a Gaussian kernel, the time kernel and probes given, Zhu–Yu rays
+/// from the floor.
+fn floor_bed_tables(time: &str, probes: &str) -> String {
+    format!(
         r#"[kernel]
-space = { type = "gaussian", w = 0.5 }
-time = { type = "none" }
+space = {{ type = "gaussian", w = 0.5 }}
+time = {time}
 
 [probes]
-type = "points"
-points = [[1.0, 1.0, 1.0], [3.0, 3.0, 2.0]]
-times = [0.0]
+{probes}
 
 [boundary]
 treatment = "zhu-yu"
@@ -646,8 +636,35 @@ treatment = "zhu-yu"
 [[walls]]
 type = "plane"
 point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]"#,
-    );
+normal = [0.0, 0.0, 1.0]"#
+    )
+}
+
+/// The floor bed's 4 × 4 × 3 grid of probes at `times`.
+fn floor_bed_grid(times: &str) -> String {
+    format!("type = \"grid\"\nmin = [0.0, 0.0, 0.0]\nmax = [4.0, 4.0, 3.0]\nn = [4, 4, 3]\ntimes = {times}")
+}
+
+/// Flips a byte in the body of frame `k` of the binary file `gfb` (its CRC-32 then fails).
+fn corrupt_frame(gfb: &Path, k: usize) {
+    let at = grainfield_formats::binary::BinaryFrames::open(gfb)
+        .unwrap()
+        .offset(k)
+        .unwrap();
+    let mut bytes = std::fs::read(gfb).unwrap();
+    bytes[at as usize + 200] ^= 0x40;
+    std::fs::write(gfb, bytes).unwrap();
+}
+
+/// Four probe parts over two probes: ranks 2 and 3 hold none, receive no frames and still
+/// take part; the output is the serial one.
+#[test]
+fn ranks_without_probes_take_part() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    write_bed(dir.path(), &floor_bed(14), &[0.0]);
+    let probes = "type = \"points\"\npoints = [[1.0, 1.0, 1.0], [3.0, 3.0, 2.0]]\ntimes = [0.0]";
+    let config = config(dir.path(), &floor_bed_tables("{ type = \"none\" }", probes));
     let serial = dir.path().join("serial");
     assert!(average(&config, &serial, None, &[]).status.success());
     let got = dir.path().join("np4");
@@ -663,34 +680,12 @@ normal = [0.0, 0.0, 1.0]"#,
 fn an_error_on_one_rank_reaches_the_user_once() {
     let Some(()) = mpi_available() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let bed = BedSpec {
-        sites: [4, 4, 3],
-        periodic: [true, true, false],
-        walls: BedWalls::Planes,
-        seed: 15,
-    };
-    write_bed(dir.path(), &bed, &[0.0, 0.1, 0.2]);
-    let config = config(
-        dir.path(),
-        r#"[kernel]
-space = { type = "gaussian", w = 0.5 }
-time = { type = "uniform", half_width = 0.15 }
-
-[probes]
-type = "grid"
-min = [0.0, 0.0, 0.0]
-max = [4.0, 4.0, 3.0]
-n = [4, 4, 3]
-times = [0.05, 0.1, 9.0]
-
-[boundary]
-treatment = "zhu-yu"
-
-[[walls]]
-type = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]"#,
+    write_bed(dir.path(), &floor_bed(15), &[0.0, 0.1, 0.2]);
+    let tables = floor_bed_tables(
+        "{ type = \"uniform\", half_width = 0.15 }",
+        &floor_bed_grid("[0.05, 0.1, 9.0]"),
     );
+    let config = config(dir.path(), &tables);
     let serial = average(&config, &dir.path().join("serial"), None, &[]);
     assert!(!serial.status.success());
     let message = first_error_line(&serial);
@@ -730,14 +725,7 @@ fn an_early_failure_on_a_later_rank_stops_rank_0() {
         );
     let config = binary_config(dir.path(), &tables);
     // Frame 21 (t = 2.1) is in rank 1's windows only (rank 0's last is 1.9 ± 0.15).
-    let gfb = dir.path().join("bed.gfb");
-    let at = grainfield_formats::binary::BinaryFrames::open(&gfb)
-        .unwrap()
-        .offset(21)
-        .unwrap();
-    let mut bytes = std::fs::read(&gfb).unwrap();
-    bytes[at as usize + 200] ^= 0x40;
-    std::fs::write(&gfb, bytes).unwrap();
+    corrupt_frame(&dir.path().join("bed.gfb"), 21);
     let serial = average(&config, &dir.path().join("serial"), None, &[]);
     assert!(!serial.status.success());
     let message = first_error_line(&serial);
@@ -769,40 +757,15 @@ fn an_early_failure_on_a_later_rank_stops_rank_0() {
 fn a_reader_error_stops_every_rank() {
     let Some(()) = mpi_available() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let bed = BedSpec {
-        sites: [4, 4, 3],
-        periodic: [true, true, false],
-        walls: BedWalls::Planes,
-        seed: 16,
-    };
-    write_bed(dir.path(), &bed, &[0.0, 0.1, 0.2]);
+    write_bed(dir.path(), &floor_bed(16), &[0.0, 0.1, 0.2]);
     let particles = dir.path().join("bed.particles.csv");
     let text = std::fs::read_to_string(&particles).unwrap();
     let mut lines: Vec<&str> = text.lines().collect();
     let last = lines.len() - 1;
     lines[last] = "this is not a number";
     std::fs::write(&particles, lines.join("\n") + "\n").unwrap();
-    let config = config(
-        dir.path(),
-        r#"[kernel]
-space = { type = "gaussian", w = 0.5 }
-time = { type = "none" }
-
-[probes]
-type = "grid"
-min = [0.0, 0.0, 0.0]
-max = [4.0, 4.0, 3.0]
-n = [4, 4, 3]
-times = [0.0, 0.1, 0.2]
-
-[boundary]
-treatment = "zhu-yu"
-
-[[walls]]
-type = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]"#,
-    );
+    let tables = floor_bed_tables("{ type = \"none\" }", &floor_bed_grid("[0.0, 0.1, 0.2]"));
+    let config = config(dir.path(), &tables);
     let serial = average(&config, &dir.path().join("serial"), None, &[]);
     assert!(!serial.status.success());
     let first = first_error_line(&serial);
