@@ -185,3 +185,34 @@ def test_to_dataframe_and_to_xarray():
     ds = t.to_xarray()
     assert ds["rho"].dims == ("t", "x", "y", "z") and ds["u"].dims == ("t", "x", "y", "z", "i")
     assert np.array_equal(ds["u"].values, t["u"])
+
+
+def two_species_cluster():
+    """Four unit spheres in a touching square, species 1, 2, 1, 2, with contacts within and
+    across the species (forces of no symmetry, so no term cancels by accident)."""
+    args = unit_spheres([[0.0, 0, 0], [1.0, 0, 0], [0, 1.0, 0], [1.0, 1.0, 0]])
+    contacts = {
+        "id1": np.array([1, 1, 2, 3]),
+        "id2": np.array([2, 3, 4, 4]),
+        "force": np.array([[-0.7, 0.1, 0.05], [0.2, -0.9, 0.1], [0.05, -0.6, -0.2], [-0.8, 0.3, 0.0]]),
+    }
+    return gf.Frame(**args, contacts=contacts, types=np.array([1, 2, 1, 2]))
+
+
+def test_partial_fields_by_species_sum_to_the_totals():
+    # docs/method.md §13: rho and the contact stress of each species sum to the total (a
+    # contact across the species counts half at each end, on its half branch), so the sums
+    # agree to rounding: 1e-12 of the largest value.
+    f = two_species_cluster()
+    probes = gf.Probes.points([[0.5, 0.5, 0.0], [0.2, 0.9, 0.1], [1.1, 0.3, -0.2]])
+    kernel = gf.Kernel.gaussian(0.5)
+    total = gf.average(f, kernel=kernel, probes=probes, fields=["rho", "T_c"])
+    parts = [gf.average(f, kernel=kernel, probes=probes, fields=["rho", "T_c"], averaging={"species": [s]}) for s in (1, 2)]
+    for name in ["rho", "T_c"]:
+        scale = np.abs(total[name]).max()
+        assert scale > 0, name
+        np.testing.assert_allclose(parts[0][name] + parts[1][name], total[name], rtol=0, atol=1e-12 * scale)
+        # Each species alone is not the total: the split is real.
+        assert np.abs(parts[0][name] - total[name]).max() > 1e-3 * scale, name
+    with pytest.raises(gf.ConfigError, match="species"):
+        gf.average(f, kernel=kernel, probes=probes, fields=["rho"], averaging={"species": []})
