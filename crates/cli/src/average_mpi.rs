@@ -5,7 +5,7 @@
 //! Every rank loads the config and builds the whole averager, then the rank-0 status of that
 //! is agreed on by all ranks (a rank that fails there stops every rank). The frames are read
 //! one of two ways ([`Reading`]): when the input can be read by time (binary frames, LAMMPS
-//! dumps one file per step) the first rank of each time group reads its group's frames
+//! dumps) the first rank of each time group reads its group's frames
 //! alone; otherwise rank 0 reads them all with the serial run's own time window (so it
 //! reads, checks and prepares exactly the frames the serial run would, and fails where it
 //! would). A reader averages whole frames itself when its group is one rank, and otherwise
@@ -281,8 +281,9 @@ struct Setup {
 enum Reading {
     /// The first rank of each time group reads that group's frames alone: the input can be
     /// read by time (`grainfield_formats::open_frames_between`: binary frames by their header
-    /// times, LAMMPS dumps one file per step by their first headers), so it opens or decodes
-    /// only its windows' frames. A group of one rank averages them whole.
+    /// times, LAMMPS dumps by their files' first headers or by passing over the earlier
+    /// frames unparsed), so it decodes or parses only its windows' frames. A group of one
+    /// rank averages them whole.
     Groups,
     /// Rank 0 reads every frame, as the serial run does, and feeds every rank.
     RankZero,
@@ -386,7 +387,7 @@ fn setup(
             tracing::info!(
                 "rank {rank}: {}",
                 match frames {
-                    Some(_) => format!("reads the frames of t = {lo} to {hi} by time"),
+                    Some(_) => format!("reads the frames of t = {lo:.6} to {hi:.6} by time"),
                     None => "cannot read its frames by time".into(),
                 }
             );

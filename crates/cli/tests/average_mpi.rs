@@ -375,6 +375,36 @@ fn lammps_step_files_read_by_their_groups_equal_serial_bit_for_bit() {
     assert_mpi_equals_serial(dir.path(), &config);
 }
 
+/// The per-step dumps of `dir/single` (as [`write_bed_in_pieces`] writes them) concatenated
+/// into one file per table holding every step, `dir/one/<table>.dump`, as a LAMMPS `dump`
+/// without `*` writes them.
+fn join_steps(dir: &Path, steps: usize) {
+    let one = dir.join("one");
+    std::fs::create_dir_all(&one).unwrap();
+    for table in ["particles", "contacts", "wall0", "wall1", "wall2"] {
+        let text: String = (0..steps)
+            .map(|k| std::fs::read_to_string(dir.join(format!("single/{table}.{k}.dump"))).unwrap())
+            .collect();
+        std::fs::write(one.join(format!("{table}.dump")), text).unwrap();
+    }
+}
+
+/// LAMMPS dumps holding every step in one file per table: each time group's reader passes
+/// over the frames before its windows unparsed; under every split the output is the serial
+/// one bit for bit.
+#[test]
+fn a_lammps_dump_of_every_step_read_by_the_groups_equals_serial_bit_for_bit() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    write_bed_in_pieces(dir.path(), &WALLED_BED, &[0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]);
+    join_steps(dir.path(), 7);
+    let tables = walled_bed_tables_over("{ type = \"uniform\", half_width = 0.15 }", "[0.1, 0.2, 0.4, 0.5]");
+    let config = lammps_config(dir.path(), "one", "", &tables);
+    let text = std::fs::read_to_string(&config).unwrap().replace(".*.dump", ".dump");
+    std::fs::write(&config, text).unwrap();
+    assert_mpi_equals_serial(dir.path(), &config);
+}
+
 /// A group's reader opens only its group's files: with a piece of a step that no window
 /// needs made bad (t = 0.3; output times 0.1 and 0.5 without time averaging), the serial run,
 /// which reads every step up to its last window, refuses it; on two ranks (one time each)

@@ -136,13 +136,14 @@ fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
     PathBuf::from(format!("{}{suffix}", stem.to_string_lossy()))
 }
 
-/// The frames of the `[input]` table that can lie in the time range `lo..=hi`, read without
-/// the others, when the format allows it: the binary format (every frame's time from its
-/// header, [`crate::binary::BinaryFrames::between`]) and LAMMPS dumps written one file per
-/// step ([`crate::lammps::by_time`]: only the files that can hold such a frame are opened;
-/// the frames of those files outside the range come too, for the caller's time window to
-/// drop). `None` when the input must be read whole ([`open_frames`]). Defects in frames or
-/// files outside the range are not seen.
+/// The frames of the `[input]` table whose time lies in `lo..=hi`, read without parsing the
+/// others, when the format allows it: the binary format (every frame's time from its header,
+/// [`crate::binary::BinaryFrames::between`]) and LAMMPS dumps (one file per step: only the
+/// files that can hold such a frame are opened, [`crate::lammps::by_time`]; otherwise the
+/// frames before the range are passed over, headers read and rows unparsed, and the reading
+/// ends at the first frame after it, [`crate::lammps::FrameStream::between`]). `None` when
+/// the input must be read whole ([`open_frames`]). Defects in frames outside the range are
+/// not seen.
 pub fn open_frames_between(
     input: &InputConfig,
     base_dir: &Path,
@@ -157,11 +158,11 @@ pub fn open_frames_between(
         }
         FrameFormat::Lammps => {
             let builder = input.builder(base_dir)?;
-            Ok(match builder.files_between(lo, hi) {
-                None => None,
-                Some(range) if range.is_empty() => Some(Box::new(std::iter::empty())),
-                Some(range) => Some(Box::new(builder.keep_files(range).open()?)),
-            })
+            Ok(Some(match builder.files_between(lo, hi) {
+                Some(range) if range.is_empty() => Box::new(std::iter::empty()),
+                Some(range) => Box::new(builder.keep_files(range).open()?.between(lo, hi)),
+                None => Box::new(builder.open()?.between(lo, hi)),
+            }))
         }
         _ => Ok(None),
     }

@@ -11,11 +11,11 @@
 //! contacts, each wall) and every piece has the same number of files, at least two; file k of
 //! every input starts at the same step (piece 0's files are looked at; the other pieces are
 //! checked against piece 0 as their frames are read, as in the serial run); and the times t_k
-//! increase strictly. For
-//! anything else (one file holding every step, inputs cut differently, a header that does not
-//! parse, a time that cannot be computed) there is no selection, and the caller reads the
-//! whole series as the serial run does, which also reports those defects where the serial
-//! run reports them. A defect inside a file outside the range is then not seen.
+//! increase strictly. For anything else (one file holding every step, inputs cut differently,
+//! a header that does not parse, a time that cannot be computed) there is no selection: the
+//! caller then passes over the frames before the range ([`super::FrameStream::between`]),
+//! which reports the defects of their headers as the serial run does. A defect in the rows
+//! outside the range is not seen.
 
 use std::ops::Range;
 use std::path::PathBuf;

@@ -293,25 +293,47 @@ impl FrameStream {
 
     /// Reads the next frame; `Ok(None)` when every input has ended together.
     pub fn next_frame(&mut self) -> Result<Option<Frame>, IoError> {
-        let Some(ph) = self.particles.series.next_header()? else {
-            return self.check_all_ended();
+        self.next_frame_in(f64::NEG_INFINITY, f64::INFINITY)
+    }
+
+    /// The frames whose time lies in `lo..=hi`, for a reader of one time window (docs/mpi.md):
+    /// the frames before `lo` are skipped (their headers read and matched across the inputs,
+    /// their rows passed over unparsed, so a defect in a row there is not seen), and the
+    /// stream ends at the first frame after `hi` (its rows unread), so frames after it are
+    /// not read either.
+    pub fn between(self, lo: f64, hi: f64) -> FramesBetween {
+        FramesBetween { stream: self, lo, hi }
+    }
+
+    /// The next frame whose time lies in `lo..=hi` (as [`Self::between`]); `Ok(None)` at the
+    /// end of the inputs or at the first frame after `hi`.
+    fn next_frame_in(&mut self, lo: f64, hi: f64) -> Result<Option<Frame>, IoError> {
+        let (ph, time) = loop {
+            let Some(ph) = self.particles.series.next_header()? else {
+                return self.check_all_ended();
+            };
+            let time = self.frame_time(&ph)?;
+            if time > hi {
+                return Ok(None);
+            }
+            if !matches!(time.partial_cmp(&lo), Some(Ordering::Less)) {
+                break (ph, time); // also a time that is not a number: the checks refuse it
+            }
+            // Skipped: the other inputs' frames of the same step, rows left unread.
+            let pfile = self.particles.series.path().to_path_buf();
+            if self.contacts.is_some() {
+                self.matching_header(None, &ph, &pfile)?;
+            }
+            for b in 0..self.walls.len() {
+                self.matching_header(Some(b), &ph, &pfile)?;
+            }
         };
         let mut frame = Frame {
             step: ph.step,
+            time,
             ..Frame::default()
         };
         let pfile = self.particles.series.path().to_path_buf();
-        frame.time = match (self.timestep, ph.time) {
-            (Some(dt), _) => ph.step as f64 * dt,
-            (None, Some(t)) => t,
-            (None, None) => {
-                return Err(IoError::Malformed {
-                    file: pfile,
-                    line: ph.step_line,
-                    message: "cannot compute the time: no timestep given and the dump has no 'ITEM: TIME'".into(),
-                })
-            }
-        };
         let b = &ph.bounds;
         let periodic = b.periodic();
         if b.is_tilted() && periodic.iter().any(|&p| p) {
@@ -352,6 +374,19 @@ impl FrameStream {
             _ => None,
         })?;
         Ok(Some(frame))
+    }
+
+    /// The time of the particle frame of header `ph`: step × timestep, else its `ITEM: TIME`.
+    fn frame_time(&self, ph: &DumpHeader) -> Result<f64, IoError> {
+        match (self.timestep, ph.time) {
+            (Some(dt), _) => Ok(ph.step as f64 * dt),
+            (None, Some(t)) => Ok(t),
+            (None, None) => Err(IoError::Malformed {
+                file: self.particles.series.path().to_path_buf(),
+                line: ph.step_line,
+                message: "cannot compute the time: no timestep given and the dump has no 'ITEM: TIME'".into(),
+            }),
+        }
     }
 
     /// After the particle input ended: every other input must have ended too.
@@ -742,6 +777,22 @@ impl Iterator for FrameStream {
 
     fn next(&mut self) -> Option<Self::Item> {
         crate::error::fused_next(self, |s| &mut s.done, Self::next_frame)
+    }
+}
+
+/// The frames of a [`FrameStream`] in a time range ([`FrameStream::between`]); after the
+/// first error, or the first frame after the range, it ends.
+pub struct FramesBetween {
+    stream: FrameStream,
+    lo: f64,
+    hi: f64,
+}
+
+impl Iterator for FramesBetween {
+    type Item = Result<Frame, IoError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        crate::error::fused_next(self, |s| &mut s.stream.done, |s| s.stream.next_frame_in(s.lo, s.hi))
     }
 }
 

@@ -21,5 +21,5 @@ pub mod pieces;
 
 pub use columns::{ColumnKeyError, ColumnMap, ColumnTable, ContactLayout, WallLayout};
 pub use dump::{BoxBounds, DumpHeader, DumpKind, DumpReader, Row, RowSelection, ValueKind};
-pub use frames::{expand_paths, natural_cmp, FrameStream, FrameStreamBuilder};
+pub use frames::{expand_paths, natural_cmp, FrameStream, FrameStreamBuilder, FramesBetween};
 pub use pieces::expand_pieces;
