@@ -781,6 +781,52 @@ fn an_early_failure_on_a_later_rank_stops_rank_0() {
     assert!(!dir.path().join("np2").join("fields.csv").exists());
 }
 
+/// The ranks of a time group read its frames in turn: with one output time averaged over
+/// three frames on two and three ranks (`--space-parts`), frame 1 of the window is rank 1's
+/// to read. Made corrupt, it fails there: the serial run's message is printed once with
+/// rank 1 named, the group's other ranks stop (they were waiting for its part), nothing is
+/// written and no rank hangs.
+#[test]
+fn a_group_rank_failing_to_read_its_turn_stops_the_group() {
+    let Some(()) = mpi_available() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    write_bed_binary(dir.path(), &PERIODIC_BED, &[0.0, 0.1, 0.2, 0.3]);
+    let tables = PERIODIC_TABLES.replace("times = [0.1, 0.2, 0.4, 0.5]", "times = [0.1]");
+    let config = binary_config(dir.path(), &tables);
+    let serial = dir.path().join("serial");
+    let out = average(&config, &serial, None, &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for ranks in [2, 3] {
+        let got = dir.path().join(format!("np{ranks}"));
+        let out = average(&config, &got, Some(ranks), &["--space-parts", &ranks.to_string()]);
+        assert!(
+            out.status.success(),
+            "np{ranks}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_same_files(&serial, &got, &format!("np{ranks}, the frames read in turn"));
+    }
+    corrupt_frame(&dir.path().join("bed.gfb"), 1);
+    let out = average(&config, &dir.path().join("serial-bad"), None, &[]);
+    let message = first_error_line(&out);
+    assert!(message.contains("frame 1") && message.contains("CRC-32"), "{message}");
+    for ranks in [2, 3] {
+        let got = dir.path().join(format!("np{ranks}-bad"));
+        let out = average(&config, &got, Some(ranks), &["--space-parts", &ranks.to_string()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success(),
+            "np{ranks} over a corrupt frame 1 succeeded: {err}"
+        );
+        assert!(
+            err.contains(&format!("rank 1: {message}")),
+            "expected «rank 1: {message}» in:\n{err}"
+        );
+        assert_eq!(err.matches(&message).count(), 1, "printed once:\n{err}");
+        assert!(!got.join("fields.csv").exists());
+    }
+}
+
 /// A frame file that breaks after the first frame: rank 0's reader fails as the serial run
 /// does, every rank stops, and the reader's message is printed once.
 #[test]

@@ -44,6 +44,6 @@ pub mod vtk;
 pub use error::IoError;
 pub use input::InputConfig;
 pub use registry::{
-    create_writer, detect_format, open_frames, open_frames_between, open_path, FrameFormat, FrameIter, FrameWriter,
-    ReadOptions, WriteOptions,
+    create_writer, detect_format, open_frames, open_frames_between, open_path, open_shared_frames_between, FrameFormat,
+    FrameIter, FrameWriter, RangeShare, ReadOptions, SharedFrameIter, WriteOptions,
 };

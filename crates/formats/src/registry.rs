@@ -136,6 +136,31 @@ fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
     PathBuf::from(format!("{}{suffix}", stem.to_string_lossy()))
 }
 
+/// Which frames of a time range one reader reads when several share the range (docs/mpi.md):
+/// frame j of the range, counted in order from 0, is reader `j % readers`'s.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RangeShare {
+    /// This reader, 0 … readers − 1.
+    pub reader: usize,
+    /// The readers sharing the range (at least 1).
+    pub readers: usize,
+}
+
+impl RangeShare {
+    /// One reader reads every frame.
+    pub const ALONE: RangeShare = RangeShare { reader: 0, readers: 1 };
+
+    /// Whether frame `j` of the range is this reader's.
+    pub fn takes(&self, j: usize) -> bool {
+        j % self.readers.max(1) == self.reader
+    }
+}
+
+/// The frames of a time range as one of the readers sharing it sees them: `Ok(Some(frame))`
+/// for its own, `Ok(None)` for another reader's (passed over unparsed); it ends after the
+/// first error.
+pub type SharedFrameIter = Box<dyn Iterator<Item = Result<Option<Frame>, IoError>> + Send>;
+
 /// The frames of the `[input]` table whose time lies in `lo..=hi`, read without parsing the
 /// others, when the format allows it: the binary format (every frame's time from its header,
 /// [`crate::binary::BinaryFrames::between`]) and LAMMPS dumps (one file per step: only the
@@ -150,18 +175,32 @@ pub fn open_frames_between(
     lo: f64,
     hi: f64,
 ) -> Result<Option<FrameIter>, IoError> {
+    let shared = open_shared_frames_between(input, base_dir, lo, hi, RangeShare::ALONE)?;
+    Ok(shared.map(|frames| Box::new(frames.filter_map(Result::transpose)) as FrameIter))
+}
+
+/// [`open_frames_between`] for one of the readers sharing the range: every reader sees every
+/// frame of the range in order (the same frames, from their headers), and reads only its
+/// own, those of `share`.
+pub fn open_shared_frames_between(
+    input: &InputConfig,
+    base_dir: &Path,
+    lo: f64,
+    hi: f64,
+    share: RangeShare,
+) -> Result<Option<SharedFrameIter>, IoError> {
     input.validate(base_dir)?;
     match input.format {
         FrameFormat::Binary => {
             let frames = crate::binary::BinaryFrames::open(&base_dir.join(&input.particles))?;
-            Ok(Some(Box::new(frames.between(lo, hi)?)))
+            Ok(Some(Box::new(frames.between(lo, hi, share)?)))
         }
         FrameFormat::Lammps => {
             let builder = input.builder(base_dir)?;
             Ok(Some(match builder.files_between(lo, hi) {
                 Some(range) if range.is_empty() => Box::new(std::iter::empty()),
-                Some(range) => Box::new(builder.keep_files(range).open()?.between(lo, hi)),
-                None => Box::new(builder.open()?.between(lo, hi)),
+                Some(range) => Box::new(builder.keep_files(range).open()?.between(lo, hi, share)),
+                None => Box::new(builder.open()?.between(lo, hi, share)),
             }))
         }
         _ => Ok(None),

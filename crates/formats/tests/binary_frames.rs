@@ -1225,3 +1225,65 @@ fn reads_version_2_files_written_before_version_3() {
         }
     }
 }
+
+// Proves: readers sharing a time range of a file each decode frame j of the range when
+// j % readers is theirs and see the others as `None`; together they get the range's frames
+// bit for bit. In a file cut short, the tail error goes to the reader of the frame after
+// the last complete one, and only to it.
+#[test]
+fn readers_sharing_a_time_range_decode_each_frame_once() {
+    use grainfield_formats::RangeShare;
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = Rng::new(7);
+    let frames: Vec<Frame> = (0..6)
+        .map(|k| {
+            let mut f = random_frame(&mut rng, 20, 40, 5, binary::bits::ALL, true);
+            (f.step, f.time) = (k, 0.1 * k as f64);
+            f
+        })
+        .collect();
+    let mut w = BinaryFrameWriter::create(&dir.path().join("run.gfb")).unwrap();
+    for f in &frames {
+        w.write_frame(f).unwrap();
+    }
+    let tmp = w.temp_path().to_path_buf();
+    drop(w); // no footer: the frames are found by scanning
+    let full = std::fs::read(&tmp).unwrap();
+    let (whole, cut) = (dir.path().join("whole.gfb"), dir.path().join("cut.gfb"));
+    std::fs::write(&whole, &full).unwrap();
+    std::fs::write(&cut, &full[..full.len() - 10]).unwrap(); // frame 5 cut short
+    for readers in [1, 2, 3] {
+        for reader in 0..readers {
+            let share = RangeShare { reader, readers };
+            let got: Vec<Option<Frame>> = BinaryFrames::open(&whole)
+                .unwrap()
+                .between(0.05, 0.45, share)
+                .unwrap()
+                .collect::<Result<_, _>>()
+                .unwrap();
+            assert_eq!(got.len(), 4, "reader {reader} of {readers}");
+            for (j, g) in got.iter().enumerate() {
+                assert_eq!(
+                    g.is_some(),
+                    j % readers == reader,
+                    "frame {j}, reader {reader} of {readers}"
+                );
+                if let Some(f) = g {
+                    assert!(same_bits(f, &frames[j + 1]), "frame {j}, reader {reader} of {readers}");
+                }
+            }
+            // The cut file's complete frames 0..=4 are the range; frame 5 is the tail.
+            let got: Vec<_> = BinaryFrames::open(&cut)
+                .unwrap()
+                .between(0.0, 9.0, share)
+                .unwrap()
+                .collect();
+            let errors = got.iter().filter(|g| g.is_err()).count();
+            assert_eq!(
+                errors,
+                usize::from(reader == 5 % readers),
+                "reader {reader} of {readers}"
+            );
+        }
+    }
+}

@@ -149,3 +149,52 @@ fn skipped_frames_are_matched_by_step() {
     let e = read_between(&input("single", ""), dir.path(), 0.35, 0.45).unwrap_err();
     assert!(e.contains("particles.dump") && e.contains("contacts.dump"), "{e}");
 }
+
+/// Every frame of the range as `readers` readers sharing it see them: per frame, the reader
+/// that read it and the frame.
+fn read_shared(inp: &InputConfig, dir: &Path, lo: f64, hi: f64, readers: usize) -> Vec<(usize, Frame)> {
+    let views: Vec<Vec<Option<Frame>>> = (0..readers)
+        .map(|reader| {
+            let share = grainfield_formats::RangeShare { reader, readers };
+            let frames = grainfield_formats::open_shared_frames_between(inp, dir, lo, hi, share)
+                .unwrap()
+                .unwrap();
+            frames.collect::<Result<_, _>>().unwrap()
+        })
+        .collect();
+    let n = views[0].len();
+    assert!(
+        views.iter().all(|v| v.len() == n),
+        "every reader sees every frame of the range"
+    );
+    (0..n)
+        .map(|j| {
+            let own: Vec<(usize, &Frame)> = views
+                .iter()
+                .enumerate()
+                .filter_map(|(r, v)| v[j].as_ref().map(|f| (r, f)))
+                .collect();
+            assert_eq!(own.len(), 1, "frame {j} is read by exactly one reader");
+            (own[0].0, own[0].1.clone())
+        })
+        .collect()
+}
+
+// Proves: readers sharing a range each read frame j when j % readers is theirs, and the
+// frames they read together are the range's frames bit for bit, in both layouts.
+#[test]
+fn readers_sharing_a_range_read_every_frame_once() {
+    let dir = tempfile::tempdir().unwrap();
+    write_both_layouts(dir.path());
+    let all = read_all(&input("steps", ".*"), dir.path());
+    for (sub, step) in [("steps", ".*"), ("single", "")] {
+        for readers in [2, 3] {
+            let shared = read_shared(&input(sub, step), dir.path(), 0.05, 0.45, readers);
+            let by: Vec<usize> = shared.iter().map(|(r, _)| *r).collect();
+            let expected_by: Vec<usize> = (0..4).map(|j| j % readers).collect();
+            assert_eq!(by, expected_by, "{sub}, {readers} readers");
+            let frames: Vec<Frame> = shared.into_iter().map(|(_, f)| f).collect();
+            assert_same_frames(&frames, &all[1..5], &format!("{sub}, {readers} readers"));
+        }
+    }
+}

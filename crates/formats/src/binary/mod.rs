@@ -43,6 +43,7 @@ use std::path::{Path, PathBuf};
 use grainfield_core::{Frame, SimBox, Vec3};
 
 use crate::error::IoError;
+use crate::registry::RangeShare;
 use planes::Codecs;
 
 /// File magic, bytes 0..4.
@@ -765,8 +766,15 @@ impl BinaryFrames {
     /// The frames whose header time lies in `lo..=hi`, in file order, each decoded and
     /// checked only when reached (the others' headers are read, their bodies never); then,
     /// when the range reaches the last complete frame, the error of a cut-short tail, as
-    /// [`Self::iter`] ends. For a reader of one time window (docs/mpi.md).
-    pub fn between(mut self, lo: f64, hi: f64) -> Result<impl Iterator<Item = Result<Frame, IoError>> + Send, IoError> {
+    /// [`Self::iter`] ends. For a reader of one time window (docs/mpi.md). With readers
+    /// sharing the range (`share`), another reader's frames come as `Ok(None)`, undecoded,
+    /// and the tail error goes to the reader of the frame after the last.
+    pub fn between(
+        mut self,
+        lo: f64,
+        hi: f64,
+        share: RangeShare,
+    ) -> Result<impl Iterator<Item = Result<Option<Frame>, IoError>> + Send, IoError> {
         let mut wanted = Vec::new();
         for k in 0..self.len() {
             let t = self.time(k)?;
@@ -775,8 +783,19 @@ impl BinaryFrames {
             }
         }
         let to_end = wanted.last().is_none_or(|&k| k + 1 == self.len());
-        let tail = if to_end { self.tail_error() } else { None };
-        Ok(wanted.into_iter().map(move |k| self.frame(k)).chain(tail.map(Err)))
+        let tail = if to_end && share.takes(wanted.len()) {
+            self.tail_error()
+        } else {
+            None
+        };
+        let frames = wanted.into_iter().enumerate().map(move |(j, k)| {
+            if share.takes(j) {
+                self.frame(k).map(Some)
+            } else {
+                Ok(None)
+            }
+        });
+        Ok(frames.chain(tail.map(Err)))
     }
 }
 

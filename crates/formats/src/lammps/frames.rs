@@ -38,6 +38,7 @@ use super::dump::{DumpHeader, Row};
 use super::pieces::DumpSeries;
 use crate::error::IoError;
 use crate::frame_check::check_frame;
+use crate::registry::RangeShare;
 
 /// One input: its files, its column map and the mapping resolved for the last header seen.
 struct Source {
@@ -300,34 +301,62 @@ impl FrameStream {
     /// the frames before `lo` are skipped (their headers read and matched across the inputs,
     /// their rows passed over unparsed, so a defect in a row there is not seen), and the
     /// stream ends at the first frame after `hi` (its rows unread), so frames after it are
-    /// not read either.
-    pub fn between(self, lo: f64, hi: f64) -> FramesBetween {
-        FramesBetween { stream: self, lo, hi }
+    /// not read either. With readers sharing the range (`share`), the frames of the range
+    /// that are another reader's are passed over the same way and come as `Ok(None)`.
+    pub fn between(self, lo: f64, hi: f64, share: RangeShare) -> FramesBetween {
+        FramesBetween {
+            stream: self,
+            lo,
+            hi,
+            share,
+            next: 0,
+        }
     }
 
-    /// The next frame whose time lies in `lo..=hi` (as [`Self::between`]); `Ok(None)` at the
-    /// end of the inputs or at the first frame after `hi`.
+    /// The next frame whose time lies in `lo..=hi`, read; `Ok(None)` at the end of the inputs
+    /// or at the first frame after `hi`.
     fn next_frame_in(&mut self, lo: f64, hi: f64) -> Result<Option<Frame>, IoError> {
-        let (ph, time) = loop {
+        match self.next_header_in(lo, hi)? {
+            Some((ph, time)) => self.frame_of(ph, time).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// The particle header and time of the next frame whose time lies in `lo..=hi`, its rows
+    /// not read yet, the frames before it passed over ([`Self::pass_over`]); `None` at the
+    /// end of the inputs or at the first frame after `hi`.
+    fn next_header_in(&mut self, lo: f64, hi: f64) -> Result<Option<(DumpHeader, f64)>, IoError> {
+        loop {
             let Some(ph) = self.particles.series.next_header()? else {
-                return self.check_all_ended();
+                return self.check_all_ended().map(|_| None);
             };
             let time = self.frame_time(&ph)?;
             if time > hi {
                 return Ok(None);
             }
             if !matches!(time.partial_cmp(&lo), Some(Ordering::Less)) {
-                break (ph, time); // also a time that is not a number: the checks refuse it
+                return Ok(Some((ph, time))); // also a time that is not a number: the checks refuse it
             }
-            // Skipped: the other inputs' frames of the same step, rows left unread.
-            let pfile = self.particles.series.path().to_path_buf();
-            if self.contacts.is_some() {
-                self.matching_header(None, &ph, &pfile)?;
-            }
-            for b in 0..self.walls.len() {
-                self.matching_header(Some(b), &ph, &pfile)?;
-            }
-        };
+            self.pass_over(&ph)?;
+        }
+    }
+
+    /// Passes over the frame of particle header `ph`: the other inputs' headers of the same
+    /// step are read and matched, every row is left unread (skipped by the next header).
+    fn pass_over(&mut self, ph: &DumpHeader) -> Result<(), IoError> {
+        let pfile = self.particles.series.path().to_path_buf();
+        if self.contacts.is_some() {
+            self.matching_header(None, ph, &pfile)?;
+        }
+        for b in 0..self.walls.len() {
+            self.matching_header(Some(b), ph, &pfile)?;
+        }
+        Ok(())
+    }
+
+    /// The frame of particle header `ph` at `time`: its rows, the other inputs' frames of the
+    /// same step, the checks.
+    fn frame_of(&mut self, ph: DumpHeader, time: f64) -> Result<Frame, IoError> {
         let mut frame = Frame {
             step: ph.step,
             time,
@@ -373,7 +402,7 @@ impl FrameStream {
             (DefectSite::Box, _) => Some((pfile.clone(), Some(ph.step_line + 3))),
             _ => None,
         })?;
-        Ok(Some(frame))
+        Ok(frame)
     }
 
     /// The time of the particle frame of header `ph`: step × timestep, else its `ITEM: TIME`.
@@ -786,13 +815,32 @@ pub struct FramesBetween {
     stream: FrameStream,
     lo: f64,
     hi: f64,
+    share: RangeShare,
+    /// Index of the next frame of the range.
+    next: usize,
+}
+
+impl FramesBetween {
+    fn next_shared(&mut self) -> Result<Option<Option<Frame>>, IoError> {
+        let Some((ph, time)) = self.stream.next_header_in(self.lo, self.hi)? else {
+            return Ok(None);
+        };
+        let j = self.next;
+        self.next += 1;
+        if self.share.takes(j) {
+            self.stream.frame_of(ph, time).map(|f| Some(Some(f)))
+        } else {
+            self.stream.pass_over(&ph).map(|_| Some(None))
+        }
+    }
 }
 
 impl Iterator for FramesBetween {
-    type Item = Result<Frame, IoError>;
+    /// A frame of the range, or `None` for one another reader of the range reads.
+    type Item = Result<Option<Frame>, IoError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        crate::error::fused_next(self, |s| &mut s.stream.done, |s| s.stream.next_frame_in(s.lo, s.hi))
+        crate::error::fused_next(self, |s| &mut s.stream.done, Self::next_shared)
     }
 }
 

@@ -4,17 +4,19 @@
 //! The split and the messages are `grainfield_distributed`'s; this module only moves them.
 //! Every rank loads the config and builds the whole averager, then the rank-0 status of that
 //! is agreed on by all ranks (a rank that fails there stops every rank). The frames are read
-//! one of two ways ([`Reading`]): when the input can be read by time (binary frames, LAMMPS
-//! dumps) the first rank of each time group reads its group's frames
-//! alone; otherwise rank 0 reads them all with the serial run's own time window (so it
-//! reads, checks and prepares exactly the frames the serial run would, and fails where it
-//! would). A reader averages whole frames itself when its group is one rank, and otherwise
-//! sends each rank of its group with probes the part of each frame it needs, with the whole
-//! frame's grids. On each rank the main thread does all MPI calls (`Threading::Funneled`) and
-//! a worker thread averages the rank's probes and times from a bounded channel; a rank whose
-//! worker stopped keeps receiving until the end, so no sender waits forever. Rank 0 then
-//! gathers every rank's rows or error: errors are printed once, naming their ranks; rows are
-//! put in the serial order and written as the serial run writes them.
+//! one of two ways ([`Reading`]). When the input can be read by time (binary frames, LAMMPS
+//! dumps) each time group reads its own frames: a group of one rank averages them whole; the
+//! ranks of a larger group read them in turn and send each other the part of each frame
+//! the other needs, with the whole frame's grids (`share.rs`). Otherwise rank 0 reads them
+//! all with the serial run's own time window (so it reads, checks and prepares exactly the
+//! frames the serial run would, and fails where it would) and sends every rank its parts.
+//! On each rank the main thread does all MPI calls (`Threading::Funneled`) and a worker
+//! thread averages the rank's probes and times from a bounded channel; a rank whose worker
+//! stopped keeps receiving until the end, so no sender waits forever. Rank 0 then gathers
+//! every rank's rows or error: errors are printed once, naming their ranks; rows are put in
+//! the serial order and written as the serial run writes them.
+
+mod share;
 
 use crate::average;
 use anyhow::{anyhow, Context, Result};
@@ -25,6 +27,7 @@ use grainfield_cg::{Averager, CgError};
 use grainfield_core::Frame;
 use grainfield_distributed::wire::{FromRank, ToRank};
 use grainfield_distributed::{PartReach, Plan};
+use grainfield_formats::FrameIter;
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -156,9 +159,15 @@ pub fn run(
     let able = u8::from(by_time.as_ref().is_none_or(Option::is_some));
     let mut all_able = 0u8;
     world.all_reduce_into(&able, &mut all_able, SystemOperation::min());
-    let (reading, frames) = match (all_able == 1, by_time) {
-        (true, own) => (Reading::Groups, own.flatten()),
-        (false, _) => (Reading::RankZero, frames),
+    let (reading, frames, shared) = match (all_able == 1, by_time) {
+        (true, own) if setup.plan.parts == 1 => {
+            let whole = own
+                .flatten()
+                .map(|f| Box::new(f.filter_map(Result::transpose)) as FrameIter);
+            (Reading::Groups, whole, None)
+        }
+        (true, own) => (Reading::Groups, None, own.flatten()),
+        (false, _) => (Reading::RankZero, frames, None),
     };
     setup.reading = reading;
 
@@ -189,11 +198,13 @@ pub fn run(
     } else {
         std::thread::scope(|scope| {
             let worker = scope.spawn(|| stop.note(average_part(&setup, rank, rx)));
-            // The reader (rank 0, or the group's first rank) reads; the other ranks with
-            // probes receive their parts; a rank without probes is sent nothing (its worker
-            // sees the channel closed at once). A failing rank asks every rank to stop: the
-            // readers then stop reading and tell the ranks they feed.
-            let reader_error = if rank == reader {
+            // The ranks of a group share its frames (`share.rs`), or rank 0 reads them all and
+            // the other ranks with probes receive their parts; a rank without probes is sent
+            // nothing (its worker sees the channel closed at once). A failing rank asks every
+            // rank to stop: the readers then stop reading and tell the ranks they feed.
+            let reader_error = if setup.reading == Reading::Groups {
+                share::share_frames(&world, &setup, shared, tx, &stop)
+            } else if rank == reader {
                 dispatch(&world, &setup, frames, tx, &stop)
             } else {
                 match setup.mine {
@@ -279,18 +290,19 @@ struct Setup {
 /// Who reads the frames.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Reading {
-    /// The first rank of each time group reads that group's frames alone: the input can be
-    /// read by time (`grainfield_formats::open_frames_between`: binary frames by their header
+    /// The ranks of each time group read that group's frames alone: the input can be read by
+    /// time (`grainfield_formats::open_shared_frames_between`: binary frames by their header
     /// times, LAMMPS dumps by their files' first headers or by passing over the earlier
-    /// frames unparsed), so it decodes or parses only its windows' frames. A group of one
-    /// rank averages them whole.
+    /// frames unparsed), so they decode or parse only their windows' frames. A group of one
+    /// rank averages them whole; the ranks of a larger group read its frames in turn and
+    /// send each other their parts (`share.rs`).
     Groups,
     /// Rank 0 reads every frame, as the serial run does, and feeds every rank.
     RankZero,
 }
 
 impl Setup {
-    /// The rank that feeds `rank` its frames or parts.
+    /// The first rank of `rank`'s time group (rank 0 when it reads for every rank).
     fn reader_of(&self, rank: usize) -> usize {
         match self.reading {
             Reading::Groups => rank - rank % self.plan.parts,
@@ -298,31 +310,22 @@ impl Setup {
         }
     }
 
-    /// The ranks a reader feeds: its time group, or every rank.
+    /// The ranks of the time group whose first rank is `reader`, or every rank.
     fn fed_by(&self, reader: usize) -> std::ops::Range<usize> {
         match self.reading {
             Reading::Groups => reader..reader + self.plan.parts,
             Reading::RankZero => 0..self.plan.ranks,
         }
     }
-
-    /// The output times a reader's window runs over (sorted): its group's, or all.
-    fn times_read_by(&self, reader: usize) -> Vec<f64> {
-        let mut times = self.cfg.times().to_vec();
-        times.sort_by(f64::total_cmp);
-        match self.reading {
-            Reading::Groups => times[self.plan.work(reader).times].to_vec(),
-            Reading::RankZero => times,
-        }
-    }
 }
 
 /// The frame source: on rank 0, the whole input (in case rank 0 reads for every rank).
-type Frames = Option<grainfield_formats::FrameIter>;
+type Frames = Option<FrameIter>;
 
-/// On the first rank of each time group with output times: that group's frames read by time,
-/// or `None` when the input cannot be read so (then rank 0 reads for every rank).
-type FramesByTime = Option<Option<grainfield_formats::FrameIter>>;
+/// On every rank of a time group with output times: its share of that group's frames read by
+/// time (`RangeShare`: frame j of the group's range is its rank `j % parts`'s), or `None`
+/// when the input cannot be read so (then rank 0 reads for every rank).
+type FramesByTime = Option<Option<grainfield_formats::SharedFrameIter>>;
 
 /// The time range whose frames group `g`'s windows can take: its first and last output times
 /// widened by the time kernel's half width and a tolerance (never one frame too few).
@@ -375,24 +378,30 @@ fn setup(
         group_times,
         mine,
     };
-    // A group's first rank tries to read its frames by time. Failing to (an error opening
-    // them too) only means rank 0 reads, and then fails where the serial run fails.
-    let by_time = rank
-        .is_multiple_of(setup.plan.parts)
-        .then(|| group_range(&setup, work.group))
-        .flatten()
-        .map(|(lo, hi)| {
-            let frames = grainfield_formats::open_frames_between(&setup.cfg.config.input, &setup.cfg.base_dir, lo, hi);
-            let frames = frames.ok().flatten();
-            tracing::info!(
-                "rank {rank}: {}",
-                match frames {
-                    Some(_) => format!("reads the frames of t = {lo:.6} to {hi:.6} by time"),
-                    None => "cannot read its frames by time".into(),
-                }
-            );
-            frames
-        });
+    // Each rank of a group tries to read its share of the group's frames by time. Failing to
+    // (an error opening them too) only means rank 0 reads, and then fails where the serial
+    // run fails.
+    let share = grainfield_formats::RangeShare {
+        reader: rank % setup.plan.parts,
+        readers: setup.plan.parts,
+    };
+    let by_time = group_range(&setup, work.group).map(|(lo, hi)| {
+        let (input, base) = (&setup.cfg.config.input, &setup.cfg.base_dir);
+        let frames = grainfield_formats::open_shared_frames_between(input, base, lo, hi, share);
+        let frames = frames.ok().flatten();
+        tracing::info!(
+            "rank {rank}: {}",
+            match frames {
+                Some(_) if share.readers == 1 => format!("reads the frames of t = {lo:.6} to {hi:.6} by time"),
+                Some(_) => format!(
+                    "reads frame j of t = {lo:.6} to {hi:.6} by time when j mod {} = {}",
+                    share.readers, share.reader
+                ),
+                None => "cannot read its frames by time".into(),
+            }
+        );
+        frames
+    });
     Ok((setup, frames, by_time))
 }
 
@@ -419,11 +428,10 @@ fn average_part(setup: &Setup, rank: usize, rx: mpsc::Receiver<PartItem>) -> Fro
     }
 }
 
-/// A reader (rank 0 for every rank, or a group's first rank for its group): its output
-/// times' window over its frame source (rank 0's: the serial run's); each frame it would
-/// prepare is prepared whole (its checks and grids) and each rank it feeds with probes gets
-/// its part while its time group's window may still take it. Returns the reader's error, if
-/// any (every rank it feeds was told to stop).
+/// Rank 0 reading for every rank ([`Reading::RankZero`]): the serial run's time window over
+/// the frame source; each frame it would prepare is prepared whole (its checks and grids)
+/// and each rank with probes gets its part while its time group's window may still take it.
+/// Returns the reader's error, if any (every rank was told to stop).
 fn dispatch(
     world: &SimpleCommunicator,
     setup: &Setup,
@@ -434,40 +442,22 @@ fn dispatch(
     let whole = &setup.whole;
     let half = whole.time_kernel().half_width();
     let me = setup.reader_of(world.rank() as usize);
-    let times = setup.times_read_by(me);
+    let mut times = setup.cfg.times().to_vec();
+    times.sort_by(f64::total_cmp);
     let fed = setup.fed_by(me);
     // A group has had its last frame once it got one past its last window.
     let mut group_done = vec![false; setup.group_times.len()];
     let tol = |t: f64| window_tolerance(t, half);
-    // When preparing changes the frame itself (images for every field extend it; a partial
-    // average by species keeps the selected particles and turns cross contacts into contact
-    // ends; `fabric_walls` appends the wall contacts as ends), the parts are cut from the
-    // frame as read and each rank prepares its own part the same way (in the whole prepared
-    // frame's relative order, on its grids): a part cut from the prepared frame would be
-    // transformed twice.
-    let options = whole.options();
-    let boundary = &options.boundary;
-    let all_images = boundary.images == ImageScope::All && boundary.mirror != MirrorMode::Off;
-    let transforms = all_images || options.species.is_some() || options.fabric_walls;
     let mut send_parts = |frame: Frame| -> std::result::Result<f64, CgError> {
-        let read = transforms.then(|| frame.clone());
-        let pf = whole.prepare(frame)?;
-        let grids = pf.grids();
-        let source = read.as_ref().unwrap_or(&pf.frame);
-        let periodic = boundary.periodic_box(source);
-        let t = source.time;
+        let t = frame.time;
         let wanted: Vec<bool> = setup
             .group_times
             .iter()
             .zip(&group_done)
             .map(|(g, done)| g.is_some_and(|(t0, _)| !done && t >= t0 - half - tol(t0)))
             .collect();
-        for r in fed.clone() {
-            let Some(reach) = &setup.reaches[r] else { continue };
-            if !wanted[r / setup.plan.parts] {
-                continue;
-            }
-            let part = reach.part_of(source, periodic.as_ref());
+        let to = fed.clone().filter(|r| wanted[r / setup.plan.parts]);
+        cut_parts(setup, frame, to, |r, part, grids| {
             if r == me {
                 // The worker may have stopped already; the others still need their parts.
                 let _ = own.send(Ok((part, grids)));
@@ -475,7 +465,7 @@ fn dispatch(
                 let bytes = ToRank::Part(Box::new((part, grids))).encode();
                 world.process_at_rank(r as i32).send_with_tag(&bytes[..], TAG_FRAME);
             }
-        }
+        })?;
         for (g, done) in group_done.iter_mut().enumerate() {
             if let Some((_, t1)) = setup.group_times[g] {
                 *done |= t > t1 + half + tol(t1);
@@ -527,6 +517,39 @@ fn dispatch(
         world.process_at_rank(r as i32).send_with_tag(&bytes[..], TAG_FRAME);
     }
     failed
+}
+
+/// The parts of `frame` for the ranks `to` that have probes, each handed to `each` with the
+/// whole frame's grids as soon as it is cut (so only one part is held at a time): the frame
+/// is prepared whole once (its checks and grids) and each part cut from it.
+///
+/// When preparing changes the frame itself (images for every field extend it; a partial
+/// average by species keeps the selected particles and turns cross contacts into contact
+/// ends; `fabric_walls` appends the wall contacts as ends), the parts are cut from the frame
+/// as read and each rank prepares its own part the same way (in the whole prepared frame's
+/// relative order, on its grids): a part cut from the prepared frame would be transformed
+/// twice.
+fn cut_parts(
+    setup: &Setup,
+    frame: Frame,
+    to: impl Iterator<Item = usize>,
+    mut each: impl FnMut(usize, Frame, FrameGrids),
+) -> std::result::Result<(), CgError> {
+    let options = setup.whole.options();
+    let boundary = &options.boundary;
+    let all_images = boundary.images == ImageScope::All && boundary.mirror != MirrorMode::Off;
+    let transforms = all_images || options.species.is_some() || options.fabric_walls;
+    let read = transforms.then(|| frame.clone());
+    let pf = setup.whole.prepare(frame)?;
+    let grids = pf.grids();
+    let source = read.as_ref().unwrap_or(&pf.frame);
+    let periodic = boundary.periodic_box(source);
+    for r in to {
+        if let Some(reach) = &setup.reaches[r] {
+            each(r, reach.part_of(source, periodic.as_ref()), grids);
+        }
+    }
+    Ok(())
 }
 
 /// Rank 0's progress bar over its own share of the work (its output times × its probes;
