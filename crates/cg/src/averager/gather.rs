@@ -24,12 +24,14 @@ use rayon::prelude::*;
 
 impl Averager {
     /// One row of field values per probe, probe-major (`at_particle`: the pass-1 fields at
-    /// each particle when fluctuations are taken there); reports the probes done to `progress`.
+    /// each particle when fluctuations are taken there; `row_start(p)`: the start of probe p's
+    /// row, which its values extend); reports the probes done to `progress`.
     pub(super) fn gather_rows(
         &self,
         window: &[Weighted],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
         rho_p: Option<f64>,
+        row_start: &(dyn Fn(usize) -> Vec<f64> + Sync),
         progress: &(dyn Fn(usize) + Sync),
     ) -> Vec<Vec<f64>> {
         let n = self.probes.len();
@@ -41,7 +43,7 @@ impl Averager {
             } else {
                 DerivedSums::default()
             };
-            let row = field_row(&self.options.fields, &d, &f, &b, &g, rho_p);
+            let row = field_row(row_start(p), &self.options.fields, &d, &f, &b, &g, rho_p);
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             if k.is_multiple_of(256) || k == n {
                 progress(k);

@@ -26,7 +26,9 @@
 //! 6. `terms.rs`: what one particle, contact or wall contact adds to one sample, shared by
 //!    both traversals;
 //! 7. [`crate::field::sums`]: the arithmetic on the sums (scaling, rotation into the probe
-//!    basis, their combination into fields) and the row of field values of a probe.
+//!    basis, their combination into fields) and the row of field values of a probe; the
+//!    item-major traversal keeps its pass-2 sums by slot in `field/flux_slots.rs`, one array
+//!    per sum the fields need (the layout from `needs.rs`).
 //!
 //! Conventions, throughout: a sample's sums are Cartesian, rotated once into its probe's
 //! basis; the serial and parallel paths of either traversal run the same arithmetic in the
@@ -259,7 +261,7 @@ impl Averager {
         t: f64,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<Vec<f64>>, CgError> {
-        self.average_window_with(frames, t, None, progress)
+        self.average_window_with(frames, t, None, &|_| Vec::new(), progress)
     }
 
     /// Streams `source` through the averager for every output time in `times` (sorted

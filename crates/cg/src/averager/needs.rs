@@ -3,6 +3,7 @@
 
 use crate::boundary::Treatment;
 use crate::error::CgError;
+use crate::field::flux_slots::FluxLayout;
 use crate::field::Field;
 use crate::probe::ProbeSet;
 
@@ -217,6 +218,41 @@ impl Needs {
             ..kinetic
         };
         (images, plain)
+    }
+
+    /// The pass-2 sums the item-major traversal keeps a slot array of under the wall
+    /// treatment `treatment`: every sum a term of `terms.rs` can write under these needs, and
+    /// no other. The conditions restate those of the terms: a contact's ψ terms (T_c, M_c, the
+    /// fabric, the normal part, the contact part of q_E) only with ψ computed, its h_i + h_j
+    /// terms (M′, Γ) only with the end-point weights, the powers only in frames prepared with
+    /// them; a wall's ray terms with the wall sums, its contact-point terms (t, tq) only for
+    /// Weinhart's branches.
+    pub(super) fn flux_layout(&self, treatment: Treatment) -> FluxLayout {
+        let k = self.kinetic;
+        let psi = self.contact_stress;
+        let ends = self.contact_sources;
+        let walls = self.walls;
+        FluxLayout {
+            fluctuation_energy: k.fluctuation_energy,
+            stress_kinetic: k.stress,
+            couple_kinetic: k.couple,
+            energy_flux_kinetic: k.energy_flux,
+            velocity_fluctuation: k.velocity_fluctuation,
+            spin_fluctuation: k.spin_fluctuation,
+            stress_contact: psi,
+            couple_contact: psi && self.torques,
+            fabric: psi && self.contact_fabric,
+            contact_number: psi && self.contact_fabric,
+            stress_contact_normal: psi && self.contact_normal,
+            energy_flux_contact: psi && self.powers,
+            spin_supply: ends,
+            energy_source: ends && self.powers,
+            stress_boundary: walls,
+            couple_boundary: walls,
+            energy_flux_boundary: walls,
+            force_density: walls && treatment == Treatment::Weinhart,
+            torque_density: walls && treatment == Treatment::Weinhart,
+        }
     }
 
     /// The pair-contact sums the fields need.

@@ -69,12 +69,13 @@ pub const READ_AHEAD: usize = 2;
 impl Averager {
     /// [`Averager::average_window`], with pass 1 possibly done already frame by frame
     /// (`pass1`, used only when its frames and their f_k are exactly those the window's
-    /// weights count, else pass 1 is done here).
+    /// weights count, else pass 1 is done here); each probe's values extend `row_start(p)`.
     pub(super) fn average_window_with(
         &self,
         frames: &[&PreparedFrame],
         t: f64,
         pass1: Option<&scatter::Pass1>,
+        row_start: &(dyn Fn(usize) -> Vec<f64> + Sync),
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<Vec<f64>>, CgError> {
         let mut order: Vec<&PreparedFrame> = frames.to_vec();
@@ -107,9 +108,17 @@ impl Averager {
                             .zip(&counted)
                             .all(|(a, b)| (a.0.to_bits(), a.1.to_bits()) == (b.0.to_bits(), b.1.to_bits()))
                 });
-                self.scatter_rows(index, &window, at_particle.as_deref(), pass1, rho_p, progress)
+                self.scatter_rows(
+                    index,
+                    &window,
+                    at_particle.as_deref(),
+                    pass1,
+                    rho_p,
+                    row_start,
+                    progress,
+                )
             }
-            None => self.gather_rows(&window, at_particle.as_deref(), rho_p, progress),
+            None => self.gather_rows(&window, at_particle.as_deref(), rho_p, row_start, progress),
         })
     }
 
@@ -223,18 +232,19 @@ impl Averager {
                 frames: frames.len(),
             });
             let n = self.probes.len();
-            let values = self
-                .average_window_with(&frames, t, pass1.as_ref(), &|done| {
-                    progress(Progress::Probes { done, total: n })
-                })
-                .map_err(RunError::Average)?;
-            for (p, v) in values.into_iter().enumerate() {
+            // Each row is allocated once, at its full width, and its values written into it.
+            let row_start = |p: usize| {
                 let mut row = Vec::with_capacity(columns.len());
                 row.push(t);
                 row.extend_from_slice(self.probes.coords(p));
-                row.extend(v);
-                rows.push(row);
-            }
+                row
+            };
+            let values = self
+                .average_window_with(&frames, t, pass1.as_ref(), &row_start, &|done| {
+                    progress(Progress::Probes { done, total: n })
+                })
+                .map_err(RunError::Average)?;
+            rows.extend(values);
         }
         Ok(crate::field::table(columns, rows, fields))
     }

@@ -26,13 +26,15 @@ use super::{terms, Averager};
 use crate::boundary::ParticleEntries;
 use crate::boundary::Treatment;
 use crate::field::derived::DerivedSums;
+use crate::field::flux_slots::{FluxSlots, FluxSlotsMut, FluxTarget};
 use crate::field::sums::{field_row, BalanceSums, DensitySums, FluxSums};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
 use crate::probe::ProbeSet;
-use grainfield_core::math::{rotate_vector_back, TENSOR_ZERO};
-use grainfield_core::{Tensor3, Vec3};
+use grainfield_core::math::rotate_vector_back;
+use grainfield_core::Vec3;
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::ops::Range;
 
 /// One slab: a run of z-cell planes of the sample index and the slots of its samples.
@@ -175,6 +177,25 @@ fn segment_distance2(a: Vec3, n: Vec3, len: f64) -> f64 {
     (a + t * n).length_squared()
 }
 
+/// A run of consecutive slots that [`Averager::per_slab_into`] cuts into the slabs' parts:
+/// one array of sums, or the pass-2 arrays of [`FluxSlots`] together.
+trait SlotRun: Sized + Send {
+    /// The slots before `mid` and those from it.
+    fn split_run(self, mid: usize) -> (Self, Self);
+}
+
+impl<T: Send> SlotRun for &mut [T] {
+    fn split_run(self, mid: usize) -> (Self, Self) {
+        self.split_at_mut(mid)
+    }
+}
+
+impl SlotRun for FluxSlotsMut<'_> {
+    fn split_run(self, mid: usize) -> (Self, Self) {
+        self.split_at(mid)
+    }
+}
+
 /// Pass 1 done frame by frame as the frames arrive (`Averager::run`), so that it overlaps the
 /// reading of the next frames: per slot Σ_k f_k (the frame's terms), with f_k = f(s_k − t)
 /// the time kernel's value, not yet divided by F = Σ_k f_k. The renormalised weights are
@@ -212,7 +233,7 @@ impl Averager {
             return;
         }
         let one: [Weighted; 1] = [(pf, f, 0.0)];
-        self.per_slab_into(index, &mut acc.sums, |slab, part| {
+        self.per_slab_into(index, &mut acc.sums[..], |slab, part| {
             self.density_slab(index, slab, &one, part)
         });
         acc.added.push((pf.frame.time, f));
@@ -222,7 +243,8 @@ impl Averager {
     /// One row of field values per probe, item-major: both passes and, when asked, the
     /// balance residuals. `pass1`: pass 1 already done frame by frame (its frames checked by
     /// the caller); `at_particle`: the pass-1 fields at each particle when fluctuations are
-    /// taken there.
+    /// taken there; `row_start(p)`: the start of probe p's row, which its values extend.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn scatter_rows(
         &self,
         index: &SampleIndex,
@@ -230,30 +252,27 @@ impl Averager {
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
         pass1: Option<&Pass1>,
         rho_p: Option<f64>,
+        row_start: &(dyn Fn(usize) -> Vec<f64> + Sync),
         progress: &(dyn Fn(usize) + Sync),
     ) -> Vec<Vec<f64>> {
         let n = self.probes.len();
-        let (dens, flux_slots) = self.scatter_sums(index, window, at_particle, pass1, progress);
+        let first_sample = self.first_samples();
+        let (dens_slots, scale, flux_slots) =
+            self.scatter_sums(index, window, at_particle, pass1, &first_sample, progress);
         // Sums no field asks for are one zero each, not one per probe.
         let bal = self.needs.balance.then(|| self.scatter_balance(index, window));
         let grad = self.needs.gradients.then(|| self.scatter_gradients(index, window));
         let (no_bal, no_grad) = (BalanceSums::default(), DerivedSums::default());
-        // Each probe's pass-2 sums are formed from the slots as its row is made, not held
-        // for every probe at once (a FluxSums is 95 numbers: 49 MB for a 40³ grid).
-        let first_sample: Vec<usize> = (0..n)
-            .scan(0, |next, p| {
-                let first = *next;
-                *next += self.probes.samples(p).len();
-                Some(first)
-            })
-            .collect();
+        // Each probe's sums are formed from the slots as its row is made, not held for every
+        // probe at once (its densities a second time, by the same arithmetic as for its means).
         let zero = FluxSums::default();
         let row = |p: usize| {
+            let dens = self.probe_density(index, &dens_slots, scale, p, first_sample[p]);
             let flux = match &flux_slots {
                 Some(slots) => {
                     let mut f = FluxSums::default();
                     for (j, s) in self.probes.samples(p).iter().enumerate() {
-                        let mut fs = slots[index.slot_of[first_sample[p] + j] as usize];
+                        let mut fs = slots.sums(index.slot_of[first_sample[p] + j] as usize);
                         fs.rotate(&s.rotation);
                         f.add_scaled(&fs, s.weight);
                     }
@@ -263,7 +282,7 @@ impl Averager {
             };
             let bal = bal.as_ref().map_or(&no_bal, |b| &b[p]);
             let grad = grad.as_ref().map_or(&no_grad, |g| &g[p]);
-            field_row(&self.options.fields, &dens[p], &flux, bal, grad, rho_p)
+            field_row(row_start(p), &self.options.fields, &dens, &flux, bal, grad, rho_p)
         };
         if self.options.parallel {
             (0..n).into_par_iter().map(row).collect()
@@ -272,17 +291,49 @@ impl Averager {
         }
     }
 
-    /// Both passes, item-major: per probe the pass-1 sums in the probe's basis, summed over
-    /// its samples with their weights, and the pass-2 sums by slot (Cartesian; `None` when no
-    /// field needs them).
-    fn scatter_sums(
+    /// The number of probe p's first sample, for every p (samples numbered probe by probe).
+    fn first_samples(&self) -> Vec<usize> {
+        (0..self.probes.len())
+            .scan(0, |next, p| {
+                let first = *next;
+                *next += self.probes.samples(p).len();
+                Some(first)
+            })
+            .collect()
+    }
+
+    /// Probe p's pass-1 sums in its basis: its samples' slots (`first`: its first sample's
+    /// number) rotated and summed with their weights times `scale`.
+    #[inline]
+    fn probe_density(
+        &self,
+        index: &SampleIndex,
+        dens_slots: &[DensitySums],
+        scale: f64,
+        p: usize,
+        first: usize,
+    ) -> DensitySums {
+        let mut d = DensitySums::default();
+        for (j, s) in self.probes.samples(p).iter().enumerate() {
+            let mut ds = dens_slots[index.slot_of[first + j] as usize];
+            ds.rotate(&s.rotation);
+            d.add_scaled(&ds, s.weight * scale);
+        }
+        d
+    }
+
+    /// Both passes, item-major: the pass-1 sums by slot (Cartesian) with the factor their
+    /// probe sums take ([`Averager::probe_density`]), and the pass-2 sums by slot (Cartesian,
+    /// only those the fields need; `None` when no field needs pass 2).
+    fn scatter_sums<'p>(
         &self,
         index: &SampleIndex,
         window: &[Weighted],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
-        pass1: Option<&Pass1>,
+        pass1: Option<&'p Pass1>,
+        first_sample: &[usize],
         progress: &(dyn Fn(usize) + Sync),
-    ) -> (Vec<DensitySums>, Option<Vec<FluxSums>>) {
+    ) -> (Cow<'p, [DensitySums]>, f64, Option<FluxSlots>) {
         let n = self.probes.len();
         let passes = usize::from(pass1.is_none()) + usize::from(self.needs.fluxes);
         let total = index.slabs.len() * passes;
@@ -292,48 +343,38 @@ impl Averager {
             progress(n * k / total.max(1));
         };
         // Pass 1, by slot (Cartesian); done frame by frame, its sums are divided by Σ f_k.
-        let computed;
-        let (dens_slots, scale): (&[DensitySums], f64) = match pass1 {
-            Some(p) => (&p.sums, 1.0 / p.total),
+        let (dens_slots, scale): (Cow<'p, [DensitySums]>, f64) = match pass1 {
+            Some(p) => (Cow::Borrowed(&p.sums), 1.0 / p.total),
             None => {
-                computed = self.per_slab(index, |slab, acc| {
+                let computed = self.per_slab(index, |slab, acc| {
                     self.density_slab(index, slab, window, acc);
                     tick();
                 });
-                (&computed, 1.0)
+                (Cow::Owned(computed), 1.0)
             }
         };
-        // Probe densities in the probe basis; then each sample's means back in Cartesian.
-        let mut dens = Vec::with_capacity(n);
+        if !self.needs.fluxes {
+            return (dens_slots, scale, None);
+        }
+        // Each sample's means (u, ω) from its probe's densities, back in Cartesian.
         let mut means = vec![(Vec3::ZERO, Vec3::ZERO); dens_slots.len()];
-        let mut sample = 0;
-        for p in 0..n {
-            let mut d = DensitySums::default();
-            let samples = self.probes.samples(p);
-            for (j, s) in samples.iter().enumerate() {
-                let mut ds = dens_slots[index.slot_of[sample + j] as usize];
-                ds.rotate(&s.rotation);
-                d.add_scaled(&ds, s.weight * scale);
-            }
+        for (p, &first) in first_sample.iter().enumerate() {
+            let d = self.probe_density(index, &dens_slots, scale, p, first);
             let (u, w) = (d.velocity(), d.spin_velocity());
-            for (j, s) in samples.iter().enumerate() {
-                means[index.slot_of[sample + j] as usize] =
+            for (j, s) in self.probes.samples(p).iter().enumerate() {
+                means[index.slot_of[first + j] as usize] =
                     (rotate_vector_back(&s.rotation, u), rotate_vector_back(&s.rotation, w));
             }
-            sample += samples.len();
-            dens.push(d);
-        }
-        if !self.needs.fluxes {
-            return (dens, None);
         }
 
         // Pass 2, by slot (Cartesian); rotated and summed per probe as the rows are made.
-        let flux_slots: Vec<FluxSums> = self.per_slab(index, |slab, acc| {
-            self.flux_slab(index, slab, window, &means, at_particle, acc);
+        let layout = self.needs.flux_layout(self.options.boundary.treatment);
+        let mut flux_slots = FluxSlots::zeroed(layout, index.x.len());
+        self.per_slab_into(index, flux_slots.as_mut(), |slab, mut acc| {
+            self.flux_slab(index, slab, window, &means, at_particle, &mut acc);
             tick();
         });
-        drop(means);
-        (dens, Some(flux_slots))
+        (dens_slots, scale, Some(flux_slots))
     }
 
     /// The balance residual sums of every probe, item-major (in the probe's basis, summed over
@@ -454,18 +495,18 @@ impl Averager {
         } else {
             vec![T::default(); total]
         };
-        self.per_slab_into(index, &mut out, f);
+        self.per_slab_into(index, &mut out[..], f);
         out
     }
 
-    /// `f(slab, acc)` on every slab's part `acc` of the slot array `out` (in parallel when the
+    /// `f(slab, acc)` on every slab's part `acc` of the slots `out` (in parallel when the
     /// options say so).
-    fn per_slab_into<T: Send>(&self, index: &SampleIndex, out: &mut [T], f: impl Fn(&Slab, &mut [T]) + Sync + Send) {
+    fn per_slab_into<P: SlotRun>(&self, index: &SampleIndex, out: P, f: impl Fn(&Slab, P) + Sync + Send) {
         let mut parts = Vec::with_capacity(index.slabs.len());
-        let (mut rest, mut at): (&mut [T], usize) = (out, 0);
+        let (mut rest, mut at): (P, usize) = (out, 0);
         for slab in &index.slabs {
-            let (_, tail) = rest.split_at_mut(slab.slots.start - at);
-            let (mine, tail) = tail.split_at_mut(slab.slots.len());
+            let (_, tail) = rest.split_run(slab.slots.start - at);
+            let (mine, tail) = tail.split_run(slab.slots.len());
             parts.push((slab, mine));
             (rest, at) = (tail, slab.slots.end);
         }
@@ -528,22 +569,9 @@ impl Averager {
         window: &[Weighted],
         means: &[(Vec3, Vec3)],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
-        acc: &mut [FluxSums],
+        acc: &mut FluxSlotsMut,
     ) {
         let base = slab.slots.start;
-        // T_c alone (no other contact term) in every frame: summed into a compact array of
-        // its own, 72 bytes a slot instead of a stride of 760 (a FluxSums), so the accumulator
-        // stays in cache; copied into the slots at the end. Only contacts write T_c, so this is
-        // the same sum in the same order: the same bits.
-        let contact_stress_only = self.needs.contact_fluxes()
-            && window
-                .iter()
-                .all(|(pf, wk, _)| *wk == 0.0 || self.contact_stress_only(pf));
-        let mut stress_contact: Vec<Tensor3> = if contact_stress_only {
-            vec![TENSOR_ZERO; acc.len()]
-        } else {
-            Vec::new()
-        };
         for (k, (pf, wk, _)) in window.iter().enumerate() {
             let wk = *wk;
             if wk == 0.0 {
@@ -555,31 +583,21 @@ impl Averager {
                 self.scatter_entries(index, slab, entries, cells, |s, e, h| {
                     let i = entries.source[e] as usize;
                     let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
-                    terms::add_image_fluctuation(&mut acc[s - base], ps, entries, e, wk * h, mean, kinetic_images);
+                    terms::add_image_fluctuation(&mut acc.at(s - base), ps, entries, e, wk * h, mean, kinetic_images);
                 });
             }
             if kinetic_plain.any() {
                 self.scatter_entries(index, slab, &pf.plain, &pf.plain_cells, |s, e, h| {
                     let i = pf.plain.source[e] as usize;
                     let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
-                    terms::add_particle_flux(&mut acc[s - base], ps, i, wk * h, mean, kinetic_plain);
+                    terms::add_particle_flux(&mut acc.at(s - base), ps, i, wk * h, mean, kinetic_plain);
                 });
             }
             if self.needs.contact_fluxes() {
-                let stress = if contact_stress_only {
-                    Some(&mut stress_contact[..])
-                } else {
-                    None
-                };
-                self.scatter_contacts(index, slab, pf, wk, means, acc, stress);
+                self.scatter_contacts(index, slab, pf, wk, means, acc);
             }
             if self.needs.walls {
                 self.scatter_walls(index, slab, pf, wk, means, acc);
-            }
-        }
-        if contact_stress_only {
-            for (a, t) in acc.iter_mut().zip(&stress_contact) {
-                a.stress_contact = *t;
             }
         }
     }
@@ -593,9 +611,7 @@ impl Averager {
 
     /// Pair-contact part of pass 2 for one slab and frame (time weight `wk`): per contact, the
     /// samples within reach of its segment are gathered densely (`candidates.rs`), then their
-    /// weights computed in one batch and their terms added in visiting order. `stress`: the
-    /// slab's compact T_c accumulator, when T_c is the only contact term (`flux_slab`).
-    #[allow(clippy::too_many_arguments)]
+    /// weights computed in one batch and their terms added in visiting order.
     fn scatter_contacts(
         &self,
         index: &SampleIndex,
@@ -603,8 +619,7 @@ impl Averager {
         pf: &PreparedFrame,
         wk: f64,
         means: &[(Vec3, Vec3)],
-        acc: &mut [FluxSums],
-        mut stress: Option<&mut [Tensor3]>,
+        acc: &mut FluxSlotsMut,
     ) {
         let base = slab.slots.start;
         let needs = self.needs.contact();
@@ -637,23 +652,12 @@ impl Averager {
                 weights.fill(0.0);
             }
             if stress_only {
-                // T_c alone: ψ w_k (d ⊗ f) with d ⊗ f formed once per contact.
+                // T_c alone: ψ w_k (d ⊗ f) with d ⊗ f formed once per contact, into T_c's
+                // own array (72 bytes a slot, so the accumulator stays in cache).
                 let g = terms::contact_dyad(pf, k);
-                let slots = near.slot[..m].iter().zip(weights.iter());
-                match stress.as_deref_mut() {
-                    Some(tc) => {
-                        for (&slot, &psi) in slots {
-                            if psi != 0.0 {
-                                terms::add_dyad(&mut tc[slot as usize - base], wk * psi, &g);
-                            }
-                        }
-                    }
-                    None => {
-                        for (&slot, &psi) in slots {
-                            if psi != 0.0 {
-                                terms::add_dyad(&mut acc[slot as usize - base].stress_contact, wk * psi, &g);
-                            }
-                        }
+                for (&slot, &psi) in near.slot[..m].iter().zip(weights.iter()) {
+                    if psi != 0.0 {
+                        terms::add_dyad(acc.at(slot as usize - base).stress_contact(), wk * psi, &g);
                     }
                 }
                 return;
@@ -668,7 +672,7 @@ impl Averager {
                     0.0
                 };
                 if psi != 0.0 || hsum != 0.0 {
-                    terms::add_contact(&mut acc[s - base], pf, k, needs, wk * psi, wk * hsum, means[s]);
+                    terms::add_contact(&mut acc.at(s - base), pf, k, needs, wk * psi, wk * hsum, means[s]);
                 }
             }
         });
@@ -682,7 +686,7 @@ impl Averager {
         pf: &PreparedFrame,
         wk: f64,
         means: &[(Vec3, Vec3)],
-        acc: &mut [FluxSums],
+        acc: &mut FluxSlotsMut,
     ) {
         let base = slab.slots.start;
         let treatment = self.options.boundary.treatment;
@@ -696,7 +700,7 @@ impl Averager {
                 if let Some(mcg) = &mercury {
                     psi = mcg.weight(a, d);
                 }
-                terms::add_wall(&mut acc[s - base], pf, k, wk * psi, d, wk * hc, means[s]);
+                terms::add_wall(&mut acc.at(s - base), pf, k, wk * psi, d, wk * hc, means[s]);
             }
         });
     }

@@ -6,12 +6,15 @@
 //! traversal folds the frame's time weight w_k into them, the probe-major one scales each
 //! frame's sums by w_k afterwards. Vectors are Cartesian; `u`, `w` are the sample's mean
 //! velocity and spin (or, for fluctuations at the particle, the fields at the particle).
+//! Pass-2 terms write through [`FluxTarget`]: a whole `FluxSums` (probe-major) or one slot of
+//! the item-major traversal's per-sum arrays (`field/flux_slots.rs`), the same arithmetic.
 
 use super::needs::{ContactNeeds, KineticNeeds};
 use super::prepare::PreparedFrame;
 use crate::boundary::{ParticleEntries, Treatment};
 use crate::field::derived::DerivedSums;
-use crate::field::sums::{add_outer, BalanceSums, DensitySums, FluxSums};
+use crate::field::flux_slots::FluxTarget;
+use crate::field::sums::{add_outer, BalanceSums, DensitySums};
 use crate::kernel::SpaceKernel;
 use crate::probe::footprint::Footprint;
 use grainfield_core::{Particles, Tensor3, Vec3};
@@ -42,7 +45,7 @@ pub(super) fn add_density(d: &mut DensitySums, ps: &Particles, entries: &Particl
 /// and rotational parts of the granular temperatures (the same entries, docs/method.md §13).
 #[inline]
 pub(super) fn add_image_fluctuation(
-    f: &mut FluxSums,
+    f: &mut impl FluxTarget,
     ps: &Particles,
     entries: &ParticleEntries,
     e: usize,
@@ -54,13 +57,13 @@ pub(super) fn add_image_fluctuation(
     let vf = entries.velocity[e] - u;
     let wf = entries.spin[e] - w;
     if needs.fluctuation_energy {
-        f.fluctuation_energy += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
+        *f.fluctuation_energy() += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
     }
     if needs.velocity_fluctuation {
-        f.velocity_fluctuation += h * ps.mass[i] * vf.length_squared();
+        *f.velocity_fluctuation() += h * ps.mass[i] * vf.length_squared();
     }
     if needs.spin_fluctuation {
-        f.spin_fluctuation += h * ps.inertia[i] * wf.length_squared();
+        *f.spin_fluctuation() += h * ps.inertia[i] * wf.length_squared();
     }
 }
 
@@ -68,7 +71,7 @@ pub(super) fn add_image_fluctuation(
 /// M_kin and the kinetic part of q_E that `needs` asks for.
 #[inline]
 pub(super) fn add_particle_flux(
-    f: &mut FluxSums,
+    f: &mut impl FluxTarget,
     ps: &Particles,
     i: usize,
     h: f64,
@@ -81,23 +84,23 @@ pub(super) fn add_particle_flux(
     let wf = ps.spin[i] - w;
     let l = inertia * ps.spin[i];
     if needs.fluctuation_energy {
-        f.fluctuation_energy += h * (m * vf.length_squared() + inertia * wf.length_squared());
+        *f.fluctuation_energy() += h * (m * vf.length_squared() + inertia * wf.length_squared());
     }
     if needs.stress {
-        add_outer(&mut f.stress_kinetic, -h * m, vf, vf);
+        add_outer(f.stress_kinetic(), -h * m, vf, vf);
     }
     if needs.velocity_fluctuation {
-        f.velocity_fluctuation += h * m * vf.length_squared();
+        *f.velocity_fluctuation() += h * m * vf.length_squared();
     }
     if needs.spin_fluctuation {
-        f.spin_fluctuation += h * inertia * wf.length_squared();
+        *f.spin_fluctuation() += h * inertia * wf.length_squared();
     }
     if needs.couple {
-        add_outer(&mut f.couple_kinetic, -h, vf, l);
+        add_outer(f.couple_kinetic(), -h, vf, l);
     }
     if needs.energy_flux {
         let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
-        f.energy_flux_kinetic -= h * (0.5 * m * vf.length_squared() + 0.5 * l.dot(wf - w) + eps) * vf;
+        *f.energy_flux_kinetic() -= h * (0.5 * m * vf.length_squared() + 0.5 * l.dot(wf - w) + eps) * vf;
     }
 }
 
@@ -105,7 +108,7 @@ pub(super) fn add_particle_flux(
 /// `hsum` = h_i + h_j (M′, Γ). `u`, `w` are the sample's mean fields.
 #[inline(always)]
 pub(super) fn add_contact(
-    f: &mut FluxSums,
+    f: &mut impl FluxTarget,
     pf: &PreparedFrame,
     k: usize,
     needs: ContactNeeds,
@@ -118,31 +121,31 @@ pub(super) fn add_contact(
     let force = pc.force[k];
     let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
     if psi != 0.0 {
-        add_outer(&mut f.stress_contact, psi, d, force);
+        add_outer(f.stress_contact(), psi, d, force);
         if needs.torques {
-            add_outer(&mut f.couple_contact, 0.5 * psi, d, mi - mj);
+            add_outer(f.couple_contact(), 0.5 * psi, d, mi - mj);
         }
         let n = pf.branch_unit[k];
         if needs.fabric {
             // A contact end (species.rs) is half a contact: one particle's end of it.
             let psi = if k < pf.ends_from { psi } else { 0.5 * psi };
-            add_outer(&mut f.fabric, psi, n, n);
-            f.contact_number += psi;
+            add_outer(f.fabric(), psi, n, n);
+            *f.contact_number() += psi;
         }
         if needs.normal {
-            add_outer(&mut f.stress_contact_normal, psi * force.dot(n), d, n);
+            add_outer(f.stress_contact_normal(), psi * force.dot(n), d, n);
         }
         if let Some((wi, wj)) = &pf.powers {
             let (qi, qj) = heat_pair(pc, k);
             let s = 0.5 * (wi[k] - wj[k] + qi - qj) - force.dot(u) - 0.5 * (mi - mj).dot(w);
-            f.energy_flux_contact += (psi * s) * d;
+            *f.energy_flux_contact() += (psi * s) * d;
         }
     }
     if hsum != 0.0 {
-        f.spin_supply += (0.5 * hsum) * (mi + mj);
+        *f.spin_supply() += (0.5 * hsum) * (mi + mj);
         if let Some((wi, wj)) = &pf.powers {
             let (qi, qj) = heat_pair(pc, k);
-            f.energy_source += 0.5 * hsum * (wi[k] + wj[k] + qi + qj);
+            *f.energy_source() += 0.5 * hsum * (wi[k] + wj[k] + qi + qj);
         }
     }
 }
@@ -171,7 +174,7 @@ pub(super) fn add_dyad(acc: &mut Tensor3, w: f64, g: &Tensor3) {
 /// weight `hc` (0 for Zhu–Yu): T_b, M_b, the wall part of q_E, t and its torque density.
 #[inline]
 pub(super) fn add_wall(
-    f: &mut FluxSums,
+    f: &mut impl FluxTarget,
     pf: &PreparedFrame,
     k: usize,
     psi: f64,
@@ -183,15 +186,15 @@ pub(super) fn add_wall(
     let force = wc.force[k];
     let torque = pf.wall_torque[k];
     if hc != 0.0 {
-        f.force_density += hc * force;
-        f.torque_density += hc * torque;
+        *f.force_density() += hc * force;
+        *f.torque_density() += hc * torque;
     }
     if psi != 0.0 {
         let heat = wc.heat.as_ref().map_or(0.0, |h| h[k]);
-        add_outer(&mut f.stress_boundary, psi, d, force);
-        add_outer(&mut f.couple_boundary, psi, d, torque);
+        add_outer(f.stress_boundary(), psi, d, force);
+        add_outer(f.couple_boundary(), psi, d, torque);
         let s = pf.wall_power[k] + heat - force.dot(u) - torque.dot(w);
-        f.energy_flux_boundary += (psi * s) * d;
+        *f.energy_flux_boundary() += (psi * s) * d;
     }
 }
 

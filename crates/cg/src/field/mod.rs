@@ -43,6 +43,7 @@
 //! Ratios by ρ (u, ι, ω, K, K′, E, U, η) are NaN where ρ = 0.
 
 pub mod derived;
+pub(crate) mod flux_slots;
 pub mod sums;
 
 use crate::error::CgError;
@@ -396,6 +397,11 @@ impl FieldTableExt for FieldTable {
             .into_iter()
             .filter(|(f, _)| matches!(f, Field::T | Field::TKin | Field::TC | Field::TB))
             .collect();
+        // Each row grows once, by exactly the new columns (a row left to double its capacity
+        // holds up to twice the values it has; 28 MB instead of 23 for a 40³ grid).
+        for row in &mut self.rows {
+            row.reserve_exact(9 * stresses.len());
+        }
         let c = components.names();
         for (f, start) in stresses {
             let prefix = match f {

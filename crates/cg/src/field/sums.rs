@@ -352,8 +352,10 @@ pub fn field_values(
     }
 }
 
-/// One probe's row: the values of `fields` in order, from its sums.
+/// One probe's row: `row` (its start, such as the time and coordinates) extended by the
+/// values of `fields` in order, from its sums.
 pub(crate) fn field_row(
+    mut row: Vec<f64>,
     fields: &[Field],
     d: &DensitySums,
     f: &FluxSums,
@@ -361,7 +363,6 @@ pub(crate) fn field_row(
     g: &DerivedSums,
     particle_density: Option<f64>,
 ) -> Vec<f64> {
-    let mut row = Vec::new();
     for field in fields {
         field_values(*field, d, f, b, g, particle_density, &mut row);
     }
