@@ -51,7 +51,8 @@ pub struct PreparedFrame {
     /// (W_ij, W_ji) per contact: from the input, or W_ij = f_ij·v_i + m_ij·ω_i and
     /// W_ji = −f_ij·v_j + m_ji·ω_j when the input has none.
     pub(super) powers: Option<(Vec<f64>, Vec<f64>)>,
-    /// (m_ij, m_ji) per contact, zero vectors when the fields need none.
+    /// (m_ij, m_ji) per contact; empty when the fields need none ([`PreparedFrame::torque_pair`]
+    /// then gives the zeros they held when stored: 2.9 MB for 60 000 contacts).
     pub(super) torques: (Vec<Vec3>, Vec<Vec3>),
     /// Wall contacts as the kernel sees them (empty when no field needs walls).
     pub(super) walls: WallEntries,
@@ -67,6 +68,12 @@ pub struct PreparedFrame {
 }
 
 impl PreparedFrame {
+    /// (m_ij, m_ji) of pair contact `k`: zeros when the fields need no torques.
+    #[inline]
+    pub(super) fn torque_pair(&self, k: usize) -> (Vec3, Vec3) {
+        torque_pair(&self.torques, k)
+    }
+
     /// The entries and cell list pass 1 sees: with the mirror images when they are on.
     #[inline]
     pub(super) fn density_entries(&self) -> (&ParticleEntries, &CellList) {
@@ -266,9 +273,7 @@ impl Averager {
         let torques = if (self.needs.torques || self.needs.powers) && n > 0 {
             match (&pc.torque_i, &pc.torque_j) {
                 (Some(a), Some(b)) => (a.clone(), b.clone()),
-                _ if !self.needs.torques && pc.power_i.is_some() && pc.power_j.is_some() => {
-                    (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n])
-                }
+                _ if !self.needs.torques && pc.power_i.is_some() && pc.power_j.is_some() => (Vec::new(), Vec::new()),
                 _ => {
                     return Err(self.missing(
                         &[
@@ -285,7 +290,7 @@ impl Averager {
                 }
             }
         } else {
-            (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n])
+            (Vec::new(), Vec::new())
         };
         let powers = if self.needs.powers {
             Some(match (&pc.power_i, &pc.power_j) {
@@ -295,8 +300,8 @@ impl Averager {
                         let (i, j) = (pc.i[k] as usize, pc.j[k] as usize);
                         let f = pc.force[k];
                         (
-                            f.dot(ps.velocity[i]) + torques.0[k].dot(ps.spin[i]),
-                            -f.dot(ps.velocity[j]) + torques.1[k].dot(ps.spin[j]),
+                            f.dot(ps.velocity[i]) + torque_pair(&torques, k).0.dot(ps.spin[i]),
+                            -f.dot(ps.velocity[j]) + torque_pair(&torques, k).1.dot(ps.spin[j]),
                         )
                     })
                     .unzip(),
@@ -543,5 +548,14 @@ impl Averager {
             field: field.to_string(),
             needs,
         }
+    }
+}
+
+/// (m_ij, m_ji) of pair contact `k` from `torques`, zeros when they are not kept.
+#[inline]
+fn torque_pair(torques: &(Vec<Vec3>, Vec<Vec3>), k: usize) -> (Vec3, Vec3) {
+    match (torques.0.get(k), torques.1.get(k)) {
+        (Some(a), Some(b)) => (*a, *b),
+        _ => (Vec3::ZERO, Vec3::ZERO),
     }
 }

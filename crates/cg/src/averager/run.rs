@@ -62,6 +62,14 @@ pub enum Progress {
     },
 }
 
+/// One window averaged, before its rows are made ([`Averager::window_output`]).
+enum WindowOutput<'p> {
+    /// The item-major traversal's sample index and sums by slot.
+    Sums(&'p scatter::SampleIndex, Box<scatter::SlotSums<'p>>),
+    /// The probe-major traversal's rows, made probe by probe.
+    Rows(Vec<Vec<f64>>),
+}
+
 /// Frames a parallel [`Averager::run`] queues ahead of the averaging (read on a thread of
 /// its own; one more may be in the reader's hands).
 pub const READ_AHEAD: usize = 2;
@@ -78,6 +86,28 @@ impl Averager {
         row_start: &(dyn Fn(usize) -> Vec<f64> + Sync),
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<Vec<f64>>, CgError> {
+        let output = self.window_output(frames, t, pass1, row_start, progress)?;
+        Ok(self.window_rows(output, row_start))
+    }
+
+    /// The rows of a window's output.
+    fn window_rows(&self, output: WindowOutput, row_start: &(dyn Fn(usize) -> Vec<f64> + Sync)) -> Vec<Vec<f64>> {
+        match output {
+            WindowOutput::Sums(index, sums) => self.scatter_rows(index, *sums, row_start),
+            WindowOutput::Rows(rows) => rows,
+        }
+    }
+
+    /// What averaging one window gives before its rows: the item-major traversal's sums by
+    /// slot, which hold nothing of the frames, or the probe-major traversal's rows.
+    fn window_output<'p>(
+        &'p self,
+        frames: &[&PreparedFrame],
+        t: f64,
+        pass1: Option<&'p scatter::Pass1>,
+        row_start: &(dyn Fn(usize) -> Vec<f64> + Sync),
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<WindowOutput<'p>, CgError> {
         let mut order: Vec<&PreparedFrame> = frames.to_vec();
         order.sort_by(|a, b| a.frame.time.total_cmp(&b.frame.time));
         let times: Vec<f64> = order.iter().map(|f| f.frame.time).collect();
@@ -108,17 +138,19 @@ impl Averager {
                             .zip(&counted)
                             .all(|(a, b)| (a.0.to_bits(), a.1.to_bits()) == (b.0.to_bits(), b.1.to_bits()))
                 });
-                self.scatter_rows(
+                WindowOutput::Sums(
                     index,
-                    &window,
-                    at_particle.as_deref(),
-                    pass1,
-                    rho_p,
-                    row_start,
-                    progress,
+                    Box::new(self.scatter_sums_of_window(
+                        index,
+                        &window,
+                        at_particle.as_deref(),
+                        pass1,
+                        rho_p,
+                        progress,
+                    )),
                 )
             }
-            None => self.gather_rows(&window, at_particle.as_deref(), rho_p, row_start, progress),
+            None => WindowOutput::Rows(self.gather_rows(&window, at_particle.as_deref(), rho_p, row_start, progress)),
         })
     }
 
@@ -239,12 +271,19 @@ impl Averager {
                 row.extend_from_slice(self.probes.coords(p));
                 row
             };
-            let values = self
-                .average_window_with(&frames, t, pass1.as_ref(), &row_start, &|done| {
+            let output = self
+                .window_output(&frames, t, pass1.as_ref(), &row_start, &|done| {
                     progress(Progress::Probes { done, total: n })
                 })
                 .map_err(RunError::Average)?;
-            rows.extend(values);
+            if ti + 1 == times.len() {
+                // After the last output time nothing needs the window's frames: they go
+                // before the rows, which take their place (24 MB against 14 MB on the
+                // real-frame case).
+                drop(frames);
+                window = FrameWindow::new();
+            }
+            rows.extend(self.window_rows(output, &row_start));
         }
         Ok(crate::field::table(columns, rows, fields))
     }

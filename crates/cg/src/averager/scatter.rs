@@ -196,6 +196,24 @@ impl SlotRun for FluxSlotsMut<'_> {
     }
 }
 
+/// The sums of one window by slot (Cartesian), from which its rows are made: they hold
+/// nothing of the window's frames.
+pub(super) struct SlotSums<'p> {
+    /// The number of each probe's first sample.
+    first_sample: Vec<usize>,
+    /// Pass 1 by slot (the frame-by-frame [`Pass1`]'s, or the window's own), and the factor
+    /// its probe sums take.
+    dens: Cow<'p, [DensitySums]>,
+    scale: f64,
+    /// Pass 2 by slot (`None` when no field needs it).
+    flux: Option<FluxSlots>,
+    /// The balance residual and gradient sums per probe, when asked.
+    balance: Option<Vec<BalanceSums>>,
+    gradients: Option<Vec<DerivedSums>>,
+    /// The material density for φ.
+    rho_p: Option<f64>,
+}
+
 /// Pass 1 done frame by frame as the frames arrive (`Averager::run`), so that it overlaps the
 /// reading of the next frames: per slot Σ_k f_k (the frame's terms), with f_k = f(s_k − t)
 /// the time kernel's value, not yet divided by F = Σ_k f_k. The renormalised weights are
@@ -240,35 +258,53 @@ impl Averager {
         acc.total += f;
     }
 
-    /// One row of field values per probe, item-major: both passes and, when asked, the
-    /// balance residuals. `pass1`: pass 1 already done frame by frame (its frames checked by
-    /// the caller); `at_particle`: the pass-1 fields at each particle when fluctuations are
-    /// taken there; `row_start(p)`: the start of probe p's row, which its values extend.
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn scatter_rows(
+    /// The window's sums by slot, item-major: both passes and, when asked, the balance
+    /// residuals and the gradient sums. `pass1`: pass 1 already done frame by frame (its
+    /// frames checked by the caller); `at_particle`: the pass-1 fields at each particle when
+    /// fluctuations are taken there. The rows follow from them alone
+    /// ([`Averager::scatter_rows`]), so the window's frames may go first.
+    pub(super) fn scatter_sums_of_window<'p>(
         &self,
         index: &SampleIndex,
         window: &[Weighted],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
-        pass1: Option<&Pass1>,
+        pass1: Option<&'p Pass1>,
         rho_p: Option<f64>,
-        row_start: &(dyn Fn(usize) -> Vec<f64> + Sync),
         progress: &(dyn Fn(usize) + Sync),
+    ) -> SlotSums<'p> {
+        let first_sample = self.first_samples();
+        let (dens, scale, flux) = self.scatter_sums(index, window, at_particle, pass1, &first_sample, progress);
+        // Sums no field asks for are one zero each, not one per probe.
+        let balance = self.needs.balance.then(|| self.scatter_balance(index, window));
+        let gradients = self.needs.gradients.then(|| self.scatter_gradients(index, window));
+        SlotSums {
+            first_sample,
+            dens,
+            scale,
+            flux,
+            balance,
+            gradients,
+            rho_p,
+        }
+    }
+
+    /// One row of field values per probe from the window's sums, each extending
+    /// `row_start(p)`.
+    pub(super) fn scatter_rows(
+        &self,
+        index: &SampleIndex,
+        sums: SlotSums,
+        row_start: &(dyn Fn(usize) -> Vec<f64> + Sync),
     ) -> Vec<Vec<f64>> {
         let n = self.probes.len();
-        let first_sample = self.first_samples();
-        let (dens_slots, scale, flux_slots) =
-            self.scatter_sums(index, window, at_particle, pass1, &first_sample, progress);
-        // Sums no field asks for are one zero each, not one per probe.
-        let bal = self.needs.balance.then(|| self.scatter_balance(index, window));
-        let grad = self.needs.gradients.then(|| self.scatter_gradients(index, window));
         let (no_bal, no_grad) = (BalanceSums::default(), DerivedSums::default());
         // Each probe's sums are formed from the slots as its row is made, not held for every
         // probe at once (its densities a second time, by the same arithmetic as for its means).
         let zero = FluxSums::default();
+        let first_sample = &sums.first_sample;
         let row = |p: usize| {
-            let dens = self.probe_density(index, &dens_slots, scale, p, first_sample[p]);
-            let flux = match &flux_slots {
+            let dens = self.probe_density(index, &sums.dens, sums.scale, p, first_sample[p]);
+            let flux = match &sums.flux {
                 Some(slots) => {
                     let mut f = FluxSums::default();
                     for (j, s) in self.probes.samples(p).iter().enumerate() {
@@ -280,9 +316,9 @@ impl Averager {
                 }
                 None => zero,
             };
-            let bal = bal.as_ref().map_or(&no_bal, |b| &b[p]);
-            let grad = grad.as_ref().map_or(&no_grad, |g| &g[p]);
-            field_row(row_start(p), &self.options.fields, &dens, &flux, bal, grad, rho_p)
+            let bal = sums.balance.as_ref().map_or(&no_bal, |b| &b[p]);
+            let grad = sums.gradients.as_ref().map_or(&no_grad, |g| &g[p]);
+            field_row(row_start(p), &self.options.fields, &dens, &flux, bal, grad, sums.rho_p)
         };
         if self.options.parallel {
             (0..n).into_par_iter().map(row).collect()

@@ -119,7 +119,7 @@ pub(super) fn add_contact(
     let pc = &pf.frame.pairs;
     let d = pf.branches[k];
     let force = pc.force[k];
-    let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
+    let (mi, mj) = pf.torque_pair(k);
     if psi != 0.0 {
         add_outer(f.stress_contact(), psi, d, force);
         if needs.torques {
@@ -298,7 +298,7 @@ pub(super) fn add_balance_contact(
     let dpsi = kernel.segment_weight_gradient(a, d).dot(d);
     let force = pf.frame.pairs.force[k];
     b.momentum += (wk * dpsi) * force;
-    let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
+    let (mi, mj) = pf.torque_pair(k);
     let (hi, hj) = (kernel.value(a), kernel.value(a + d));
     if k >= pf.ends_from {
         // A contact end's force acts at the contact point: the interspecies force density β
