@@ -14,6 +14,7 @@ use super::prepare::{PreparedFrame, Weighted};
 use super::{terms, Averager};
 use crate::boundary::{ParticleEntries, Treatment};
 use crate::field::derived::DerivedSums;
+use crate::field::slots::DensityLayout;
 use crate::field::sums::{field_row, BalanceSums, DensitySums, FluxSums};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
@@ -181,7 +182,7 @@ impl Averager {
             let (entries, cells) = pf.density_entries();
             let mut d = DensitySums::default();
             self.for_each_entry(entries, cells, point, fp, |k, h| {
-                terms::add_density(&mut d, ps, entries, k, h)
+                terms::add_density(&mut d, ps, entries, k, h, DensityLayout::ALL)
             });
             acc.add_scaled(&d, *wk);
         }

@@ -27,7 +27,7 @@
 //!    both traversals;
 //! 7. [`crate::field::sums`]: the arithmetic on the sums (scaling, rotation into the probe
 //!    basis, their combination into fields) and the row of field values of a probe; the
-//!    item-major traversal keeps its pass-2 sums by slot in `field/flux_slots.rs`, one array
+//!    item-major traversal keeps its pass-2 sums by slot in `field/slots.rs`, one array
 //!    per sum the fields need (the layout from `needs.rs`).
 //!
 //! Conventions, throughout: a sample's sums are Cartesian, rotated once into its probe's

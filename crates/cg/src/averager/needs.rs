@@ -3,7 +3,7 @@
 
 use crate::boundary::Treatment;
 use crate::error::CgError;
-use crate::field::flux_slots::FluxLayout;
+use crate::field::slots::{DensityLayout, FluxLayout};
 use crate::field::Field;
 use crate::probe::ProbeSet;
 
@@ -34,6 +34,8 @@ pub(super) struct Needs {
     pub(super) contact_fabric: bool,
     /// The normal-force part of T_c.
     pub(super) contact_normal: bool,
+    /// Which pass-1 sums the item-major traversal keeps by slot (and its terms add).
+    pub(super) density: DensityLayout,
 }
 
 impl Needs {
@@ -119,10 +121,36 @@ impl Needs {
         if n.balance {
             n.walls = true;
         }
+        n.density = density_layout(fields, &n);
         if treatment == Treatment::None {
             n.walls = false;
         }
         n
+    }
+}
+
+/// The pass-1 sums `fields` read, with the needs `n` of pass 2: ρ and ρu always (u, and the
+/// ratios by ρ), ρι and ρι·ω when a field or a pass-2 term reads ω (ω′ in K′, T_gran_rot and
+/// the kinetic q_E; the contact and wall powers), the rest only for the fields that read them.
+fn density_layout(fields: &[Field], n: &Needs) -> DensityLayout {
+    let any = |fs: &[Field]| fields.iter().any(|f| fs.contains(f));
+    let k = n.kinetic;
+    let spin = any(&[Field::Iota, Field::Omega, Field::K])
+        || k.fluctuation_energy
+        || k.spin_fluctuation
+        || k.energy_flux
+        || n.powers
+        || n.walls;
+    DensityLayout {
+        mass: true,
+        momentum: true,
+        inertia: spin,
+        spin,
+        energy: any(&[Field::E]),
+        intrinsic: any(&[Field::UInt]),
+        heat: any(&[Field::Eta]),
+        number: any(&[Field::Coordination]),
+        volume: any(&[Field::Phi, Field::InertialNumber]),
     }
 }
 

@@ -238,7 +238,7 @@ impl Averager {
                 .samples
                 .as_ref()
                 .filter(|_| !matches!(self.time, TimeKernel::None))
-                .map(|index| scatter::Pass1::new(index, t));
+                .map(|index| scatter::Pass1::new(index, t, self.needs.density));
             if let (Some(index), Some(acc)) = (&self.samples, pass1.as_mut()) {
                 for pf in window.frames() {
                     self.pass1_add_frame(index, acc, pf);

@@ -26,7 +26,7 @@ use super::{terms, Averager};
 use crate::boundary::ParticleEntries;
 use crate::boundary::Treatment;
 use crate::field::derived::DerivedSums;
-use crate::field::flux_slots::{FluxSlots, FluxSlotsMut, FluxTarget};
+use crate::field::slots::{DensityLayout, DensitySlots, DensitySlotsMut, FluxSlots, FluxSlotsMut, FluxTarget};
 use crate::field::sums::{field_row, BalanceSums, DensitySums, FluxSums};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
@@ -196,6 +196,12 @@ impl SlotRun for FluxSlotsMut<'_> {
     }
 }
 
+impl SlotRun for DensitySlotsMut<'_> {
+    fn split_run(self, mid: usize) -> (Self, Self) {
+        self.split_at(mid)
+    }
+}
+
 /// The sums of one window by slot (Cartesian), from which its rows are made: they hold
 /// nothing of the window's frames.
 pub(super) struct SlotSums<'p> {
@@ -203,7 +209,7 @@ pub(super) struct SlotSums<'p> {
     first_sample: Vec<usize>,
     /// Pass 1 by slot (the frame-by-frame [`Pass1`]'s, or the window's own), and the factor
     /// its probe sums take.
-    dens: Cow<'p, [DensitySums]>,
+    dens: Cow<'p, DensitySlots>,
     scale: f64,
     /// Pass 2 by slot (`None` when no field needs it).
     flux: Option<FluxSlots>,
@@ -224,7 +230,7 @@ pub(super) struct Pass1 {
     /// Output time.
     pub t: f64,
     /// Unnormalised pass-1 sums by slot.
-    pub sums: Vec<DensitySums>,
+    pub sums: DensitySlots,
     /// (frame time, f_k) of the frames added, in order (f_k ≠ 0).
     pub added: Vec<(f64, f64)>,
     /// Σ f_k in that order.
@@ -232,10 +238,11 @@ pub(super) struct Pass1 {
 }
 
 impl Pass1 {
-    pub fn new(index: &SampleIndex, t: f64) -> Self {
+    /// Zeroed sums at output time `t` of the pass-1 sums `layout` names.
+    pub fn new(index: &SampleIndex, t: f64, layout: DensityLayout) -> Self {
         Pass1 {
             t,
-            sums: vec![DensitySums::default(); index.x.len()],
+            sums: DensitySlots::zeroed(layout, index.x.len()),
             added: Vec::new(),
             total: 0.0,
         }
@@ -251,8 +258,8 @@ impl Averager {
             return;
         }
         let one: [Weighted; 1] = [(pf, f, 0.0)];
-        self.per_slab_into(index, &mut acc.sums[..], |slab, part| {
-            self.density_slab(index, slab, &one, part)
+        self.per_slab_into(index, acc.sums.as_mut(), |slab, mut part| {
+            self.density_slab(index, slab, &one, &mut part)
         });
         acc.added.push((pf.frame.time, f));
         acc.total += f;
@@ -344,14 +351,14 @@ impl Averager {
     fn probe_density(
         &self,
         index: &SampleIndex,
-        dens_slots: &[DensitySums],
+        dens_slots: &DensitySlots,
         scale: f64,
         p: usize,
         first: usize,
     ) -> DensitySums {
         let mut d = DensitySums::default();
         for (j, s) in self.probes.samples(p).iter().enumerate() {
-            let mut ds = dens_slots[index.slot_of[first + j] as usize];
+            let mut ds = dens_slots.sums(index.slot_of[first + j] as usize);
             ds.rotate(&s.rotation);
             d.add_scaled(&ds, s.weight * scale);
         }
@@ -369,7 +376,7 @@ impl Averager {
         pass1: Option<&'p Pass1>,
         first_sample: &[usize],
         progress: &(dyn Fn(usize) + Sync),
-    ) -> (Cow<'p, [DensitySums]>, f64, Option<FluxSlots>) {
+    ) -> (Cow<'p, DensitySlots>, f64, Option<FluxSlots>) {
         let n = self.probes.len();
         let passes = usize::from(pass1.is_none()) + usize::from(self.needs.fluxes);
         let total = index.slabs.len() * passes;
@@ -379,11 +386,12 @@ impl Averager {
             progress(n * k / total.max(1));
         };
         // Pass 1, by slot (Cartesian); done frame by frame, its sums are divided by Σ f_k.
-        let (dens_slots, scale): (Cow<'p, [DensitySums]>, f64) = match pass1 {
+        let (dens_slots, scale): (Cow<'p, DensitySlots>, f64) = match pass1 {
             Some(p) => (Cow::Borrowed(&p.sums), 1.0 / p.total),
             None => {
-                let computed = self.per_slab(index, |slab, acc| {
-                    self.density_slab(index, slab, window, acc);
+                let mut computed = DensitySlots::zeroed(self.needs.density, index.x.len());
+                self.per_slab_into(index, computed.as_mut(), |slab, mut acc| {
+                    self.density_slab(index, slab, window, &mut acc);
                     tick();
                 });
                 (Cow::Owned(computed), 1.0)
@@ -393,7 +401,7 @@ impl Averager {
             return (dens_slots, scale, None);
         }
         // Each sample's means (u, ω) from its probe's densities, back in Cartesian.
-        let mut means = vec![(Vec3::ZERO, Vec3::ZERO); dens_slots.len()];
+        let mut means = vec![(Vec3::ZERO, Vec3::ZERO); index.x.len()];
         for (p, &first) in first_sample.iter().enumerate() {
             let d = self.probe_density(index, &dens_slots, scale, p, first);
             let (u, w) = (d.velocity(), d.spin_velocity());
@@ -583,7 +591,7 @@ impl Averager {
     }
 
     /// Pass 1 for the samples of one slab.
-    fn density_slab(&self, index: &SampleIndex, slab: &Slab, window: &[Weighted], acc: &mut [DensitySums]) {
+    fn density_slab(&self, index: &SampleIndex, slab: &Slab, window: &[Weighted], acc: &mut DensitySlotsMut) {
         let base = slab.slots.start;
         for (pf, wk, _) in window {
             if *wk == 0.0 {
@@ -592,7 +600,7 @@ impl Averager {
             let ps = &pf.frame.particles;
             let (entries, cells) = pf.density_entries();
             self.scatter_entries(index, slab, entries, cells, |s, e, h| {
-                terms::add_density(&mut acc[s - base], ps, entries, e, wk * h)
+                terms::add_density(&mut acc.at(s - base), ps, entries, e, wk * h, self.needs.density)
             });
         }
     }

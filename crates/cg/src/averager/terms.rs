@@ -7,36 +7,59 @@
 //! frame's sums by w_k afterwards. Vectors are Cartesian; `u`, `w` are the sample's mean
 //! velocity and spin (or, for fluctuations at the particle, the fields at the particle).
 //! Pass-2 terms write through [`FluxTarget`]: a whole `FluxSums` (probe-major) or one slot of
-//! the item-major traversal's per-sum arrays (`field/flux_slots.rs`), the same arithmetic.
+//! the item-major traversal's per-sum arrays (`field/slots.rs`), the same arithmetic.
 
 use super::needs::{ContactNeeds, KineticNeeds};
 use super::prepare::PreparedFrame;
 use crate::boundary::{ParticleEntries, Treatment};
 use crate::field::derived::DerivedSums;
-use crate::field::flux_slots::FluxTarget;
-use crate::field::sums::{add_outer, BalanceSums, DensitySums};
+use crate::field::slots::{DensityLayout, DensityTarget, FluxTarget};
+use crate::field::sums::{add_outer, BalanceSums};
 use crate::kernel::SpaceKernel;
 use crate::probe::footprint::Footprint;
 use grainfield_core::{Particles, Tensor3, Vec3};
 
-/// Pass 1: entry `e` (a particle or a mirror image) with weight `h`.
+/// Pass 1: entry `e` (a particle or a mirror image) with weight `h`: the sums `layout` names.
 #[inline]
-pub(super) fn add_density(d: &mut DensitySums, ps: &Particles, entries: &ParticleEntries, e: usize, h: f64) {
+pub(super) fn add_density(
+    d: &mut impl DensityTarget,
+    ps: &Particles,
+    entries: &ParticleEntries,
+    e: usize,
+    h: f64,
+    layout: DensityLayout,
+) {
     let i = entries.source[e] as usize;
     let (v, w) = (entries.velocity[e], entries.spin[e]);
     let m = ps.mass[i];
     let inertia = ps.inertia[i];
     let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
-    d.mass += h * m;
-    d.momentum += (h * m) * v;
-    d.inertia += h * inertia;
-    d.spin += (h * inertia) * w;
-    d.energy += h * (eps + 0.5 * (m * v.length_squared() + inertia * w.length_squared()));
-    d.intrinsic += h * eps;
-    d.number += h;
-    d.volume += h * (4.0 / 3.0 * std::f64::consts::PI) * ps.radius[i].powi(3);
-    if let Some(hs) = &ps.heat_source {
-        d.heat += h * hs[i];
+    if layout.mass {
+        *d.mass() += h * m;
+    }
+    if layout.momentum {
+        *d.momentum() += (h * m) * v;
+    }
+    if layout.inertia {
+        *d.inertia() += h * inertia;
+    }
+    if layout.spin {
+        *d.spin() += (h * inertia) * w;
+    }
+    if layout.energy {
+        *d.energy() += h * (eps + 0.5 * (m * v.length_squared() + inertia * w.length_squared()));
+    }
+    if layout.intrinsic {
+        *d.intrinsic() += h * eps;
+    }
+    if layout.number {
+        *d.number() += h;
+    }
+    if layout.volume {
+        *d.volume() += h * (4.0 / 3.0 * std::f64::consts::PI) * ps.radius[i].powi(3);
+    }
+    if let (true, Some(hs)) = (layout.heat, &ps.heat_source) {
+        *d.heat() += h * hs[i];
     }
 }
 

@@ -43,7 +43,7 @@
 //! Ratios by ρ (u, ι, ω, K, K′, E, U, η) are NaN where ρ = 0.
 
 pub mod derived;
-pub(crate) mod flux_slots;
+pub(crate) mod slots;
 pub mod sums;
 
 use crate::error::CgError;

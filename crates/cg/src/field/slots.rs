@@ -1,73 +1,90 @@
-//! The pass-2 sums of the item-major traversal by sample slot, one array per sum of
-//! [`FluxSums`]: an array holds a value per slot when a requested field needs that sum (the
-//! [`FluxLayout`] the averager derives from its needs) and is empty otherwise, so the memory
-//! follows the field list. All of [`FluxSums`] is 95 numbers a slot; `rho phi u T_kin T_c`
-//! need 18 of them.
+//! The sums of the item-major traversal by sample slot, one array per sum: an array holds a
+//! value per slot when a requested field needs that sum (the layout the averager derives from
+//! its needs) and is empty otherwise, so the memory follows the field list. Pass 2
+//! ([`FluxSlots`] of [`FluxSums`]) is 95 numbers a slot in all, pass 1 ([`DensitySlots`] of
+//! [`DensitySums`]) 13; `rho phi u T_kin T_c` need 18 and 5 of them.
 //!
-//! The terms of `averager/terms.rs` write through [`FluxTarget`], which a whole [`FluxSums`]
-//! (the probe-major traversal) and one slot of these arrays ([`SlotFlux`]) both implement: the
-//! same arithmetic in the same order either way, so a slot read back with [`FluxSlots::sums`]
-//! holds the bits a [`FluxSums`] accumulator would, and the sums left out read as the zeros
-//! such an accumulator would have kept. A term that writes a sum the layout left out is a bug
-//! of the layout: it panics on the empty array's bounds check rather than losing the term.
+//! The terms of `averager/terms.rs` write through a target trait ([`FluxTarget`],
+//! [`DensityTarget`]) that a whole sums struct (the probe-major traversal) and one slot of
+//! these arrays ([`SlotFlux`], [`SlotDensity`]) both implement: the same arithmetic in the
+//! same order either way, so a slot read back with `sums` holds the bits a sums struct would,
+//! and the sums left out read as the zeros such a struct would have kept. A term that writes
+//! a sum the layout left out is a bug of the layout: it panics on the empty array's bounds
+//! check rather than losing the term.
 
-use crate::field::sums::FluxSums;
+use crate::field::sums::{DensitySums, FluxSums};
 use grainfield_core::math::TENSOR_ZERO;
 use grainfield_core::{Tensor3, Vec3};
 
-/// The sums of [`FluxSums`] with their types and zeros, once for every item generated below.
-macro_rules! flux_slots {
-    ($($(#[$doc:meta])* $name:ident: $ty:ty = $zero:expr;)*) => {
-        /// Which pass-2 sums get an array of slots.
+/// The layout, slot arrays, target trait and slot view of one sums struct, from its members
+/// with their types and zeros.
+macro_rules! sum_slots {
+    (
+        $sums:ident: $layout:ident, $slots:ident, $slots_mut:ident, $target:ident, $view:ident;
+        $($(#[$doc:meta])* $name:ident: $ty:ty = $zero:expr;)*
+    ) => {
+        #[doc = concat!("Which sums of [`", stringify!($sums), "`] get an array of slots.")]
         #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-        pub(crate) struct FluxLayout {
+        pub(crate) struct $layout {
             $($(#[$doc])* pub $name: bool,)*
         }
 
-        /// The pass-2 sums by slot: per sum, a value per slot or nothing.
-        #[derive(Debug)]
-        pub(crate) struct FluxSlots {
+        impl $layout {
+            /// Every sum.
+            #[allow(dead_code, reason = "DensityLayout::ALL is the probe-major traversal's, FluxLayout::ALL the tests'")]
+            pub(crate) const ALL: Self = Self { $($name: true,)* };
+        }
+
+        #[doc = concat!("The sums of [`", stringify!($sums), "`] by slot: per sum, a value per slot or nothing.")]
+        #[derive(Clone, Debug)]
+        pub(crate) struct $slots {
             $($name: Vec<$ty>,)*
         }
 
-        /// A run of consecutive slots of [`FluxSlots`], borrowed for writing (one slab's).
+        #[doc = concat!("A run of consecutive slots of [`", stringify!($slots), "`], borrowed for writing (one slab's).")]
         #[derive(Debug)]
-        pub(crate) struct FluxSlotsMut<'a> {
+        pub(crate) struct $slots_mut<'a> {
             $($name: &'a mut [$ty],)*
         }
 
-        /// Where the terms of one sample's pass 2 go: a place for each sum of [`FluxSums`].
-        pub(crate) trait FluxTarget {
+        #[doc = concat!("Where the terms of one sample go: a place for each sum of [`", stringify!($sums), "`].")]
+        pub(crate) trait $target {
             $($(#[$doc])* fn $name(&mut self) -> &mut $ty;)*
         }
 
-        impl FluxTarget for FluxSums {
+        impl $target for $sums {
             $(#[inline(always)] fn $name(&mut self) -> &mut $ty { &mut self.$name })*
         }
 
-        impl FluxTarget for SlotFlux<'_, '_> {
+        #[doc = concat!("One slot of a [`", stringify!($slots_mut), "`], as a [`", stringify!($target), "`] (`slot` counted from the run's start).")]
+        pub(crate) struct $view<'r, 'a> {
+            slots: &'r mut $slots_mut<'a>,
+            slot: usize,
+        }
+
+        impl $target for $view<'_, '_> {
             $(#[inline(always)] fn $name(&mut self) -> &mut $ty { &mut self.slots.$name[self.slot] })*
         }
 
-        impl FluxSlots {
+        impl $slots {
             /// `len` zeroed slots of the sums `layout` names.
-            pub(crate) fn zeroed(layout: FluxLayout, len: usize) -> Self {
-                FluxSlots {
+            pub(crate) fn zeroed(layout: $layout, len: usize) -> Self {
+                $slots {
                     $($name: if layout.$name { vec![$zero; len] } else { Vec::new() },)*
                 }
             }
 
-            /// The sums of `slot` as a [`FluxSums`] (zero where the layout has no array).
+            /// The sums of `slot` (zero where the layout has no array).
             #[inline]
-            pub(crate) fn sums(&self, slot: usize) -> FluxSums {
-                let mut f = FluxSums::default();
+            pub(crate) fn sums(&self, slot: usize) -> $sums {
+                let mut f = $sums::default();
                 $(if let Some(v) = self.$name.get(slot) { f.$name = *v; })*
                 f
             }
 
             /// Every slot, for writing.
-            pub(crate) fn as_mut(&mut self) -> FluxSlotsMut<'_> {
-                FluxSlotsMut { $($name: &mut self.$name,)* }
+            pub(crate) fn as_mut(&mut self) -> $slots_mut<'_> {
+                $slots_mut { $($name: &mut self.$name,)* }
             }
 
             /// Bytes the arrays hold.
@@ -77,17 +94,24 @@ macro_rules! flux_slots {
             }
         }
 
-        impl<'a> FluxSlotsMut<'a> {
+        impl<'a> $slots_mut<'a> {
             /// The slots before `mid` and those from it (empty arrays stay empty on both sides).
             pub(crate) fn split_at(self, mid: usize) -> (Self, Self) {
                 $(let $name = split(self.$name, mid);)*
-                (FluxSlotsMut { $($name: $name.0,)* }, FluxSlotsMut { $($name: $name.1,)* })
+                ($slots_mut { $($name: $name.0,)* }, $slots_mut { $($name: $name.1,)* })
+            }
+
+            /// Slot `slot` of the run (counted from its start), for the terms to write into.
+            #[inline(always)]
+            pub(crate) fn at(&mut self, slot: usize) -> $view<'_, 'a> {
+                $view { slots: self, slot }
             }
         }
     };
 }
 
-flux_slots! {
+sum_slots! {
+    FluxSums: FluxLayout, FluxSlots, FluxSlotsMut, FluxTarget, SlotFlux;
     /// 2ρK′.
     fluctuation_energy: f64 = 0.0;
     /// T_kin.
@@ -128,18 +152,26 @@ flux_slots! {
     stress_contact_normal: Tensor3 = TENSOR_ZERO;
 }
 
-/// One slot of a [`FluxSlotsMut`], as a [`FluxTarget`] (`slot` counted from the run's start).
-pub(crate) struct SlotFlux<'r, 'a> {
-    slots: &'r mut FluxSlotsMut<'a>,
-    slot: usize,
-}
-
-impl<'a> FluxSlotsMut<'a> {
-    /// Slot `slot` of the run (counted from its start), for the terms to write into.
-    #[inline(always)]
-    pub(crate) fn at(&mut self, slot: usize) -> SlotFlux<'_, 'a> {
-        SlotFlux { slots: self, slot }
-    }
+sum_slots! {
+    DensitySums: DensityLayout, DensitySlots, DensitySlotsMut, DensityTarget, SlotDensity;
+    /// Σ h m.
+    mass: f64 = 0.0;
+    /// Σ h m v.
+    momentum: Vec3 = Vec3::ZERO;
+    /// Σ h I.
+    inertia: f64 = 0.0;
+    /// Σ h I ω_i.
+    spin: Vec3 = Vec3::ZERO;
+    /// Σ h (ε + K_i).
+    energy: f64 = 0.0;
+    /// Σ h ε.
+    intrinsic: f64 = 0.0;
+    /// Σ h H.
+    heat: f64 = 0.0;
+    /// Σ h.
+    number: f64 = 0.0;
+    /// Σ h V_i.
+    volume: f64 = 0.0;
 }
 
 /// `s` split at `mid`, or two empty slices when `s` is empty (a sum the layout left out).
@@ -190,6 +222,20 @@ mod tests {
             ..FluxSums::default()
         };
         assert_eq!(d, want);
+    }
+
+    /// The slot lists name every member of the sums structs: with every sum laid out, a slot
+    /// holds as many bytes as the struct.
+    #[test]
+    fn every_member_has_its_array() {
+        assert_eq!(
+            FluxSlots::zeroed(FluxLayout::ALL, 3).bytes(),
+            3 * std::mem::size_of::<FluxSums>()
+        );
+        assert_eq!(
+            DensitySlots::zeroed(DensityLayout::ALL, 3).bytes(),
+            3 * std::mem::size_of::<DensitySums>()
+        );
     }
 
     /// A sum the layout left out has no slot: writing it is caught, not lost.
