@@ -52,7 +52,7 @@ pub struct PreparedFrame {
     /// W_ji = −f_ij·v_j + m_ji·ω_j when the input has none.
     pub(super) powers: Option<(Vec<f64>, Vec<f64>)>,
     /// (m_ij, m_ji) per contact; empty when the fields need none ([`PreparedFrame::torque_pair`]
-    /// then gives the zeros they held when stored: 2.9 MB for 60 000 contacts).
+    /// then gives the zeros they held when stored, without two vectors per contact).
     pub(super) torques: (Vec<Vec3>, Vec<Vec3>),
     /// Wall contacts as the kernel sees them (empty when no field needs walls).
     pub(super) walls: WallEntries,

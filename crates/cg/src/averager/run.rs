@@ -278,8 +278,7 @@ impl Averager {
                 .map_err(RunError::Average)?;
             if ti + 1 == times.len() {
                 // After the last output time nothing needs the window's frames: they go
-                // before the rows, which take their place (24 MB against 14 MB on the
-                // real-frame case).
+                // before the rows, which take their place.
                 drop(frames);
                 window = FrameWindow::new();
             }

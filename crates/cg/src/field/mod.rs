@@ -398,7 +398,7 @@ impl FieldTableExt for FieldTable {
             .filter(|(f, _)| matches!(f, Field::T | Field::TKin | Field::TC | Field::TB))
             .collect();
         // Each row grows once, by exactly the new columns (a row left to double its capacity
-        // holds up to twice the values it has; 28 MB instead of 23 for a 40³ grid).
+        // holds up to twice the values it has).
         for row in &mut self.rows {
             row.reserve_exact(9 * stresses.len());
         }
