@@ -14,6 +14,7 @@ use super::prepare::{PreparedFrame, Weighted};
 use super::{terms, Averager};
 use crate::boundary::{ParticleEntries, Treatment};
 use crate::field::derived::DerivedSums;
+use crate::field::slots::DensityLayout;
 use crate::field::sums::{field_row, BalanceSums, DensitySums, FluxSums};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
@@ -24,12 +25,14 @@ use rayon::prelude::*;
 
 impl Averager {
     /// One row of field values per probe, probe-major (`at_particle`: the pass-1 fields at
-    /// each particle when fluctuations are taken there); reports the probes done to `progress`.
+    /// each particle when fluctuations are taken there; `row_start(p)`: the start of probe p's
+    /// row, which its values extend); reports the probes done to `progress`.
     pub(super) fn gather_rows(
         &self,
         window: &[Weighted],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
         rho_p: Option<f64>,
+        row_start: &(dyn Fn(usize) -> Vec<f64> + Sync),
         progress: &(dyn Fn(usize) + Sync),
     ) -> Vec<Vec<f64>> {
         let n = self.probes.len();
@@ -41,7 +44,7 @@ impl Averager {
             } else {
                 DerivedSums::default()
             };
-            let row = field_row(&self.options.fields, &d, &f, &b, &g, rho_p);
+            let row = field_row(row_start(p), &self.options.fields, &d, &f, &b, &g, rho_p);
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             if k.is_multiple_of(256) || k == n {
                 progress(k);
@@ -179,7 +182,7 @@ impl Averager {
             let (entries, cells) = pf.density_entries();
             let mut d = DensitySums::default();
             self.for_each_entry(entries, cells, point, fp, |k, h| {
-                terms::add_density(&mut d, ps, entries, k, h)
+                terms::add_density(&mut d, ps, entries, k, h, DensityLayout::ALL)
             });
             acc.add_scaled(&d, *wk);
         }

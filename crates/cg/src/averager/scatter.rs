@@ -26,13 +26,15 @@ use super::{terms, Averager};
 use crate::boundary::ParticleEntries;
 use crate::boundary::Treatment;
 use crate::field::derived::DerivedSums;
+use crate::field::slots::{DensityLayout, DensitySlots, DensitySlotsMut, FluxSlots, FluxSlotsMut, FluxTarget};
 use crate::field::sums::{field_row, BalanceSums, DensitySums, FluxSums};
 use crate::neighbor::CellList;
 use crate::probe::footprint::Footprint;
 use crate::probe::ProbeSet;
-use grainfield_core::math::{rotate_vector_back, TENSOR_ZERO};
-use grainfield_core::{Tensor3, Vec3};
+use grainfield_core::math::rotate_vector_back;
+use grainfield_core::Vec3;
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::ops::Range;
 
 /// One slab: a run of z-cell planes of the sample index and the slots of its samples.
@@ -175,6 +177,49 @@ fn segment_distance2(a: Vec3, n: Vec3, len: f64) -> f64 {
     (a + t * n).length_squared()
 }
 
+/// A run of consecutive slots that [`Averager::per_slab_into`] cuts into the slabs' parts:
+/// one array of sums, or the pass-2 arrays of [`FluxSlots`] together.
+trait SlotRun: Sized + Send {
+    /// The slots before `mid` and those from it.
+    fn split_run(self, mid: usize) -> (Self, Self);
+}
+
+impl<T: Send> SlotRun for &mut [T] {
+    fn split_run(self, mid: usize) -> (Self, Self) {
+        self.split_at_mut(mid)
+    }
+}
+
+impl SlotRun for FluxSlotsMut<'_> {
+    fn split_run(self, mid: usize) -> (Self, Self) {
+        self.split_at(mid)
+    }
+}
+
+impl SlotRun for DensitySlotsMut<'_> {
+    fn split_run(self, mid: usize) -> (Self, Self) {
+        self.split_at(mid)
+    }
+}
+
+/// The sums of one window by slot (Cartesian), from which its rows are made: they hold
+/// nothing of the window's frames.
+pub(super) struct SlotSums<'p> {
+    /// The number of each probe's first sample.
+    first_sample: Vec<usize>,
+    /// Pass 1 by slot (the frame-by-frame [`Pass1`]'s, or the window's own), and the factor
+    /// its probe sums take.
+    dens: Cow<'p, DensitySlots>,
+    scale: f64,
+    /// Pass 2 by slot (`None` when no field needs it).
+    flux: Option<FluxSlots>,
+    /// The balance residual and gradient sums per probe, when asked.
+    balance: Option<Vec<BalanceSums>>,
+    gradients: Option<Vec<DerivedSums>>,
+    /// The material density for φ.
+    rho_p: Option<f64>,
+}
+
 /// Pass 1 done frame by frame as the frames arrive (`Averager::run`), so that it overlaps the
 /// reading of the next frames: per slot Σ_k f_k (the frame's terms), with f_k = f(s_k − t)
 /// the time kernel's value, not yet divided by F = Σ_k f_k. The renormalised weights are
@@ -185,7 +230,7 @@ pub(super) struct Pass1 {
     /// Output time.
     pub t: f64,
     /// Unnormalised pass-1 sums by slot.
-    pub sums: Vec<DensitySums>,
+    pub sums: DensitySlots,
     /// (frame time, f_k) of the frames added, in order (f_k ≠ 0).
     pub added: Vec<(f64, f64)>,
     /// Σ f_k in that order.
@@ -193,10 +238,11 @@ pub(super) struct Pass1 {
 }
 
 impl Pass1 {
-    pub fn new(index: &SampleIndex, t: f64) -> Self {
+    /// Zeroed sums at output time `t` of the pass-1 sums `layout` names.
+    pub fn new(index: &SampleIndex, t: f64, layout: DensityLayout) -> Self {
         Pass1 {
             t,
-            sums: vec![DensitySums::default(); index.x.len()],
+            sums: DensitySlots::zeroed(layout, index.x.len()),
             added: Vec::new(),
             total: 0.0,
         }
@@ -212,48 +258,64 @@ impl Averager {
             return;
         }
         let one: [Weighted; 1] = [(pf, f, 0.0)];
-        self.per_slab_into(index, &mut acc.sums, |slab, part| {
-            self.density_slab(index, slab, &one, part)
+        self.per_slab_into(index, acc.sums.as_mut(), |slab, mut part| {
+            self.density_slab(index, slab, &one, &mut part)
         });
         acc.added.push((pf.frame.time, f));
         acc.total += f;
     }
 
-    /// One row of field values per probe, item-major: both passes and, when asked, the
-    /// balance residuals. `pass1`: pass 1 already done frame by frame (its frames checked by
-    /// the caller); `at_particle`: the pass-1 fields at each particle when fluctuations are
-    /// taken there.
-    pub(super) fn scatter_rows(
+    /// The window's sums by slot, item-major: both passes and, when asked, the balance
+    /// residuals and the gradient sums. `pass1`: pass 1 already done frame by frame (its
+    /// frames checked by the caller); `at_particle`: the pass-1 fields at each particle when
+    /// fluctuations are taken there. The rows follow from them alone
+    /// ([`Averager::scatter_rows`]), so the window's frames may go first.
+    pub(super) fn scatter_sums_of_window<'p>(
         &self,
         index: &SampleIndex,
         window: &[Weighted],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
-        pass1: Option<&Pass1>,
+        pass1: Option<&'p Pass1>,
         rho_p: Option<f64>,
         progress: &(dyn Fn(usize) + Sync),
+    ) -> SlotSums<'p> {
+        let first_sample = self.first_samples();
+        let (dens, scale, flux) = self.scatter_sums(index, window, at_particle, pass1, &first_sample, progress);
+        // Sums no field asks for are one zero each, not one per probe.
+        let balance = self.needs.balance.then(|| self.scatter_balance(index, window));
+        let gradients = self.needs.gradients.then(|| self.scatter_gradients(index, window));
+        SlotSums {
+            first_sample,
+            dens,
+            scale,
+            flux,
+            balance,
+            gradients,
+            rho_p,
+        }
+    }
+
+    /// One row of field values per probe from the window's sums, each extending
+    /// `row_start(p)`.
+    pub(super) fn scatter_rows(
+        &self,
+        index: &SampleIndex,
+        sums: SlotSums,
+        row_start: &(dyn Fn(usize) -> Vec<f64> + Sync),
     ) -> Vec<Vec<f64>> {
         let n = self.probes.len();
-        let (dens, flux_slots) = self.scatter_sums(index, window, at_particle, pass1, progress);
-        // Sums no field asks for are one zero each, not one per probe.
-        let bal = self.needs.balance.then(|| self.scatter_balance(index, window));
-        let grad = self.needs.gradients.then(|| self.scatter_gradients(index, window));
         let (no_bal, no_grad) = (BalanceSums::default(), DerivedSums::default());
-        // Each probe's pass-2 sums are formed from the slots as its row is made, not held
-        // for every probe at once (a FluxSums is 95 numbers: 49 MB for a 40³ grid).
-        let first_sample: Vec<usize> = (0..n)
-            .scan(0, |next, p| {
-                let first = *next;
-                *next += self.probes.samples(p).len();
-                Some(first)
-            })
-            .collect();
+        // Each probe's sums are formed from the slots as its row is made, not held for every
+        // probe at once (its densities a second time, by the same arithmetic as for its means).
         let zero = FluxSums::default();
+        let first_sample = &sums.first_sample;
         let row = |p: usize| {
-            let flux = match &flux_slots {
+            let dens = self.probe_density(index, &sums.dens, sums.scale, p, first_sample[p]);
+            let flux = match &sums.flux {
                 Some(slots) => {
                     let mut f = FluxSums::default();
                     for (j, s) in self.probes.samples(p).iter().enumerate() {
-                        let mut fs = slots[index.slot_of[first_sample[p] + j] as usize];
+                        let mut fs = slots.sums(index.slot_of[first_sample[p] + j] as usize);
                         fs.rotate(&s.rotation);
                         f.add_scaled(&fs, s.weight);
                     }
@@ -261,9 +323,9 @@ impl Averager {
                 }
                 None => zero,
             };
-            let bal = bal.as_ref().map_or(&no_bal, |b| &b[p]);
-            let grad = grad.as_ref().map_or(&no_grad, |g| &g[p]);
-            field_row(&self.options.fields, &dens[p], &flux, bal, grad, rho_p)
+            let bal = sums.balance.as_ref().map_or(&no_bal, |b| &b[p]);
+            let grad = sums.gradients.as_ref().map_or(&no_grad, |g| &g[p]);
+            field_row(row_start(p), &self.options.fields, &dens, &flux, bal, grad, sums.rho_p)
         };
         if self.options.parallel {
             (0..n).into_par_iter().map(row).collect()
@@ -272,17 +334,49 @@ impl Averager {
         }
     }
 
-    /// Both passes, item-major: per probe the pass-1 sums in the probe's basis, summed over
-    /// its samples with their weights, and the pass-2 sums by slot (Cartesian; `None` when no
-    /// field needs them).
-    fn scatter_sums(
+    /// The number of probe p's first sample, for every p (samples numbered probe by probe).
+    fn first_samples(&self) -> Vec<usize> {
+        (0..self.probes.len())
+            .scan(0, |next, p| {
+                let first = *next;
+                *next += self.probes.samples(p).len();
+                Some(first)
+            })
+            .collect()
+    }
+
+    /// Probe p's pass-1 sums in its basis: its samples' slots (`first`: its first sample's
+    /// number) rotated and summed with their weights times `scale`.
+    #[inline]
+    fn probe_density(
+        &self,
+        index: &SampleIndex,
+        dens_slots: &DensitySlots,
+        scale: f64,
+        p: usize,
+        first: usize,
+    ) -> DensitySums {
+        let mut d = DensitySums::default();
+        for (j, s) in self.probes.samples(p).iter().enumerate() {
+            let mut ds = dens_slots.sums(index.slot_of[first + j] as usize);
+            ds.rotate(&s.rotation);
+            d.add_scaled(&ds, s.weight * scale);
+        }
+        d
+    }
+
+    /// Both passes, item-major: the pass-1 sums by slot (Cartesian) with the factor their
+    /// probe sums take ([`Averager::probe_density`]), and the pass-2 sums by slot (Cartesian,
+    /// only those the fields need; `None` when no field needs pass 2).
+    fn scatter_sums<'p>(
         &self,
         index: &SampleIndex,
         window: &[Weighted],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
-        pass1: Option<&Pass1>,
+        pass1: Option<&'p Pass1>,
+        first_sample: &[usize],
         progress: &(dyn Fn(usize) + Sync),
-    ) -> (Vec<DensitySums>, Option<Vec<FluxSums>>) {
+    ) -> (Cow<'p, DensitySlots>, f64, Option<FluxSlots>) {
         let n = self.probes.len();
         let passes = usize::from(pass1.is_none()) + usize::from(self.needs.fluxes);
         let total = index.slabs.len() * passes;
@@ -292,48 +386,39 @@ impl Averager {
             progress(n * k / total.max(1));
         };
         // Pass 1, by slot (Cartesian); done frame by frame, its sums are divided by Σ f_k.
-        let computed;
-        let (dens_slots, scale): (&[DensitySums], f64) = match pass1 {
-            Some(p) => (&p.sums, 1.0 / p.total),
+        let (dens_slots, scale): (Cow<'p, DensitySlots>, f64) = match pass1 {
+            Some(p) => (Cow::Borrowed(&p.sums), 1.0 / p.total),
             None => {
-                computed = self.per_slab(index, |slab, acc| {
-                    self.density_slab(index, slab, window, acc);
+                let mut computed = DensitySlots::zeroed(self.needs.density, index.x.len());
+                self.per_slab_into(index, computed.as_mut(), |slab, mut acc| {
+                    self.density_slab(index, slab, window, &mut acc);
                     tick();
                 });
-                (&computed, 1.0)
+                (Cow::Owned(computed), 1.0)
             }
         };
-        // Probe densities in the probe basis; then each sample's means back in Cartesian.
-        let mut dens = Vec::with_capacity(n);
-        let mut means = vec![(Vec3::ZERO, Vec3::ZERO); dens_slots.len()];
-        let mut sample = 0;
-        for p in 0..n {
-            let mut d = DensitySums::default();
-            let samples = self.probes.samples(p);
-            for (j, s) in samples.iter().enumerate() {
-                let mut ds = dens_slots[index.slot_of[sample + j] as usize];
-                ds.rotate(&s.rotation);
-                d.add_scaled(&ds, s.weight * scale);
-            }
+        if !self.needs.fluxes {
+            return (dens_slots, scale, None);
+        }
+        // Each sample's means (u, ω) from its probe's densities, back in Cartesian.
+        let mut means = vec![(Vec3::ZERO, Vec3::ZERO); index.x.len()];
+        for (p, &first) in first_sample.iter().enumerate() {
+            let d = self.probe_density(index, &dens_slots, scale, p, first);
             let (u, w) = (d.velocity(), d.spin_velocity());
-            for (j, s) in samples.iter().enumerate() {
-                means[index.slot_of[sample + j] as usize] =
+            for (j, s) in self.probes.samples(p).iter().enumerate() {
+                means[index.slot_of[first + j] as usize] =
                     (rotate_vector_back(&s.rotation, u), rotate_vector_back(&s.rotation, w));
             }
-            sample += samples.len();
-            dens.push(d);
-        }
-        if !self.needs.fluxes {
-            return (dens, None);
         }
 
         // Pass 2, by slot (Cartesian); rotated and summed per probe as the rows are made.
-        let flux_slots: Vec<FluxSums> = self.per_slab(index, |slab, acc| {
-            self.flux_slab(index, slab, window, &means, at_particle, acc);
+        let layout = self.needs.flux_layout(self.options.boundary.treatment);
+        let mut flux_slots = FluxSlots::zeroed(layout, index.x.len());
+        self.per_slab_into(index, flux_slots.as_mut(), |slab, mut acc| {
+            self.flux_slab(index, slab, window, &means, at_particle, &mut acc);
             tick();
         });
-        drop(means);
-        (dens, Some(flux_slots))
+        (dens_slots, scale, Some(flux_slots))
     }
 
     /// The balance residual sums of every probe, item-major (in the probe's basis, summed over
@@ -454,18 +539,18 @@ impl Averager {
         } else {
             vec![T::default(); total]
         };
-        self.per_slab_into(index, &mut out, f);
+        self.per_slab_into(index, &mut out[..], f);
         out
     }
 
-    /// `f(slab, acc)` on every slab's part `acc` of the slot array `out` (in parallel when the
+    /// `f(slab, acc)` on every slab's part `acc` of the slots `out` (in parallel when the
     /// options say so).
-    fn per_slab_into<T: Send>(&self, index: &SampleIndex, out: &mut [T], f: impl Fn(&Slab, &mut [T]) + Sync + Send) {
+    fn per_slab_into<P: SlotRun>(&self, index: &SampleIndex, out: P, f: impl Fn(&Slab, P) + Sync + Send) {
         let mut parts = Vec::with_capacity(index.slabs.len());
-        let (mut rest, mut at): (&mut [T], usize) = (out, 0);
+        let (mut rest, mut at): (P, usize) = (out, 0);
         for slab in &index.slabs {
-            let (_, tail) = rest.split_at_mut(slab.slots.start - at);
-            let (mine, tail) = tail.split_at_mut(slab.slots.len());
+            let (_, tail) = rest.split_run(slab.slots.start - at);
+            let (mine, tail) = tail.split_run(slab.slots.len());
             parts.push((slab, mine));
             (rest, at) = (tail, slab.slots.end);
         }
@@ -506,7 +591,7 @@ impl Averager {
     }
 
     /// Pass 1 for the samples of one slab.
-    fn density_slab(&self, index: &SampleIndex, slab: &Slab, window: &[Weighted], acc: &mut [DensitySums]) {
+    fn density_slab(&self, index: &SampleIndex, slab: &Slab, window: &[Weighted], acc: &mut DensitySlotsMut) {
         let base = slab.slots.start;
         for (pf, wk, _) in window {
             if *wk == 0.0 {
@@ -515,7 +600,7 @@ impl Averager {
             let ps = &pf.frame.particles;
             let (entries, cells) = pf.density_entries();
             self.scatter_entries(index, slab, entries, cells, |s, e, h| {
-                terms::add_density(&mut acc[s - base], ps, entries, e, wk * h)
+                terms::add_density(&mut acc.at(s - base), ps, entries, e, wk * h, self.needs.density)
             });
         }
     }
@@ -528,22 +613,9 @@ impl Averager {
         window: &[Weighted],
         means: &[(Vec3, Vec3)],
         at_particle: Option<&[Vec<(Vec3, Vec3)>]>,
-        acc: &mut [FluxSums],
+        acc: &mut FluxSlotsMut,
     ) {
         let base = slab.slots.start;
-        // T_c alone (no other contact term) in every frame: summed into a compact array of
-        // its own, 72 bytes a slot instead of a stride of 760 (a FluxSums), so the accumulator
-        // stays in cache; copied into the slots at the end. Only contacts write T_c, so this is
-        // the same sum in the same order: the same bits.
-        let contact_stress_only = self.needs.contact_fluxes()
-            && window
-                .iter()
-                .all(|(pf, wk, _)| *wk == 0.0 || self.contact_stress_only(pf));
-        let mut stress_contact: Vec<Tensor3> = if contact_stress_only {
-            vec![TENSOR_ZERO; acc.len()]
-        } else {
-            Vec::new()
-        };
         for (k, (pf, wk, _)) in window.iter().enumerate() {
             let wk = *wk;
             if wk == 0.0 {
@@ -555,31 +627,21 @@ impl Averager {
                 self.scatter_entries(index, slab, entries, cells, |s, e, h| {
                     let i = entries.source[e] as usize;
                     let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
-                    terms::add_image_fluctuation(&mut acc[s - base], ps, entries, e, wk * h, mean, kinetic_images);
+                    terms::add_image_fluctuation(&mut acc.at(s - base), ps, entries, e, wk * h, mean, kinetic_images);
                 });
             }
             if kinetic_plain.any() {
                 self.scatter_entries(index, slab, &pf.plain, &pf.plain_cells, |s, e, h| {
                     let i = pf.plain.source[e] as usize;
                     let mean = at_particle.map_or(means[s], |fields| fields[k][i]);
-                    terms::add_particle_flux(&mut acc[s - base], ps, i, wk * h, mean, kinetic_plain);
+                    terms::add_particle_flux(&mut acc.at(s - base), ps, i, wk * h, mean, kinetic_plain);
                 });
             }
             if self.needs.contact_fluxes() {
-                let stress = if contact_stress_only {
-                    Some(&mut stress_contact[..])
-                } else {
-                    None
-                };
-                self.scatter_contacts(index, slab, pf, wk, means, acc, stress);
+                self.scatter_contacts(index, slab, pf, wk, means, acc);
             }
             if self.needs.walls {
                 self.scatter_walls(index, slab, pf, wk, means, acc);
-            }
-        }
-        if contact_stress_only {
-            for (a, t) in acc.iter_mut().zip(&stress_contact) {
-                a.stress_contact = *t;
             }
         }
     }
@@ -593,9 +655,7 @@ impl Averager {
 
     /// Pair-contact part of pass 2 for one slab and frame (time weight `wk`): per contact, the
     /// samples within reach of its segment are gathered densely (`candidates.rs`), then their
-    /// weights computed in one batch and their terms added in visiting order. `stress`: the
-    /// slab's compact T_c accumulator, when T_c is the only contact term (`flux_slab`).
-    #[allow(clippy::too_many_arguments)]
+    /// weights computed in one batch and their terms added in visiting order.
     fn scatter_contacts(
         &self,
         index: &SampleIndex,
@@ -603,8 +663,7 @@ impl Averager {
         pf: &PreparedFrame,
         wk: f64,
         means: &[(Vec3, Vec3)],
-        acc: &mut [FluxSums],
-        mut stress: Option<&mut [Tensor3]>,
+        acc: &mut FluxSlotsMut,
     ) {
         let base = slab.slots.start;
         let needs = self.needs.contact();
@@ -637,23 +696,12 @@ impl Averager {
                 weights.fill(0.0);
             }
             if stress_only {
-                // T_c alone: ψ w_k (d ⊗ f) with d ⊗ f formed once per contact.
+                // T_c alone: ψ w_k (d ⊗ f) with d ⊗ f formed once per contact, into T_c's
+                // own array (72 bytes a slot, so the accumulator stays in cache).
                 let g = terms::contact_dyad(pf, k);
-                let slots = near.slot[..m].iter().zip(weights.iter());
-                match stress.as_deref_mut() {
-                    Some(tc) => {
-                        for (&slot, &psi) in slots {
-                            if psi != 0.0 {
-                                terms::add_dyad(&mut tc[slot as usize - base], wk * psi, &g);
-                            }
-                        }
-                    }
-                    None => {
-                        for (&slot, &psi) in slots {
-                            if psi != 0.0 {
-                                terms::add_dyad(&mut acc[slot as usize - base].stress_contact, wk * psi, &g);
-                            }
-                        }
+                for (&slot, &psi) in near.slot[..m].iter().zip(weights.iter()) {
+                    if psi != 0.0 {
+                        terms::add_dyad(acc.at(slot as usize - base).stress_contact(), wk * psi, &g);
                     }
                 }
                 return;
@@ -668,7 +716,7 @@ impl Averager {
                     0.0
                 };
                 if psi != 0.0 || hsum != 0.0 {
-                    terms::add_contact(&mut acc[s - base], pf, k, needs, wk * psi, wk * hsum, means[s]);
+                    terms::add_contact(&mut acc.at(s - base), pf, k, needs, wk * psi, wk * hsum, means[s]);
                 }
             }
         });
@@ -682,7 +730,7 @@ impl Averager {
         pf: &PreparedFrame,
         wk: f64,
         means: &[(Vec3, Vec3)],
-        acc: &mut [FluxSums],
+        acc: &mut FluxSlotsMut,
     ) {
         let base = slab.slots.start;
         let treatment = self.options.boundary.treatment;
@@ -696,7 +744,7 @@ impl Averager {
                 if let Some(mcg) = &mercury {
                     psi = mcg.weight(a, d);
                 }
-                terms::add_wall(&mut acc[s - base], pf, k, wk * psi, d, wk * hc, means[s]);
+                terms::add_wall(&mut acc.at(s - base), pf, k, wk * psi, d, wk * hc, means[s]);
             }
         });
     }

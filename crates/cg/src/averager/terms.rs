@@ -6,34 +6,60 @@
 //! traversal folds the frame's time weight w_k into them, the probe-major one scales each
 //! frame's sums by w_k afterwards. Vectors are Cartesian; `u`, `w` are the sample's mean
 //! velocity and spin (or, for fluctuations at the particle, the fields at the particle).
+//! Pass-2 terms write through [`FluxTarget`]: a whole `FluxSums` (probe-major) or one slot of
+//! the item-major traversal's per-sum arrays (`field/slots.rs`), the same arithmetic.
 
 use super::needs::{ContactNeeds, KineticNeeds};
 use super::prepare::PreparedFrame;
 use crate::boundary::{ParticleEntries, Treatment};
 use crate::field::derived::DerivedSums;
-use crate::field::sums::{add_outer, BalanceSums, DensitySums, FluxSums};
+use crate::field::slots::{DensityLayout, DensityTarget, FluxTarget};
+use crate::field::sums::{add_outer, BalanceSums};
 use crate::kernel::SpaceKernel;
 use crate::probe::footprint::Footprint;
 use grainfield_core::{Particles, Tensor3, Vec3};
 
-/// Pass 1: entry `e` (a particle or a mirror image) with weight `h`.
+/// Pass 1: entry `e` (a particle or a mirror image) with weight `h`: the sums `layout` names.
 #[inline]
-pub(super) fn add_density(d: &mut DensitySums, ps: &Particles, entries: &ParticleEntries, e: usize, h: f64) {
+pub(super) fn add_density(
+    d: &mut impl DensityTarget,
+    ps: &Particles,
+    entries: &ParticleEntries,
+    e: usize,
+    h: f64,
+    layout: DensityLayout,
+) {
     let i = entries.source[e] as usize;
     let (v, w) = (entries.velocity[e], entries.spin[e]);
     let m = ps.mass[i];
     let inertia = ps.inertia[i];
     let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
-    d.mass += h * m;
-    d.momentum += (h * m) * v;
-    d.inertia += h * inertia;
-    d.spin += (h * inertia) * w;
-    d.energy += h * (eps + 0.5 * (m * v.length_squared() + inertia * w.length_squared()));
-    d.intrinsic += h * eps;
-    d.number += h;
-    d.volume += h * (4.0 / 3.0 * std::f64::consts::PI) * ps.radius[i].powi(3);
-    if let Some(hs) = &ps.heat_source {
-        d.heat += h * hs[i];
+    if layout.mass {
+        *d.mass() += h * m;
+    }
+    if layout.momentum {
+        *d.momentum() += (h * m) * v;
+    }
+    if layout.inertia {
+        *d.inertia() += h * inertia;
+    }
+    if layout.spin {
+        *d.spin() += (h * inertia) * w;
+    }
+    if layout.energy {
+        *d.energy() += h * (eps + 0.5 * (m * v.length_squared() + inertia * w.length_squared()));
+    }
+    if layout.intrinsic {
+        *d.intrinsic() += h * eps;
+    }
+    if layout.number {
+        *d.number() += h;
+    }
+    if layout.volume {
+        *d.volume() += h * (4.0 / 3.0 * std::f64::consts::PI) * ps.radius[i].powi(3);
+    }
+    if let (true, Some(hs)) = (layout.heat, &ps.heat_source) {
+        *d.heat() += h * hs[i];
     }
 }
 
@@ -42,7 +68,7 @@ pub(super) fn add_density(d: &mut DensitySums, ps: &Particles, entries: &Particl
 /// and rotational parts of the granular temperatures (the same entries, docs/method.md §13).
 #[inline]
 pub(super) fn add_image_fluctuation(
-    f: &mut FluxSums,
+    f: &mut impl FluxTarget,
     ps: &Particles,
     entries: &ParticleEntries,
     e: usize,
@@ -54,13 +80,13 @@ pub(super) fn add_image_fluctuation(
     let vf = entries.velocity[e] - u;
     let wf = entries.spin[e] - w;
     if needs.fluctuation_energy {
-        f.fluctuation_energy += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
+        *f.fluctuation_energy() += h * (ps.mass[i] * vf.length_squared() + ps.inertia[i] * wf.length_squared());
     }
     if needs.velocity_fluctuation {
-        f.velocity_fluctuation += h * ps.mass[i] * vf.length_squared();
+        *f.velocity_fluctuation() += h * ps.mass[i] * vf.length_squared();
     }
     if needs.spin_fluctuation {
-        f.spin_fluctuation += h * ps.inertia[i] * wf.length_squared();
+        *f.spin_fluctuation() += h * ps.inertia[i] * wf.length_squared();
     }
 }
 
@@ -68,7 +94,7 @@ pub(super) fn add_image_fluctuation(
 /// M_kin and the kinetic part of q_E that `needs` asks for.
 #[inline]
 pub(super) fn add_particle_flux(
-    f: &mut FluxSums,
+    f: &mut impl FluxTarget,
     ps: &Particles,
     i: usize,
     h: f64,
@@ -81,23 +107,23 @@ pub(super) fn add_particle_flux(
     let wf = ps.spin[i] - w;
     let l = inertia * ps.spin[i];
     if needs.fluctuation_energy {
-        f.fluctuation_energy += h * (m * vf.length_squared() + inertia * wf.length_squared());
+        *f.fluctuation_energy() += h * (m * vf.length_squared() + inertia * wf.length_squared());
     }
     if needs.stress {
-        add_outer(&mut f.stress_kinetic, -h * m, vf, vf);
+        add_outer(f.stress_kinetic(), -h * m, vf, vf);
     }
     if needs.velocity_fluctuation {
-        f.velocity_fluctuation += h * m * vf.length_squared();
+        *f.velocity_fluctuation() += h * m * vf.length_squared();
     }
     if needs.spin_fluctuation {
-        f.spin_fluctuation += h * inertia * wf.length_squared();
+        *f.spin_fluctuation() += h * inertia * wf.length_squared();
     }
     if needs.couple {
-        add_outer(&mut f.couple_kinetic, -h, vf, l);
+        add_outer(f.couple_kinetic(), -h, vf, l);
     }
     if needs.energy_flux {
         let eps = ps.intrinsic_energy.as_ref().map_or(0.0, |e| e[i]);
-        f.energy_flux_kinetic -= h * (0.5 * m * vf.length_squared() + 0.5 * l.dot(wf - w) + eps) * vf;
+        *f.energy_flux_kinetic() -= h * (0.5 * m * vf.length_squared() + 0.5 * l.dot(wf - w) + eps) * vf;
     }
 }
 
@@ -105,7 +131,7 @@ pub(super) fn add_particle_flux(
 /// `hsum` = h_i + h_j (M′, Γ). `u`, `w` are the sample's mean fields.
 #[inline(always)]
 pub(super) fn add_contact(
-    f: &mut FluxSums,
+    f: &mut impl FluxTarget,
     pf: &PreparedFrame,
     k: usize,
     needs: ContactNeeds,
@@ -116,33 +142,33 @@ pub(super) fn add_contact(
     let pc = &pf.frame.pairs;
     let d = pf.branches[k];
     let force = pc.force[k];
-    let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
+    let (mi, mj) = pf.torque_pair(k);
     if psi != 0.0 {
-        add_outer(&mut f.stress_contact, psi, d, force);
+        add_outer(f.stress_contact(), psi, d, force);
         if needs.torques {
-            add_outer(&mut f.couple_contact, 0.5 * psi, d, mi - mj);
+            add_outer(f.couple_contact(), 0.5 * psi, d, mi - mj);
         }
         let n = pf.branch_unit[k];
         if needs.fabric {
             // A contact end (species.rs) is half a contact: one particle's end of it.
             let psi = if k < pf.ends_from { psi } else { 0.5 * psi };
-            add_outer(&mut f.fabric, psi, n, n);
-            f.contact_number += psi;
+            add_outer(f.fabric(), psi, n, n);
+            *f.contact_number() += psi;
         }
         if needs.normal {
-            add_outer(&mut f.stress_contact_normal, psi * force.dot(n), d, n);
+            add_outer(f.stress_contact_normal(), psi * force.dot(n), d, n);
         }
         if let Some((wi, wj)) = &pf.powers {
             let (qi, qj) = heat_pair(pc, k);
             let s = 0.5 * (wi[k] - wj[k] + qi - qj) - force.dot(u) - 0.5 * (mi - mj).dot(w);
-            f.energy_flux_contact += (psi * s) * d;
+            *f.energy_flux_contact() += (psi * s) * d;
         }
     }
     if hsum != 0.0 {
-        f.spin_supply += (0.5 * hsum) * (mi + mj);
+        *f.spin_supply() += (0.5 * hsum) * (mi + mj);
         if let Some((wi, wj)) = &pf.powers {
             let (qi, qj) = heat_pair(pc, k);
-            f.energy_source += 0.5 * hsum * (wi[k] + wj[k] + qi + qj);
+            *f.energy_source() += 0.5 * hsum * (wi[k] + wj[k] + qi + qj);
         }
     }
 }
@@ -171,7 +197,7 @@ pub(super) fn add_dyad(acc: &mut Tensor3, w: f64, g: &Tensor3) {
 /// weight `hc` (0 for Zhu–Yu): T_b, M_b, the wall part of q_E, t and its torque density.
 #[inline]
 pub(super) fn add_wall(
-    f: &mut FluxSums,
+    f: &mut impl FluxTarget,
     pf: &PreparedFrame,
     k: usize,
     psi: f64,
@@ -183,15 +209,15 @@ pub(super) fn add_wall(
     let force = wc.force[k];
     let torque = pf.wall_torque[k];
     if hc != 0.0 {
-        f.force_density += hc * force;
-        f.torque_density += hc * torque;
+        *f.force_density() += hc * force;
+        *f.torque_density() += hc * torque;
     }
     if psi != 0.0 {
         let heat = wc.heat.as_ref().map_or(0.0, |h| h[k]);
-        add_outer(&mut f.stress_boundary, psi, d, force);
-        add_outer(&mut f.couple_boundary, psi, d, torque);
+        add_outer(f.stress_boundary(), psi, d, force);
+        add_outer(f.couple_boundary(), psi, d, torque);
         let s = pf.wall_power[k] + heat - force.dot(u) - torque.dot(w);
-        f.energy_flux_boundary += (psi * s) * d;
+        *f.energy_flux_boundary() += (psi * s) * d;
     }
 }
 
@@ -295,7 +321,7 @@ pub(super) fn add_balance_contact(
     let dpsi = kernel.segment_weight_gradient(a, d).dot(d);
     let force = pf.frame.pairs.force[k];
     b.momentum += (wk * dpsi) * force;
-    let (mi, mj) = (pf.torques.0[k], pf.torques.1[k]);
+    let (mi, mj) = pf.torque_pair(k);
     let (hi, hj) = (kernel.value(a), kernel.value(a + d));
     if k >= pf.ends_from {
         // A contact end's force acts at the contact point: the interspecies force density β
