@@ -16,14 +16,17 @@
 //! ```
 //!
 //! [`DumpReader::next_header`] reads the header of the next frame, then
-//! [`DumpReader::for_each_row`] hands each row's selected values to a callback, parsing them in
-//! place (split on ASCII whitespace, `str::parse`, buffers reused: no allocation per row). Line
-//! numbers are 1-based and tracked throughout so that every error names its line.
+//! [`DumpReader::for_each_row`] hands each row's selected values to a callback, in file order
+//! (split on ASCII whitespace, `str::parse`, buffers reused: no allocation per row). The rows
+//! are read in blocks and parsed in parallel ([`super::row_block`]), with the errors of a
+//! line-by-line parser. Line numbers are 1-based and tracked throughout so that every error
+//! names its line.
 
 use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
+use super::row_block::{RowBlock, BLOCK_ROWS};
 use crate::error::IoError;
 
 /// Which kind of dump a frame comes from.
@@ -162,6 +165,21 @@ impl RowSelection {
     pub fn n_columns(&self) -> usize {
         self.slots.len()
     }
+
+    /// The float and integer slots of header column `column`.
+    pub(super) fn slot(&self, column: usize) -> (Option<usize>, Option<usize>) {
+        self.slots[column]
+    }
+
+    /// Number of selected float columns.
+    pub(super) fn n_float(&self) -> usize {
+        self.n_float
+    }
+
+    /// Number of selected integer columns.
+    pub(super) fn n_int(&self) -> usize {
+        self.n_int
+    }
 }
 
 /// The parsed values of one row, handed to the callback of [`DumpReader::for_each_row`].
@@ -186,8 +204,8 @@ pub struct DumpReader<R> {
     frames: usize,
     /// Rows of the last header not consumed yet (skipped by the next `next_header`).
     pending: Option<DumpHeader>,
-    floats: Vec<f64>,
-    ints: Vec<u64>,
+    /// The row block buffers, reused from frame to frame.
+    block: RowBlock,
     /// Bytes not read yet, when the input's length is known.
     remaining: Option<u64>,
 }
@@ -213,8 +231,7 @@ impl<R: BufRead> DumpReader<R> {
             line_no: 0,
             frames: 0,
             pending: None,
-            floats: Vec::new(),
-            ints: Vec::new(),
+            block: RowBlock::default(),
             remaining: None,
         }
     }
@@ -528,102 +545,55 @@ impl<R: BufRead> DumpReader<R> {
             }
         }
         self.pending = None;
-        let mut floats = std::mem::take(&mut self.floats);
-        let mut ints = std::mem::take(&mut self.ints);
-        floats.clear();
-        floats.resize(selection.n_float, 0.0);
-        ints.clear();
-        ints.resize(selection.n_int, 0);
-        let ncol = header.columns.len();
-        let result = (|| {
-            for k in 0..header.rows {
-                if !self.read_line()? {
-                    return Err(self.truncated(Some(header.step), format!("{} rows, found {k}", header.rows)));
-                }
-                let mut n = 0;
-                for tok in self.buf.split_ascii_whitespace() {
-                    if n < ncol {
-                        let (fs, is) = selection.slots[n];
-                        if let Some(slot) = fs {
-                            floats[slot] = self.parse_float(tok, &header.columns[n])?;
-                        }
-                        if let Some(slot) = is {
-                            ints[slot] = self.parse_id(tok, &header.columns[n])?;
-                        }
-                    }
-                    n += 1;
-                }
-                if n != ncol {
-                    return Err(IoError::ColumnCount {
-                        file: self.path.clone(),
-                        line: self.line_no,
-                        header_line: header.columns_line,
-                        expected: ncol,
-                        found: n,
-                    });
-                }
-                f(Row {
-                    index: k,
-                    line: self.line_no,
-                    floats: &floats,
-                    ints: &ints,
-                })?;
-            }
-            Ok(())
-        })();
-        self.floats = floats;
-        self.ints = ints;
+        let mut block = std::mem::take(&mut self.block);
+        let result = self.rows_in_blocks(header, selection, &mut block, &mut f);
+        self.block = block;
         result
     }
 
-    #[inline]
-    fn parse_float(&self, tok: &str, column: &str) -> Result<f64, IoError> {
-        match tok.parse::<f64>() {
-            Ok(v) if v.is_finite() => Ok(v),
-            Ok(v) if v.is_nan() => Err(IoError::NotANumber {
-                file: self.path.clone(),
-                line: self.line_no,
-                column: column.to_string(),
-                found: shorten(tok),
-            }),
-            Ok(_) => Err(IoError::Infinite {
-                file: self.path.clone(),
-                line: self.line_no,
-                column: column.to_string(),
-                found: shorten(tok),
-            }),
-            Err(_) => Err(IoError::InvalidNumber {
-                file: self.path.clone(),
-                line: self.line_no,
-                column: column.to_string(),
-                expected: "a number",
-                found: shorten(tok),
-            }),
-        }
-    }
-
-    /// An id: an unsigned integer, or a float with an integral value written without an
-    /// exponent (e.g. `16.0`, as `dump local` may print). `1.23457e+06` (LAMMPS's default `%g`
-    /// for large ids) is refused: its digits are lost.
-    #[inline]
-    fn parse_id(&self, tok: &str, column: &str) -> Result<u64, IoError> {
-        if let Ok(v) = tok.parse::<u64>() {
-            return Ok(v);
-        }
-        if !tok.contains(['e', 'E']) {
-            if let Ok(v) = tok.parse::<f64>() {
-                if v >= 0.0 && v.fract() == 0.0 && v < 9.007_199_254_740_992e15 {
-                    return Ok(v as u64);
-                }
+    /// The body of [`Self::for_each_row`]: block after block ([`super::row_block`]), the rows
+    /// handed to `f` in file order up to the first error.
+    fn rows_in_blocks<F>(
+        &mut self,
+        header: &DumpHeader,
+        selection: &RowSelection,
+        block: &mut RowBlock,
+        f: &mut F,
+    ) -> Result<(), IoError>
+    where
+        F: FnMut(Row<'_>) -> Result<(), IoError>,
+    {
+        let mut k = 0;
+        while k < header.rows {
+            let read = block.read(&mut self.input, (header.rows - k).min(BLOCK_ROWS));
+            if let Some(r) = self.remaining.as_mut() {
+                *r = r.saturating_sub(read.bytes);
+            }
+            let first_line = self.line_no + 1;
+            let (good, parse_error) = block.parse(&self.path, first_line, header, selection);
+            for r in 0..good {
+                let (floats, ints) = block.values(r);
+                f(Row {
+                    index: k + r,
+                    line: first_line + r,
+                    floats,
+                    ints,
+                })?;
+            }
+            if let Some(e) = parse_error {
+                self.line_no += good + 1;
+                return Err(e);
+            }
+            self.line_no += read.lines;
+            k += read.lines;
+            if let Some(e) = read.error {
+                return Err(IoError::io(&self.path, Some(self.line_no + 1), e));
+            }
+            if read.end_of_input && k < header.rows {
+                return Err(self.truncated(Some(header.step), format!("{} rows, found {k}", header.rows)));
             }
         }
-        Err(IoError::InvalidNumber {
-            file: self.path.clone(),
-            line: self.line_no,
-            column: column.to_string(),
-            expected: "an integer id (large ids need dump_modify format float %.10g or wider)",
-            found: shorten(tok),
-        })
+        Ok(())
     }
 }
 
@@ -640,7 +610,7 @@ fn item_rest<'a>(line: &'a str, tag: &str) -> Option<&'a str> {
 }
 
 /// A token or line for an error message, cut to 60 characters.
-fn shorten(s: &str) -> String {
+pub(super) fn shorten(s: &str) -> String {
     const MAX: usize = 60;
     if s.chars().count() <= MAX {
         s.to_string()
@@ -652,6 +622,7 @@ fn shorten(s: &str) -> String {
 
 #[cfg(test)]
 mod tests {
+    use super::super::row_block::TASK_ROWS;
     use super::*;
 
     const FRAME: &str = "ITEM: TIMESTEP\n7\nITEM: NUMBER OF ENTRIES\n2\nITEM: BOX BOUNDS pp ff fs\n0 1\n0 2\n0 3\nITEM: ENTRIES a b c \n1 2.5 3\n4 5.5 6\n";
@@ -726,5 +697,125 @@ mod tests {
                 "{tok}: {err}"
             );
         }
+    }
+
+    /// A dump of `rows` rows `id x y` (id = k + 1, x = k / 4, y = 1) with `bad` replacing the
+    /// x of the given rows; row k is on line 10 + k.
+    fn big_dump(rows: usize, header_rows: usize, bad: &[(usize, &str)]) -> String {
+        let mut text = format!(
+            "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n{header_rows}\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\nITEM: ATOMS id x y\n"
+        );
+        for k in 0..rows {
+            match bad.iter().find(|(row, _)| *row == k) {
+                Some((_, line)) => text.push_str(line),
+                None => text.push_str(&format!("{} {} 1", k + 1, k as f64 / 4.0)),
+            }
+            text.push('\n');
+        }
+        text
+    }
+
+    /// Reads every row of `text`'s one frame on a two-thread pool; returns the rows seen (line,
+    /// id, x) and the error, if any. `stop_at` makes the callback fail at that row index.
+    fn read_all(text: &str, stop_at: Option<usize>) -> (Vec<(usize, u64, f64)>, Option<String>) {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        pool.install(|| {
+            let mut r = reader(text);
+            let h = r.next_header().unwrap().unwrap();
+            let mut sel = RowSelection::new(3);
+            let id = sel.select(0, ValueKind::Int);
+            let x = sel.select(1, ValueKind::Float);
+            let mut seen = Vec::new();
+            let result = r.for_each_row(&h, &sel, |row| {
+                if Some(row.index) == stop_at {
+                    return Err(IoError::Malformed {
+                        file: "callback".into(),
+                        line: row.line,
+                        message: "stopped by the callback".into(),
+                    });
+                }
+                seen.push((row.line, row.ints[id], row.floats[x]));
+                Ok(())
+            });
+            (seen, result.err().map(|e| e.to_string()))
+        })
+    }
+
+    // Proves: rows parsed in parallel blocks reach the callback in file order with their own
+    // lines and values, across tasks and blocks (40 000 rows: three blocks, 79 tasks).
+    #[test]
+    fn parallel_blocks_keep_file_order() {
+        let rows = 2 * BLOCK_ROWS + 7_232;
+        let (seen, err) = read_all(&big_dump(rows, rows, &[]), None);
+        assert_eq!(err, None);
+        assert_eq!(seen.len(), rows);
+        for (k, &(line, id, x)) in seen.iter().enumerate() {
+            assert_eq!((line, id, x), (10 + k, k as u64 + 1, k as f64 / 4.0), "row {k}");
+        }
+    }
+
+    // Proves: with bad rows in a middle task and in a later one (and in a later block), the
+    // error is the first bad row in file order, named by its line and column, and exactly the
+    // rows before it reached the callback; an error the callback returns for an earlier row
+    // wins over a parse error further on, as when rows were parsed one after the other.
+    #[test]
+    fn parallel_blocks_report_the_first_bad_row() {
+        let rows = 2 * BLOCK_ROWS + 7_232;
+        // Block 1: task 3 (a bad number) and task 17 (a short row); block 2 (NaN).
+        let first = 3 * TASK_ROWS + 100;
+        let bad = [
+            (first, "1601 x1 1"),
+            (17 * TASK_ROWS + 5, "8710 2"),
+            (BLOCK_ROWS + 9_000, "25385 nan 1"),
+        ];
+        let (seen, err) = read_all(&big_dump(rows, rows, &bad), None);
+        let err = err.expect("a bad row is an error");
+        assert!(
+            err.contains(&format!("t.dump:{}:", 10 + first)) && err.contains("'x'") && err.contains("'x1'"),
+            "{err}"
+        );
+        assert_eq!(seen.len(), first);
+        assert_eq!(seen.last().map(|s| s.0), Some(9 + first));
+
+        // Only the later two: the short row, in its task's middle.
+        let (seen, err) = read_all(&big_dump(rows, rows, &bad[1..]), None);
+        let err = err.expect("a short row is an error");
+        let line = 10 + bad[1].0;
+        assert!(
+            err.contains(&format!("t.dump:{line}:")) && err.contains("expected 3 columns"),
+            "{err}"
+        );
+        assert_eq!(seen.len(), bad[1].0);
+
+        // Only the last, in the second block.
+        let (seen, err) = read_all(&big_dump(rows, rows, &bad[2..]), None);
+        let err = err.expect("NaN is an error");
+        assert!(err.contains(&format!("t.dump:{}:", 10 + bad[2].0)) && err.contains("NaN"), "{err}");
+        assert_eq!(seen.len(), bad[2].0);
+
+        // The callback's error at an earlier row wins.
+        let (seen, err) = read_all(&big_dump(rows, rows, &bad), Some(1_000));
+        let err = err.expect("the callback's error");
+        assert!(err.contains("callback:1010:") && err.contains("stopped by the callback"), "{err}");
+        assert_eq!(seen.len(), 1_000);
+    }
+
+    // Proves: a header that promises more rows than the file holds is a truncated frame that
+    // counts the rows actually there, after every one of them was handed over; a bad row
+    // before the end is reported instead; a count of 10^12 rows reserves nothing (the blocks
+    // hold what was read).
+    #[test]
+    fn parallel_blocks_count_the_rows_present() {
+        let rows = BLOCK_ROWS + 300;
+        let (seen, err) = read_all(&big_dump(rows, rows + 5, &[]), None);
+        let err = err.expect("missing rows are an error");
+        assert!(err.contains(&format!("{} rows, found {rows}", rows + 5)), "{err}");
+        assert_eq!(seen.len(), rows);
+        let (_, err) = read_all(&big_dump(rows, rows + 5, &[(rows - 2, "1 y 2")]), None);
+        let err = err.expect("a bad row is an error");
+        assert!(err.contains(&format!("t.dump:{}:", 8 + rows)) && err.contains("'y'") && err.contains("'x'"), "{err}");
+        let (seen, err) = read_all(&big_dump(3, 1_000_000_000_000, &[]), None);
+        assert!(err.expect("truncated").contains("1000000000000 rows, found 3"));
+        assert_eq!(seen.len(), 3);
     }
 }

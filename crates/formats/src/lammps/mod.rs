@@ -2,7 +2,7 @@
 //! by step across the particle, contact and wall dumps.
 //!
 //! - [`dump`]: the `ITEM:` block parser ([`DumpReader`]), streaming one frame at a time with
-//!   line numbers.
+//!   line numbers; its rows parsed in parallel blocks (`row_block`).
 //! - [`columns`]: internal quantity → dump column ([`ColumnMap`]), layouts `vector`,
 //!   `lammps-pair-local` (contacts) and `vector`, `lammps-wall-gran` (walls).
 //! - [`frames`]: [`FrameStream`], the [`grainfield_core::Frame`] iterator, and its builder.
@@ -16,6 +16,7 @@ pub mod columns;
 pub mod dump;
 pub mod frames;
 pub mod pieces;
+mod row_block;
 
 pub use columns::{ColumnKeyError, ColumnMap, ColumnTable, ContactLayout, WallLayout};
 pub use dump::{BoxBounds, DumpHeader, DumpKind, DumpReader, Row, RowSelection, ValueKind};
