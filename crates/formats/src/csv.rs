@@ -8,11 +8,12 @@
 //! The values are written at the chosen [`TextPrecision`] in `{:e}`'s layout
 //! ([`crate::float_text`]; `double`, the default, is `format!("{v:e}")`'s text but for exact
 //! decimal ties, `nan` for NaN). Rows are formatted in parallel, [`ROWS_PER_CHUNK`] to a task,
-//! and written in order, at most [`CHUNKS_IN_FLIGHT`] chunks at a time, so the text in memory
-//! stays bounded whatever the table's size.
+//! and written in order in groups of [`CHUNKS_IN_FLIGHT`] chunks, one group written while the
+//! next is formatted, so the text in memory stays bounded (two groups) whatever the table's
+//! size.
 
 use crate::error::IoError;
-use crate::float_text::{push_number, TextPrecision};
+use crate::float_text::{write_number, TextPrecision, MAX_NUMBER_LEN, NUMBER_SLOT};
 use grainfield_core::FieldTable;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -22,8 +23,10 @@ use std::path::{Path, PathBuf};
 pub const ROWS_PER_CHUNK: usize = 512;
 
 /// Chunks formatted before they are written: bounds the text held in memory to about
-/// `CHUNKS_IN_FLIGHT × ROWS_PER_CHUNK` rows (≈ 30 MB at 64 columns).
-pub const CHUNKS_IN_FLIGHT: usize = 64;
+/// `2 × CHUNKS_IN_FLIGHT × ROWS_PER_CHUNK` rows (two groups, ≈ 5 MB at 46 columns). Small
+/// enough that the buffers are reused from group to group (no fresh pages to fault in) and
+/// that writing one group overlaps formatting the next for most of the table.
+pub const CHUNKS_IN_FLIGHT: usize = 8;
 
 /// Writes `table` with the given comment lines (without the leading `# `), every value at full
 /// (shortest round-trip) precision.
@@ -48,35 +51,89 @@ pub fn write_fields_csv_at(
 }
 
 /// Writes `rows` as CSV lines (comma-separated values at `precision`, each line ended by
-/// `\n`) to `w`: formatted in parallel chunks, written in order (module head).
+/// `\n`) to `w`: formatted in parallel chunks, written in order (module head). With more
+/// than one rayon thread, the calling thread writes a group while the pool formats the next.
 pub fn write_rows(w: &mut dyn std::io::Write, rows: &[Vec<f64>], precision: TextPrecision) -> std::io::Result<()> {
-    for group in rows.chunks(ROWS_PER_CHUNK * CHUNKS_IN_FLIGHT) {
-        let texts: Vec<Vec<u8>> = group
-            .par_chunks(ROWS_PER_CHUNK)
-            .map(|chunk| rows_text(chunk, precision))
-            .collect();
-        for text in &texts {
-            w.write_all(text)?;
+    let overlap = rayon::current_num_threads() > 1;
+    let mut groups = rows.chunks(ROWS_PER_CHUNK * CHUNKS_IN_FLIGHT);
+    let Some(first) = groups.next() else {
+        return Ok(());
+    };
+    let mut current = TextGroup::default();
+    let mut next = TextGroup::default();
+    current.format(first, precision);
+    for group in groups {
+        if overlap {
+            let mut written = Ok(());
+            rayon::in_place_scope(|s| {
+                s.spawn(|_| next.format(group, precision));
+                written = current.write(w);
+            });
+            written?;
+        } else {
+            current.write(w)?;
+            next.format(group, precision);
         }
+        std::mem::swap(&mut current, &mut next);
     }
-    Ok(())
+    current.write(w)
 }
 
-/// The lines of `rows`, comma-separated, each ended by `\n`.
-fn rows_text(rows: &[Vec<f64>], precision: TextPrecision) -> Vec<u8> {
-    let values: usize = rows.iter().map(Vec::len).sum();
-    let mut out = Vec::with_capacity(24 * values + rows.len());
-    let mut buffer = zmij::Buffer::new();
-    for row in rows {
-        for (k, &v) in row.iter().enumerate() {
-            if k > 0 {
-                out.push(b',');
-            }
-            push_number(&mut out, v, precision, &mut buffer);
-        }
-        out.push(b'\n');
+/// The text of one group of rows: one buffer per chunk, kept from group to group.
+#[derive(Default)]
+struct TextGroup {
+    /// Per chunk: its buffer and the length of its text.
+    chunks: Vec<(Vec<u8>, usize)>,
+}
+
+impl TextGroup {
+    /// Formats `rows`, [`ROWS_PER_CHUNK`] to a parallel task.
+    fn format(&mut self, rows: &[Vec<f64>], precision: TextPrecision) {
+        let n = rows.len().div_ceil(ROWS_PER_CHUNK);
+        self.chunks.resize_with(n.max(self.chunks.len()), Default::default);
+        self.chunks[..n]
+            .par_iter_mut()
+            .zip(rows.par_chunks(ROWS_PER_CHUNK))
+            .for_each(|((buffer, len), chunk)| *len = rows_text(chunk, precision, buffer));
+        self.chunks.truncate(n);
     }
-    out
+
+    fn write(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+        for (buffer, len) in &self.chunks {
+            w.write_all(&buffer[..*len])?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes the lines of `rows`, comma-separated, each ended by `\n`, to the start of `out`
+/// (grown when too short, never shrunk); returns their length. Each value is written as a
+/// whole [`NUMBER_SLOT`] and the next one starts after its text, so no copy depends on a
+/// value's length.
+fn rows_text(rows: &[Vec<f64>], precision: TextPrecision, out: &mut Vec<u8>) -> usize {
+    let values: usize = rows.iter().map(Vec::len).sum();
+    // A value and its separator take at most MAX_NUMBER_LEN + 1 bytes; an empty row its `\n`.
+    let bound = values * (MAX_NUMBER_LEN + 1) + rows.len() + NUMBER_SLOT;
+    if out.len() < bound {
+        out.resize(bound, 0);
+    }
+    let mut buffer = zmij::Buffer::new();
+    let mut pos = 0;
+    for row in rows {
+        if row.is_empty() {
+            out[pos] = b'\n';
+            pos += 1;
+            continue;
+        }
+        for &v in row {
+            let slot: &mut [u8; NUMBER_SLOT] = (&mut out[pos..pos + NUMBER_SLOT]).try_into().expect("slot");
+            let n = write_number(slot, v, precision, &mut buffer);
+            slot[n] = b',';
+            pos += n + 1;
+        }
+        out[pos - 1] = b'\n';
+    }
+    pos
 }
 
 /// A table read back from a file of the `fields.csv` layout: the `#` comment lines (without
@@ -222,5 +279,46 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("missing.csv"), "{e}");
+    }
+
+    /// Proves: rows written in groups (more than two, the last one short), with one thread
+    /// and with the writing overlapping the formatting on two, are std's `{:e}` text joined
+    /// by commas, line for line: the chunk buffers reused from group to group keep no stale
+    /// bytes, empty rows are empty lines, and non-finite values are `inf`, `-inf`, `nan`.
+    #[test]
+    fn rows_in_groups_are_std_text_in_order() {
+        let mut rng = grainfield_testkit::Rng::new(21);
+        let n_rows = 2 * ROWS_PER_CHUNK * CHUNKS_IN_FLIGHT + 3 * ROWS_PER_CHUNK + 17;
+        let rows: Vec<Vec<f64>> = (0..n_rows)
+            .map(|k| match k % 997 {
+                // Rows of other lengths: empty, one value, non-finite and signed zeros.
+                5 => Vec::new(),
+                6 => vec![1.0],
+                7 => vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0, 0.0, 1e20, -1.5e300],
+                // Field-like values (10^-20 … 10^6: no exact decimal ties, float_text's head).
+                _ => (0..(k % 7 + 2))
+                    .map(|_| rng.normal() * 10f64.powi((rng.next_u64() % 27) as i32 - 20))
+                    .collect(),
+            })
+            .collect();
+        let mut expected = String::new();
+        for row in &rows {
+            let texts: Vec<String> = row
+                .iter()
+                .map(|v| if v.is_nan() { "nan".to_string() } else { format!("{v:e}") })
+                .collect();
+            expected.push_str(&texts.join(","));
+            expected.push('\n');
+        }
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut out = Vec::new();
+            pool.install(|| write_rows(&mut out, &rows, TextPrecision::Double)).unwrap();
+            let got = String::from_utf8(out).unwrap();
+            for (k, (a, b)) in got.lines().zip(expected.lines()).enumerate() {
+                assert_eq!(a, b, "{threads} threads, row {k}");
+            }
+            assert_eq!(got.len(), expected.len(), "{threads} threads");
+        }
     }
 }

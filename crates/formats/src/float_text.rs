@@ -86,128 +86,183 @@ impl TextPrecision {
     }
 }
 
+/// Room for one number's text in [`write_number`]: the longest `{:e}` text of an f64 is 24
+/// bytes (`-`, 17 digits, `.`, `e-308`), and the slot leaves 8 more, so a caller can put a
+/// separator after the text and copy whole slots (fixed-size copies, no length-dependent
+/// `memcpy` call per value).
+pub const NUMBER_SLOT: usize = 32;
+
+/// The longest text [`write_number`] writes.
+pub const MAX_NUMBER_LEN: usize = 24;
+
 /// Appends `v` to `out` at `precision` in the `{:e}` layout of the module head (`nan` for NaN).
 pub fn push_number(out: &mut Vec<u8>, v: f64, precision: TextPrecision, buffer: &mut zmij::Buffer) {
+    let mut slot = [0u8; NUMBER_SLOT];
+    let n = write_number(&mut slot, v, precision, buffer);
+    out.extend_from_slice(&slot[..n]);
+}
+
+/// Writes `v` at `precision` in the `{:e}` layout of the module head to the start of `slot`;
+/// returns the text's length (at most [`MAX_NUMBER_LEN`]). The bytes after it are left as
+/// they were or overwritten with scratch.
+#[inline]
+pub fn write_number(slot: &mut [u8; NUMBER_SLOT], v: f64, precision: TextPrecision, buffer: &mut zmij::Buffer) -> usize {
     if !v.is_finite() {
-        out.extend_from_slice(match v {
+        let text: &[u8] = match v {
             f64::INFINITY => b"inf",
             f64::NEG_INFINITY => b"-inf",
             _ => b"nan",
-        });
-        return;
+        };
+        slot[..text.len()].copy_from_slice(text);
+        return text.len();
     }
     match precision {
-        TextPrecision::Double => push_as_exponential(out, buffer.format_finite(v).as_bytes()),
+        TextPrecision::Double => exponential_from_zmij(slot, buffer.format_finite(v).as_bytes()),
         TextPrecision::Single => {
             let single = v as f32;
             if single.is_finite() {
-                push_as_exponential(out, buffer.format_finite(single).as_bytes());
+                exponential_from_zmij(slot, buffer.format_finite(single).as_bytes())
             } else {
                 // Beyond f32's range: the nearest f32 is an infinity.
-                out.extend_from_slice(if single > 0.0 { b"inf" } else { b"-inf" });
+                let text: &[u8] = if single > 0.0 { b"inf" } else { b"-inf" };
+                slot[..text.len()].copy_from_slice(text);
+                text.len()
             }
         }
-        TextPrecision::Digits(d) => push_digits(out, v, d.clamp(1, MAX_DIGITS)),
+        TextPrecision::Digits(d) => write_digits(slot, v, d.clamp(1, MAX_DIGITS)),
     }
 }
 
-/// Rewrites `zmij`'s text of a finite value (`-0.00125`, `1250.0`, `1.25e-7`, `1e+20`) into
-/// the `{:e}` layout: the significant digits without leading or trailing zeros, one before the
-/// point, and the decimal exponent. Slices, no per-digit loop but the zero counts: this runs
-/// once per value of a 60 MB table, and a byte-by-byte rewrite cost more than `zmij` itself.
-fn push_as_exponential(out: &mut Vec<u8>, text: &[u8]) {
-    let (negative, text) = match text.split_first() {
-        Some((b'-', rest)) => (true, rest),
-        _ => (false, text),
-    };
-    let (mantissa, exponent) = match text.iter().rposition(|&c| c == b'e') {
-        Some(k) => (&text[..k], parse_exponent(&text[k + 1..])),
-        None => (text, 0),
-    };
-    let (int, frac) = match mantissa.iter().position(|&c| c == b'.') {
-        Some(k) => (&mantissa[..k], &mantissa[k + 1..]),
-        None => (mantissa, &[][..]),
-    };
-    let frac = trim_trailing_zeros(frac);
-    if negative {
-        out.push(b'-');
-    }
-    // (first digit, the digits after it in the integer part, the fraction, exponent)
-    let (first, int_rest, frac, exponent) = if int != b"0" {
-        let int_rest = &int[1..];
-        let int_rest = if frac.is_empty() {
-            trim_trailing_zeros(int_rest)
-        } else {
-            int_rest
-        };
-        (int[0], int_rest, frac, exponent + int.len() as i32 - 1)
+/// Rewrites `zmij`'s text of a finite value into the `{:e}` layout in `slot`; returns its
+/// length. `zmij` writes one of (sign aside):
+/// - fixed `I.F`, for decimal exponents −5…15 (f64) or −6…12 (f32): `1250.0`, `12.5`,
+///   `0.00125`; the significant digits are I and F without the leading and trailing zeros;
+/// - exponential `D[.DDD]e±X`: `1.25e-7`, `1e+20`, already `{:e}`'s but for the `+`.
+///
+/// The text is copied once into a padded scratch array, so that every later copy is a whole
+/// window of [`WINDOW`] bytes (a fixed-size copy, no `memcpy` call); only the zero counts and
+/// the exponent look at single bytes. This runs once per value of a 60 MB table: the earlier
+/// rewrite by slices and `extend_from_slice` cost as much as `zmij` itself.
+#[inline]
+fn exponential_from_zmij(slot: &mut [u8; NUMBER_SLOT], text: &[u8]) -> usize {
+    let len = text.len();
+    let mut src = [0u8; SCRATCH];
+    src[..len].copy_from_slice(text);
+    let mut out = [0u8; SCRATCH];
+    let sign = usize::from(src[0] == b'-');
+    out[0] = b'-';
+    // The exponent's `e` is 3 to 5 bytes from the end (`e-7`, `e+20`, `e-308`); a fixed text
+    // has none.
+    let e_at = (3..=5).filter(|&k| k <= len).map(|k| len - k).find(|&k| src[k] == b'e');
+    let end = if let Some(e) = e_at {
+        // The mantissa as it is, `e`, the exponent without `+`.
+        copy_window(&mut out, 0, &src, 0);
+        let exp_start = if src[e + 1] == b'+' { e + 2 } else { e + 1 };
+        copy_window(&mut out, e + 1, &src, exp_start);
+        e + 1 + (len - exp_start)
     } else {
-        let zeros = frac.iter().take_while(|&&c| c == b'0').count();
-        if zeros == frac.len() {
-            out.extend_from_slice(b"0e0");
-            return;
+        let point = src[sign..len]
+            .iter()
+            .position(|&c| c == b'.')
+            .expect("zmij's fixed text has a point")
+            + sign;
+        let (digits_end, exponent) = if point != sign + 1 || src[sign] != b'0' {
+            // `I.F`: I's first digit, the point, then I's other digits and F joined.
+            out[sign] = src[sign];
+            out[sign + 1] = b'.';
+            copy_window(&mut out, sign + 2, &src, sign + 1);
+            let f_at = point + 1; // I's other digits fill out[sign + 2 .. point + 1]
+            copy_window(&mut out, f_at, &src, point + 1);
+            (f_at + (len - point - 1), (point - sign) as i32 - 1)
+        } else {
+            // `0.000F`: the first non-zero digit of F, the point, the rest of F.
+            let frac = sign + 2;
+            let zeros = src[frac..len].iter().take_while(|&&c| c == b'0').count();
+            if frac + zeros == len {
+                // ±0: `0e0` or `-0e0`.
+                out[sign..sign + 3].copy_from_slice(b"0e0");
+                slot.copy_from_slice(&out[..NUMBER_SLOT]);
+                return sign + 3;
+            }
+            out[sign] = src[frac + zeros];
+            out[sign + 1] = b'.';
+            copy_window(&mut out, sign + 2, &src, frac + zeros + 1);
+            (sign + 2 + (len - frac - zeros - 1), -(zeros as i32) - 1)
+        };
+        // Drop the trailing zeros of the digits after the first, and the point if none is left.
+        let mut end = digits_end;
+        while end > sign + 2 && out[end - 1] == b'0' {
+            end -= 1;
         }
-        (frac[zeros], &[][..], &frac[zeros + 1..], exponent - zeros as i32 - 1)
+        if end == sign + 2 {
+            end = sign + 1;
+        }
+        out[end] = b'e';
+        end + 1 + write_exponent(&mut out[end + 1..end + 5], exponent)
     };
-    out.push(first);
-    if !int_rest.is_empty() || !frac.is_empty() {
-        out.push(b'.');
-        out.extend_from_slice(int_rest);
-        out.extend_from_slice(frac);
-    }
-    out.push(b'e');
-    push_exponent(out, exponent);
+    slot.copy_from_slice(&out[..NUMBER_SLOT]);
+    end
 }
 
-fn trim_trailing_zeros(digits: &[u8]) -> &[u8] {
-    let end = digits.len() - digits.iter().rev().take_while(|&&c| c == b'0').count();
-    &digits[..end]
+/// Bytes one window copy moves: every run of digits `zmij` writes (at most 17, plus a point
+/// or an exponent) fits in one.
+const WINDOW: usize = 24;
+
+/// Scratch arrays hold a text (≤ 24 bytes) and a window copied from anywhere in it.
+const SCRATCH: usize = 2 * WINDOW + 16;
+
+/// Copies `WINDOW` bytes of `src` from `from` into `out` at `at` (a fixed-size copy).
+#[inline(always)]
+fn copy_window(out: &mut [u8; SCRATCH], at: usize, src: &[u8; SCRATCH], from: usize) {
+    let window: &[u8; WINDOW] = src[from..from + WINDOW].try_into().expect("inside the scratch");
+    out[at..at + WINDOW].copy_from_slice(window);
 }
 
-fn parse_exponent(text: &[u8]) -> i32 {
-    let (sign, digits) = match text.split_first() {
-        Some((b'-', rest)) => (-1, rest),
-        Some((b'+', rest)) => (1, rest),
-        _ => (1, text),
-    };
-    sign * digits.iter().fold(0i32, |n, &c| 10 * n + i32::from(c - b'0'))
-}
-
-/// A decimal exponent of an f64 (|n| ≤ 324): sign and up to three digits.
-fn push_exponent(out: &mut Vec<u8>, n: i32) {
+/// A decimal exponent of an f64 (|n| ≤ 324) as `{:e}` writes it: `-` when negative, then
+/// the digits without leading zeros; returns the length.
+#[inline]
+fn write_exponent(out: &mut [u8], n: i32) -> usize {
+    let mut k = 0;
     if n < 0 {
-        out.push(b'-');
+        out[0] = b'-';
+        k = 1;
     }
     let n = n.unsigned_abs();
     if n >= 100 {
-        out.push(b'0' + (n / 100) as u8);
+        out[k] = b'0' + (n / 100) as u8;
+        k += 1;
     }
     if n >= 10 {
-        out.push(b'0' + (n / 10 % 10) as u8);
+        out[k] = b'0' + (n / 10 % 10) as u8;
+        k += 1;
     }
-    out.push(b'0' + (n % 10) as u8);
+    out[k] = b'0' + (n % 10) as u8;
+    k + 1
 }
 
 /// `v` rounded to `digits` significant digits (the standard library's correctly rounded
-/// `{:.N$e}`), trailing zeros of the mantissa dropped.
-fn push_digits(out: &mut Vec<u8>, v: f64, digits: u8) {
+/// `{:.N$e}`), trailing zeros of the mantissa dropped, into `slot`; returns the length.
+fn write_digits(slot: &mut [u8; NUMBER_SLOT], v: f64, digits: u8) -> usize {
     use std::io::Write as _;
-    let start = out.len();
-    let _ = write!(out, "{:.*e}", usize::from(digits) - 1, v);
-    let Some(e) = out[start..].iter().position(|&c| c == b'e').map(|k| start + k) else {
-        return;
+    let mut cursor = std::io::Cursor::new(&mut slot[..]);
+    let _ = write!(cursor, "{:.*e}", usize::from(digits) - 1, v);
+    let len = usize::try_from(cursor.position()).expect("within the slot");
+    let text = &slot[..len];
+    let Some(e) = text.iter().position(|&c| c == b'e') else {
+        return len;
     };
-    let Some(point) = out[start..e].iter().position(|&c| c == b'.').map(|k| start + k) else {
-        return;
+    let Some(point) = text[..e].iter().position(|&c| c == b'.') else {
+        return len;
     };
     let mut end = e;
-    while out[end - 1] == b'0' {
+    while slot[end - 1] == b'0' {
         end -= 1;
     }
     if end == point + 1 {
         end = point;
     }
-    out.drain(end..e);
+    slot.copy_within(e..len, end);
+    end + (len - e)
 }
 
 #[cfg(test)]
