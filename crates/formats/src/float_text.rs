@@ -133,89 +133,99 @@ pub fn write_number(slot: &mut [u8; NUMBER_SLOT], v: f64, precision: TextPrecisi
     }
 }
 
-/// Rewrites `zmij`'s text of a finite value into the `{:e}` layout in `slot`; returns its
+/// Rewrites `zmij`'s text `t` of a finite value into the `{:e}` layout in `slot`; returns its
 /// length. `zmij` writes one of (sign aside):
 /// - fixed `I.F`, for decimal exponents −5…15 (f64) or −6…12 (f32): `1250.0`, `12.5`,
 ///   `0.00125`; the significant digits are I and F without the leading and trailing zeros;
 /// - exponential `D[.DDD]e±X`: `1.25e-7`, `1e+20`, already `{:e}`'s but for the `+`.
 ///
-/// The text is copied once into a padded scratch array, so that every later copy is a whole
-/// window of [`WINDOW`] bytes (a fixed-size copy, no `memcpy` call); only the zero counts and
-/// the exponent look at single bytes. This runs once per value of a 60 MB table: the earlier
-/// rewrite by slices and `extend_from_slice` cost as much as `zmij` itself.
+/// Only `t` is read and `slot` only written, each run of digits moved by [`copy_short`]: this
+/// runs once per value of a 60 MB table, and both the earlier rewrite (a `memcpy` call per
+/// piece) and a rewrite through a scratch array (stores read back at once, which the CPU
+/// cannot forward) cost as much as `zmij` itself or more.
 #[inline]
-fn exponential_from_zmij(slot: &mut [u8; NUMBER_SLOT], text: &[u8]) -> usize {
-    let len = text.len();
-    let mut src = [0u8; SCRATCH];
-    src[..len].copy_from_slice(text);
-    let mut out = [0u8; SCRATCH];
-    let sign = usize::from(src[0] == b'-');
-    out[0] = b'-';
+fn exponential_from_zmij(slot: &mut [u8; NUMBER_SLOT], t: &[u8]) -> usize {
+    let len = t.len();
+    let sign = usize::from(t[0] == b'-');
+    slot[0] = b'-';
     // The exponent's `e` is 3 to 5 bytes from the end (`e-7`, `e+20`, `e-308`); a fixed text
     // has none.
-    let e_at = (3..=5).filter(|&k| k <= len).map(|k| len - k).find(|&k| src[k] == b'e');
-    let end = if let Some(e) = e_at {
-        // The mantissa as it is, `e`, the exponent without `+`.
-        copy_window(&mut out, 0, &src, 0);
-        let exp_start = if src[e + 1] == b'+' { e + 2 } else { e + 1 };
-        copy_window(&mut out, e + 1, &src, exp_start);
-        e + 1 + (len - exp_start)
-    } else {
-        let point = src[sign..len]
+    if let Some(e) = (3..=5).filter(|&k| k <= len).map(|k| len - k).find(|&k| t[k] == b'e') {
+        copy_short(&mut slot[..e], &t[..e]);
+        slot[e] = b'e';
+        let exp_start = if t[e + 1] == b'+' { e + 2 } else { e + 1 };
+        let n = len - exp_start;
+        for k in 0..n {
+            slot[e + 1 + k] = t[exp_start + k];
+        }
+        return e + 1 + n;
+    }
+    let point = sign
+        + t[sign..]
             .iter()
             .position(|&c| c == b'.')
-            .expect("zmij's fixed text has a point")
-            + sign;
-        let (digits_end, exponent) = if point != sign + 1 || src[sign] != b'0' {
-            // `I.F`: I's first digit, the point, then I's other digits and F joined.
-            out[sign] = src[sign];
-            out[sign + 1] = b'.';
-            copy_window(&mut out, sign + 2, &src, sign + 1);
-            let f_at = point + 1; // I's other digits fill out[sign + 2 .. point + 1]
-            copy_window(&mut out, f_at, &src, point + 1);
-            (f_at + (len - point - 1), (point - sign) as i32 - 1)
-        } else {
-            // `0.000F`: the first non-zero digit of F, the point, the rest of F.
-            let frac = sign + 2;
-            let zeros = src[frac..len].iter().take_while(|&&c| c == b'0').count();
-            if frac + zeros == len {
-                // ±0: `0e0` or `-0e0`.
-                out[sign..sign + 3].copy_from_slice(b"0e0");
-                slot.copy_from_slice(&out[..NUMBER_SLOT]);
-                return sign + 3;
-            }
-            out[sign] = src[frac + zeros];
-            out[sign + 1] = b'.';
-            copy_window(&mut out, sign + 2, &src, frac + zeros + 1);
-            (sign + 2 + (len - frac - zeros - 1), -(zeros as i32) - 1)
-        };
-        // Drop the trailing zeros of the digits after the first, and the point if none is left.
-        let mut end = digits_end;
-        while end > sign + 2 && out[end - 1] == b'0' {
-            end -= 1;
+            .expect("zmij's fixed text has a point");
+    // The first significant digit and the exponent.
+    let (first, exponent) = if t[sign] != b'0' {
+        (sign, (point - sign) as i32 - 1)
+    } else {
+        let mut f = sign + 2;
+        while f < len && t[f] == b'0' {
+            f += 1;
         }
-        if end == sign + 2 {
-            end = sign + 1;
+        if f == len {
+            // ±0: `0e0` or `-0e0`.
+            slot[sign..sign + 3].copy_from_slice(b"0e0");
+            return sign + 3;
         }
-        out[end] = b'e';
-        end + 1 + write_exponent(&mut out[end + 1..end + 5], exponent)
+        (f, -((f - sign - 1) as i32))
     };
-    slot.copy_from_slice(&out[..NUMBER_SLOT]);
-    end
+    // The last significant digit: trailing zeros (and the point between them) dropped.
+    let mut last = len - 1;
+    while last > first && (t[last] == b'0' || t[last] == b'.') {
+        last -= 1;
+    }
+    slot[sign] = t[first];
+    let mut end = sign + 1;
+    if last > first {
+        slot[end] = b'.';
+        end += 1;
+        if first < point && last > point {
+            // I's other digits, then F's, the point between them left out.
+            copy_short(&mut slot[end..], &t[first + 1..point]);
+            end += point - first - 1;
+            copy_short(&mut slot[end..], &t[point + 1..=last]);
+            end += last - point;
+        } else {
+            copy_short(&mut slot[end..], &t[first + 1..=last]);
+            end += last - first;
+        }
+    }
+    slot[end] = b'e';
+    end + 1 + write_exponent(&mut slot[end + 1..end + 5], exponent)
 }
 
-/// Bytes one window copy moves: every run of digits `zmij` writes (at most 17, plus a point
-/// or an exponent) fits in one.
-const WINDOW: usize = 24;
-
-/// Scratch arrays hold a text (≤ 24 bytes) and a window copied from anywhere in it.
-const SCRATCH: usize = 2 * WINDOW + 16;
-
-/// Copies `WINDOW` bytes of `src` from `from` into `out` at `at` (a fixed-size copy).
+/// Copies `src` (at most 32 bytes) to the start of `dst` with at most two fixed-size loads and
+/// stores, overlapping for lengths between the sizes (as `memcpy` does inside, without its
+/// call).
 #[inline(always)]
-fn copy_window(out: &mut [u8; SCRATCH], at: usize, src: &[u8; SCRATCH], from: usize) {
-    let window: &[u8; WINDOW] = src[from..from + WINDOW].try_into().expect("inside the scratch");
-    out[at..at + WINDOW].copy_from_slice(window);
+fn copy_short(dst: &mut [u8], src: &[u8]) {
+    let n = src.len();
+    debug_assert!(n <= 32, "a run of digits is at most 17 bytes");
+    if n >= 16 {
+        dst[..16].copy_from_slice(&src[..16]);
+        dst[n - 16..n].copy_from_slice(&src[n - 16..]);
+    } else if n >= 8 {
+        dst[..8].copy_from_slice(&src[..8]);
+        dst[n - 8..n].copy_from_slice(&src[n - 8..]);
+    } else if n >= 4 {
+        dst[..4].copy_from_slice(&src[..4]);
+        dst[n - 4..n].copy_from_slice(&src[n - 4..]);
+    } else {
+        for k in 0..n {
+            dst[k] = src[k];
+        }
+    }
 }
 
 /// A decimal exponent of an f64 (|n| ≤ 324) as `{:e}` writes it: `-` when negative, then
