@@ -204,7 +204,7 @@ pub struct DumpReader<R> {
     frames: usize,
     /// Rows of the last header not consumed yet (skipped by the next `next_header`).
     pending: Option<DumpHeader>,
-    /// The row block buffers, reused from frame to frame.
+    /// The row block's buffers, reused from frame to frame.
     block: RowBlock,
     /// Bytes not read yet, when the input's length is known.
     remaining: Option<u64>,
@@ -742,10 +742,11 @@ mod tests {
     }
 
     // Proves: rows parsed in parallel blocks reach the callback in file order with their own
-    // lines and values, across tasks and blocks (40 000 rows: three blocks, 79 tasks).
+    // lines and values, across tasks and blocks (15 424 rows: four blocks, 31 tasks, the last
+    // block and its last task short).
     #[test]
     fn parallel_blocks_keep_file_order() {
-        let rows = 2 * BLOCK_ROWS + 7_232;
+        let rows = 3 * BLOCK_ROWS + 6 * TASK_ROWS + 64;
         let (seen, err) = read_all(&big_dump(rows, rows, &[]), None);
         assert_eq!(err, None);
         assert_eq!(seen.len(), rows);
@@ -760,13 +761,13 @@ mod tests {
     // wins over a parse error further on, as when rows were parsed one after the other.
     #[test]
     fn parallel_blocks_report_the_first_bad_row() {
-        let rows = 2 * BLOCK_ROWS + 7_232;
-        // Block 1: task 3 (a bad number) and task 17 (a short row); block 2 (NaN).
+        let rows = 3 * BLOCK_ROWS + 6 * TASK_ROWS + 64;
+        // The first block: task 3 (a bad number) and task 6 (a short row); the second (NaN).
         let first = 3 * TASK_ROWS + 100;
         let bad = [
-            (first, "1601 x1 1"),
-            (17 * TASK_ROWS + 5, "8710 2"),
-            (BLOCK_ROWS + 9_000, "25385 nan 1"),
+            (first, "1637 x1 1"),
+            (6 * TASK_ROWS + 5, "3078 2"),
+            (BLOCK_ROWS + 2 * TASK_ROWS + 9, "5130 nan 1"),
         ];
         let (seen, err) = read_all(&big_dump(rows, rows, &bad), None);
         let err = err.expect("a bad row is an error");

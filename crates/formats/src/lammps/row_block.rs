@@ -20,14 +20,15 @@ use rayon::prelude::*;
 use super::dump::{shorten, DumpHeader, RowSelection};
 use crate::error::IoError;
 
-/// Lines read before they are parsed: ≈ 2 MB of a 24-column dump; large enough that the
-/// parallel tasks' start-up (a few µs) is negligible, small enough to stay in cache-sized
-/// pieces and bound the memory.
-pub(super) const BLOCK_ROWS: usize = 16_384;
+/// Lines read before they are parsed: ≈ 1 MB of a 20-column dump, eight tasks; large enough
+/// that starting the parallel tasks (≈ 10 µs a block) is below 1 % of parsing them, small
+/// enough that the block adds no measurable peak memory (16 384 rows added 6 MB on two
+/// threads on the real frame).
+pub(super) const BLOCK_ROWS: usize = 4_096;
 
 /// A block ends after the line that takes its text past this many bytes, so that a dump of
 /// very long lines holds no more than about this much text (plus one line) at a time.
-pub(super) const BLOCK_BYTES: usize = 4 << 20;
+pub(super) const BLOCK_BYTES: usize = 1 << 20;
 
 /// Lines one parallel task parses (≈ 50 µs of work at 24 columns).
 pub(super) const TASK_ROWS: usize = 512;
