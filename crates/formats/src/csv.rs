@@ -305,7 +305,13 @@ mod tests {
         for row in &rows {
             let texts: Vec<String> = row
                 .iter()
-                .map(|v| if v.is_nan() { "nan".to_string() } else { format!("{v:e}") })
+                .map(|v| {
+                    if v.is_nan() {
+                        "nan".to_string()
+                    } else {
+                        format!("{v:e}")
+                    }
+                })
                 .collect();
             expected.push_str(&texts.join(","));
             expected.push('\n');
@@ -313,7 +319,8 @@ mod tests {
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             let mut out = Vec::new();
-            pool.install(|| write_rows(&mut out, &rows, TextPrecision::Double)).unwrap();
+            pool.install(|| write_rows(&mut out, &rows, TextPrecision::Double))
+                .unwrap();
             let got = String::from_utf8(out).unwrap();
             for (k, (a, b)) in got.lines().zip(expected.lines()).enumerate() {
                 assert_eq!(a, b, "{threads} threads, row {k}");

@@ -106,7 +106,12 @@ pub fn push_number(out: &mut Vec<u8>, v: f64, precision: TextPrecision, buffer: 
 /// returns the text's length (at most [`MAX_NUMBER_LEN`]). The bytes after it are left as
 /// they were or overwritten with scratch.
 #[inline]
-pub fn write_number(slot: &mut [u8; NUMBER_SLOT], v: f64, precision: TextPrecision, buffer: &mut zmij::Buffer) -> usize {
+pub fn write_number(
+    slot: &mut [u8; NUMBER_SLOT],
+    v: f64,
+    precision: TextPrecision,
+    buffer: &mut zmij::Buffer,
+) -> usize {
     if !v.is_finite() {
         let text: &[u8] = match v {
             f64::INFINITY => b"inf",
@@ -154,11 +159,8 @@ fn exponential_from_zmij(slot: &mut [u8; NUMBER_SLOT], t: &[u8]) -> usize {
         copy_short(&mut slot[..e], &t[..e]);
         slot[e] = b'e';
         let exp_start = if t[e + 1] == b'+' { e + 2 } else { e + 1 };
-        let n = len - exp_start;
-        for k in 0..n {
-            slot[e + 1 + k] = t[exp_start + k];
-        }
-        return e + 1 + n;
+        copy_short(&mut slot[e + 1..], &t[exp_start..]);
+        return e + 1 + (len - exp_start);
     }
     let point = sign
         + t[sign..]
@@ -221,10 +223,11 @@ fn copy_short(dst: &mut [u8], src: &[u8]) {
     } else if n >= 4 {
         dst[..4].copy_from_slice(&src[..4]);
         dst[n - 4..n].copy_from_slice(&src[n - 4..]);
-    } else {
-        for k in 0..n {
-            dst[k] = src[k];
-        }
+    } else if n > 0 {
+        // 1 to 3 bytes: the first, the middle and the last cover them.
+        dst[0] = src[0];
+        dst[n / 2] = src[n / 2];
+        dst[n - 1] = src[n - 1];
     }
 }
 

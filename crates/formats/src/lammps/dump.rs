@@ -18,7 +18,7 @@
 //! [`DumpReader::next_header`] reads the header of the next frame, then
 //! [`DumpReader::for_each_row`] hands each row's selected values to a callback, in file order
 //! (split on ASCII whitespace, `str::parse`, buffers reused: no allocation per row). The rows
-//! are read in blocks and parsed in parallel ([`super::row_block`]), with the errors of a
+//! are read in blocks and parsed in parallel (`lammps/row_block.rs`), with the errors of a
 //! line-by-line parser. Line numbers are 1-based and tracked throughout so that every error
 //! names its line.
 
@@ -551,7 +551,7 @@ impl<R: BufRead> DumpReader<R> {
         result
     }
 
-    /// The body of [`Self::for_each_row`]: block after block ([`super::row_block`]), the rows
+    /// The body of [`Self::for_each_row`]: block after block (`row_block.rs`), the rows
     /// handed to `f` in file order up to the first error.
     fn rows_in_blocks<F>(
         &mut self,
@@ -791,13 +791,19 @@ mod tests {
         // Only the last, in the second block.
         let (seen, err) = read_all(&big_dump(rows, rows, &bad[2..]), None);
         let err = err.expect("NaN is an error");
-        assert!(err.contains(&format!("t.dump:{}:", 10 + bad[2].0)) && err.contains("NaN"), "{err}");
+        assert!(
+            err.contains(&format!("t.dump:{}:", 10 + bad[2].0)) && err.contains("NaN"),
+            "{err}"
+        );
         assert_eq!(seen.len(), bad[2].0);
 
         // The callback's error at an earlier row wins.
         let (seen, err) = read_all(&big_dump(rows, rows, &bad), Some(1_000));
         let err = err.expect("the callback's error");
-        assert!(err.contains("callback:1010:") && err.contains("stopped by the callback"), "{err}");
+        assert!(
+            err.contains("callback:1010:") && err.contains("stopped by the callback"),
+            "{err}"
+        );
         assert_eq!(seen.len(), 1_000);
     }
 
@@ -814,7 +820,10 @@ mod tests {
         assert_eq!(seen.len(), rows);
         let (_, err) = read_all(&big_dump(rows, rows + 5, &[(rows - 2, "1 y 2")]), None);
         let err = err.expect("a bad row is an error");
-        assert!(err.contains(&format!("t.dump:{}:", 8 + rows)) && err.contains("'y'") && err.contains("'x'"), "{err}");
+        assert!(
+            err.contains(&format!("t.dump:{}:", 8 + rows)) && err.contains("'y'") && err.contains("'x'"),
+            "{err}"
+        );
         let (seen, err) = read_all(&big_dump(3, 1_000_000_000_000, &[]), None);
         assert!(err.expect("truncated").contains("1000000000000 rows, found 3"));
         assert_eq!(seen.len(), 3);
