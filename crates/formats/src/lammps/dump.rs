@@ -715,10 +715,18 @@ mod tests {
         text
     }
 
-    /// Reads every row of `text`'s one frame on a two-thread pool; returns the rows seen (line,
-    /// id, x) and the error, if any. `stop_at` makes the callback fail at that row index.
+    /// Reads every row of `text`'s one frame on a two-thread pool (the blocks' tasks in
+    /// parallel) and on a one-thread pool (in order, on the calling thread); checks that both
+    /// see the same; returns the rows seen (line, id, x) and the error, if any. `stop_at`
+    /// makes the callback fail at that row index.
     fn read_all(text: &str, stop_at: Option<usize>) -> (Vec<(usize, u64, f64)>, Option<String>) {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let two = read_all_on(2, text, stop_at);
+        assert_eq!(read_all_on(1, text, stop_at), two, "one thread against two");
+        two
+    }
+
+    fn read_all_on(threads: usize, text: &str, stop_at: Option<usize>) -> (Vec<(usize, u64, f64)>, Option<String>) {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut r = reader(text);
             let h = r.next_header().unwrap().unwrap();

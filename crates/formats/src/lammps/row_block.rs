@@ -142,28 +142,32 @@ impl RowBlock {
             });
         }
         let (text, ends) = (&self.text[..], &self.ends[..]);
-        let first_error = tasks
-            .into_par_iter()
-            .filter_map(|task| {
-                let Task {
-                    first,
-                    lines,
-                    floats,
-                    ints,
-                } = task;
-                (0..lines).find_map(|r| {
-                    let k = first + r;
-                    let start = if k == 0 { 0 } else { ends[k - 1] };
-                    let slots = LineSlots {
-                        floats: &mut floats[r * n_float..(r + 1) * n_float],
-                        ints: &mut ints[r * n_int..(r + 1) * n_int],
-                    };
-                    parse_line(&text[start..ends[k]], path, first_line + k, header, selection, slots)
-                        .err()
-                        .map(|e| (k, e))
-                })
+        let parse_task = |task: Task<'_>| {
+            let Task {
+                first,
+                lines,
+                floats,
+                ints,
+            } = task;
+            (0..lines).find_map(|r| {
+                let k = first + r;
+                let start = if k == 0 { 0 } else { ends[k - 1] };
+                let slots = LineSlots {
+                    floats: &mut floats[r * n_float..(r + 1) * n_float],
+                    ints: &mut ints[r * n_int..(r + 1) * n_int],
+                };
+                parse_line(&text[start..ends[k]], path, first_line + k, header, selection, slots)
+                    .err()
+                    .map(|e| (k, e))
             })
-            .find_first(|_| true);
+        };
+        // On one thread the tasks run here, in order: handing each block to the pool's one
+        // worker and waiting for it made the real frame's reading stage 4 % slower.
+        let first_error = if rayon::current_num_threads() > 1 {
+            tasks.into_par_iter().filter_map(parse_task).find_first(|_| true)
+        } else {
+            tasks.into_iter().find_map(parse_task)
+        };
         match first_error {
             Some((k, e)) => (k, Some(e)),
             None => (lines, None),
