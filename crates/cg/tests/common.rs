@@ -4,7 +4,7 @@
 use grainfield_cg::field::Field;
 use grainfield_cg::kernel::{SpaceKernel, TimeKernel};
 use grainfield_cg::{Averager, AveragerOptions, FieldTable, Fluctuation, ProbeSet};
-use grainfield_core::{Frame, Particles, Vec3};
+use grainfield_core::{Frame, PairContacts, Particles, Vec3, WallContacts};
 
 #[allow(unused_imports)]
 pub use grainfield_testkit::{Rng, RngExt};
@@ -138,4 +138,49 @@ pub fn net_loads(f: &Frame) -> (Vec<Vec3>, Vec<Vec3>) {
         torque[i] += f.walls.torque.as_ref().unwrap()[k];
     }
     (force, torque)
+}
+
+/// Pair contacts between the points closer than 1 (each pair once, i < j) with random forces
+/// (σ = 1) and torques m_ij, m_ji (σ = 0.2), drawn pair by pair in that order.
+pub fn random_pairs(rng: &mut Rng, pts: &[Vec3]) -> PairContacts {
+    let mut pairs = PairContacts {
+        torque_i: Some(Vec::new()),
+        torque_j: Some(Vec::new()),
+        ..Default::default()
+    };
+    for i in 0..pts.len() {
+        for j in (i + 1)..pts.len() {
+            if (pts[j] - pts[i]).length() < 1.0 {
+                pairs.i.push(i as u32);
+                pairs.j.push(j as u32);
+                pairs.force.push(rng.normal_vec(1.0));
+                pairs.torque_i.as_mut().unwrap().push(rng.normal_vec(0.2));
+                pairs.torque_j.as_mut().unwrap().push(rng.normal_vec(0.2));
+            }
+        }
+    }
+    pairs
+}
+
+/// Wall contacts with the floor z = 0 (wall 0; n = −z into the wall, the contact point below
+/// the centre) for the points below z = 0.5, with random forces pushing up and torques
+/// (σ = 0.1), drawn contact by contact.
+pub fn floor_contacts(rng: &mut Rng, pts: &[Vec3]) -> WallContacts {
+    let mut walls = WallContacts {
+        torque: Some(Vec::new()),
+        ..Default::default()
+    };
+    for (i, x) in pts.iter().enumerate() {
+        if x.z < 0.5 {
+            walls.particle.push(i as u32);
+            walls.wall.push(0);
+            walls
+                .force
+                .push(Vec3::new(rng.normal() * 0.3, rng.normal() * 0.3, 1.0 + rng.uniform()));
+            walls.point.push(Vec3::new(x.x, x.y, 0.0));
+            walls.normal.push(-Vec3::Z);
+            walls.torque.as_mut().unwrap().push(rng.normal_vec(0.1));
+        }
+    }
+    walls
 }

@@ -177,22 +177,7 @@ fn random_frame(seed: u64, n: usize, box_len: f64) -> Frame {
         p.velocity[i] = rng.normal_vec(1.0);
         p.spin[i] = rng.normal_vec(2.0);
     }
-    let mut pairs = PairContacts {
-        torque_i: Some(Vec::new()),
-        torque_j: Some(Vec::new()),
-        ..Default::default()
-    };
-    for i in 0..n {
-        for j in (i + 1)..n {
-            if (pts[j] - pts[i]).length() < 1.0 {
-                pairs.i.push(i as u32);
-                pairs.j.push(j as u32);
-                pairs.force.push(rng.normal_vec(1.0));
-                pairs.torque_i.as_mut().unwrap().push(rng.normal_vec(0.2));
-                pairs.torque_j.as_mut().unwrap().push(rng.normal_vec(0.2));
-            }
-        }
-    }
+    let pairs = random_pairs(&mut rng, &pts);
     let mut f = frame(p);
     f.pairs = pairs;
     f

@@ -19,7 +19,7 @@ use grainfield_cg::{Averager, AveragerOptions, FieldTable, Fluctuation};
 use grainfield_core::wall::cylinder::Cylinder;
 use grainfield_core::wall::plane::Plane;
 use grainfield_core::wall::WallShape;
-use grainfield_core::{Frame, PairContacts, Vec3, WallContacts};
+use grainfield_core::{Frame, Vec3, WallContacts};
 
 /// The four maps of the floor–wall system: identity, R_z, R_x, R_x R_z, as (diagonal, det).
 const MAPS: [(Vec3, f64); 4] = [
@@ -95,22 +95,7 @@ fn corner_bed(seed: u64) -> Frame {
         })
         .collect();
     let mut f = frame(particles_at(&pts));
-    let mut pairs = PairContacts {
-        torque_i: Some(Vec::new()),
-        torque_j: Some(Vec::new()),
-        ..Default::default()
-    };
-    for i in 0..n {
-        for j in (i + 1)..n {
-            if (pts[j] - pts[i]).length() < 1.0 {
-                pairs.i.push(i as u32);
-                pairs.j.push(j as u32);
-                pairs.force.push(rng.normal_vec(1.0));
-                pairs.torque_i.as_mut().unwrap().push(rng.normal_vec(0.2));
-                pairs.torque_j.as_mut().unwrap().push(rng.normal_vec(0.2));
-            }
-        }
-    }
+    let pairs = random_pairs(&mut rng, &pts);
     let mut wc = WallContacts {
         torque: Some(Vec::new()),
         ..Default::default()

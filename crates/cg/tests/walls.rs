@@ -211,38 +211,8 @@ fn static_bed_with_floor(seed: u64) -> Frame {
         .map(|_| Vec3::new(rng.uniform() * 5.0, rng.uniform() * 5.0, 0.3 + rng.uniform() * 4.0))
         .collect();
     let mut f = frame(particles_at(&pts));
-    let mut pairs = PairContacts {
-        torque_i: Some(Vec::new()),
-        torque_j: Some(Vec::new()),
-        ..Default::default()
-    };
-    for i in 0..n {
-        for j in (i + 1)..n {
-            if (pts[j] - pts[i]).length() < 1.0 {
-                pairs.i.push(i as u32);
-                pairs.j.push(j as u32);
-                pairs.force.push(rng.normal_vec(1.0));
-                pairs.torque_i.as_mut().unwrap().push(rng.normal_vec(0.2));
-                pairs.torque_j.as_mut().unwrap().push(rng.normal_vec(0.2));
-            }
-        }
-    }
-    let mut walls = WallContacts {
-        torque: Some(Vec::new()),
-        ..Default::default()
-    };
-    for (i, x) in pts.iter().enumerate() {
-        if x.z < 0.5 {
-            walls.particle.push(i as u32);
-            walls.wall.push(0);
-            walls
-                .force
-                .push(Vec3::new(rng.normal() * 0.3, rng.normal() * 0.3, 1.0 + rng.uniform()));
-            walls.point.push(Vec3::new(x.x, x.y, 0.0));
-            walls.normal.push(-Vec3::Z);
-            walls.torque.as_mut().unwrap().push(rng.normal_vec(0.1));
-        }
-    }
+    let pairs = random_pairs(&mut rng, &pts);
+    let walls = floor_contacts(&mut rng, &pts);
     f.pairs = pairs;
     f.walls = walls;
     f

@@ -28,6 +28,7 @@ use std::path::{Path, PathBuf};
 
 use super::row_block::{RowBlock, BLOCK_ROWS};
 use crate::error::IoError;
+use crate::mercury::text::shorten;
 
 /// Which kind of dump a frame comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -606,17 +607,6 @@ fn item_rest<'a>(line: &'a str, tag: &str) -> Option<&'a str> {
         Some(rest)
     } else {
         None
-    }
-}
-
-/// A token or line for an error message, cut to 60 characters.
-pub(super) fn shorten(s: &str) -> String {
-    const MAX: usize = 60;
-    if s.chars().count() <= MAX {
-        s.to_string()
-    } else {
-        let cut: String = s.chars().take(MAX).collect();
-        format!("{cut}...")
     }
 }
 

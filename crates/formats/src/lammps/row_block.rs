@@ -17,8 +17,9 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
-use super::dump::{shorten, DumpHeader, RowSelection};
+use super::dump::{DumpHeader, RowSelection};
 use crate::error::IoError;
+use crate::mercury::text::{parse_f64, shorten};
 
 /// Lines read before they are parsed: ≈ 1 MB of a 20-column dump, eight tasks; large enough
 /// that starting the parallel tasks (≈ 10 µs a block) is below 1 % of parsing them, small
@@ -204,7 +205,7 @@ fn parse_line(
         if n < ncol {
             let (fs, is) = selection.slot(n);
             if let Some(slot) = fs {
-                slots.floats[slot] = parse_float(tok, &header.columns[n], path, line)?;
+                slots.floats[slot] = parse_f64(tok, path, line, &header.columns[n])?;
             }
             if let Some(slot) = is {
                 slots.ints[slot] = parse_id(tok, &header.columns[n], path, line)?;
@@ -222,32 +223,6 @@ fn parse_line(
         });
     }
     Ok(())
-}
-
-#[inline]
-fn parse_float(tok: &str, column: &str, path: &Path, line: usize) -> Result<f64, IoError> {
-    match tok.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(v) if v.is_nan() => Err(IoError::NotANumber {
-            file: path.to_path_buf(),
-            line,
-            column: column.to_string(),
-            found: shorten(tok),
-        }),
-        Ok(_) => Err(IoError::Infinite {
-            file: path.to_path_buf(),
-            line,
-            column: column.to_string(),
-            found: shorten(tok),
-        }),
-        Err(_) => Err(IoError::InvalidNumber {
-            file: path.to_path_buf(),
-            line,
-            column: column.to_string(),
-            expected: "a number",
-            found: shorten(tok),
-        }),
-    }
 }
 
 /// An id: an unsigned integer, or a float with an integral value written without an

@@ -1,6 +1,7 @@
 //! Line-by-line reading and token parsing shared by the whitespace- and comma-separated
 //! readers (MercuryDPM `.data`/`.fstat`, CSV frames): 1-based line numbers, one-line push-back,
-//! and number parsers whose errors name the file, the line and the column.
+//! and number parsers whose errors name the file, the line and the column (the LAMMPS dump
+//! reader's rows and headers use the number parser and `shorten` too).
 
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
