@@ -344,13 +344,7 @@ fn lammps_pieces_equal_the_single_dump_bit_for_bit() {
 
 /// Makes the mass of the last row of the dump `path` negative; `name:line` of that row.
 fn negate_last_mass(path: &Path) -> String {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    let last = lines.len() - 1;
-    let (rest, mass) = lines[last].rsplit_once(' ').unwrap();
-    lines[last] = format!("{rest} -{mass}");
-    std::fs::write(path, lines.join("\n") + "\n").unwrap();
-    format!("{}:{}", path.file_name().unwrap().to_string_lossy(), last + 1)
+    grainfield_testkit::dump_edit::replace_last_value(path, |mass| format!("-{mass}"))
 }
 
 /// The walled bed's tables over seven frames (t = 0, 0.1, …, 0.6), with the time kernel

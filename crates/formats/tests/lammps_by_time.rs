@@ -74,13 +74,7 @@ fn read_between(input: &InputConfig, dir: &Path, lo: f64, hi: f64) -> Result<Vec
 
 /// Makes the last row's last value of `path` unreadable; the `name:line` of that row.
 fn spoil_last_row(path: &Path) -> String {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    let last = lines.len() - 1;
-    let (rest, _) = lines[last].rsplit_once(' ').unwrap();
-    lines[last] = format!("{rest} x");
-    std::fs::write(path, lines.join("\n") + "\n").unwrap();
-    format!("{}:{}", path.file_name().unwrap().to_string_lossy(), last + 1)
+    grainfield_testkit::dump_edit::replace_last_value(path, |_| "x".into())
 }
 
 // Proves: in both layouts the frames of a range are exactly the frames of the whole reading

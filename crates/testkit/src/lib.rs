@@ -7,11 +7,13 @@
 //!   a sequence of floats, for telling whether two builds computed the same numbers.
 //! - [`bed`]: synthetic lattice beds (periodic, walled, in a cylinder) of any size.
 //! - [`dump_pieces`]: a LAMMPS dump cut into the per-processor pieces of `dump … file.*.%`.
+//! - [`dump_edit`]: one value of a text dump spoilt, for the tests of a reader's errors.
 //! - [`frame_text`]: an exact text form of frames, for the frames committed binary fixtures
 //!   must decode to.
 #![warn(missing_docs)]
 
 pub mod bed;
+pub mod dump_edit;
 pub mod dump_pieces;
 pub mod frame_text;
 

@@ -639,22 +639,34 @@ fn average_own_frames(setup: &Setup, rank: usize, stop: &Stop, frames: Frames) -
     }
 }
 
+/// The next frame message from rank `from`, polling for it so that this rank's own failure
+/// is announced to every rank meanwhile, and stop requests are taken as they arrive.
+fn next_message(
+    world: &SimpleCommunicator,
+    from: usize,
+    stop: &Stop,
+    rank: usize,
+) -> std::result::Result<ToRank, grainfield_distributed::wire::WireError> {
+    let ranks = world.size() as usize;
+    loop {
+        stop.announce(world, rank, 0..ranks);
+        stop.poll(world);
+        if let Some(matched) = world
+            .process_at_rank(from as i32)
+            .immediate_matched_probe_with_tag(TAG_FRAME)
+        {
+            let (bytes, _) = matched.matched_receive_vec::<u8>();
+            return ToRank::decode(&bytes);
+        }
+        std::thread::sleep(POLL);
+    }
+}
+
 /// A rank fed by `reader`: parts from the reader to the worker until the end (or the
 /// reader's abort), also after the worker stopped.
 fn receive(world: &SimpleCommunicator, tx: mpsc::SyncSender<PartItem>, stop: &Stop, rank: usize, reader: usize) {
-    let ranks = world.size() as usize;
     loop {
-        // Polling, so that a failure of this rank's worker reaches the readers at once.
-        stop.announce(world, rank, 0..ranks);
-        let Some(matched) = world
-            .process_at_rank(reader as i32)
-            .immediate_matched_probe_with_tag(TAG_FRAME)
-        else {
-            std::thread::sleep(POLL);
-            continue;
-        };
-        let (bytes, _) = matched.matched_receive_vec::<u8>();
-        let item = match ToRank::decode(&bytes) {
+        let item = match next_message(world, reader, stop, rank) {
             Ok(ToRank::Part(part)) => Ok(*part),
             Ok(ToRank::End) => return,
             Ok(ToRank::Abort(m)) => {

@@ -17,7 +17,7 @@
 //! messages up to that one's last (dropping parts it no longer needs), so no rank is left
 //! blocked sending to one that stopped early.
 
-use super::{chain, cut_parts, failed_reading, stopped_by, PartItem, Setup, Stop, POLL, TAG_FRAME};
+use super::{chain, cut_parts, failed_reading, next_message, stopped_by, PartItem, Setup, Stop, TAG_FRAME};
 use grainfield_cg::averager::FrameGrids;
 use grainfield_core::Frame;
 use grainfield_distributed::wire::ToRank;
@@ -84,7 +84,7 @@ pub(super) fn share_frames(
                 Step::Other if !has_probes => {}
                 Step::Other => {
                     let from = first + j % parts;
-                    match receive_from(world, from, stop, rank, ranks) {
+                    match receive_from(world, from, stop, rank) {
                         Ok(part) => {
                             let _ = own.send(Ok(part));
                         }
@@ -153,34 +153,20 @@ fn read_own(
     }
 }
 
-/// This rank's part of a frame from rank `from`, polling for stop requests meanwhile (and
-/// announcing this rank's own failure); `Err((message for the worker, the failed rank,
-/// whether it was `from`'s last message))` otherwise.
+/// This rank's part of a frame from rank `from` ([`next_message`]); `Err((message for the
+/// worker, the failed rank, whether it was `from`'s last message))` otherwise.
 fn receive_from(
     world: &SimpleCommunicator,
     from: usize,
     stop: &Stop,
     rank: usize,
-    ranks: usize,
 ) -> Result<(Frame, FrameGrids), (String, usize, bool)> {
-    loop {
-        stop.announce(world, rank, 0..ranks);
-        stop.poll(world);
-        let Some(matched) = world
-            .process_at_rank(from as i32)
-            .immediate_matched_probe_with_tag(TAG_FRAME)
-        else {
-            std::thread::sleep(POLL);
-            continue;
-        };
-        let (bytes, _) = matched.matched_receive_vec::<u8>();
-        return match ToRank::decode(&bytes) {
-            Ok(ToRank::Part(part)) => Ok(*part),
-            Ok(ToRank::Stop(r)) => Err((stopped_by(r as usize), r as usize, true)),
-            Ok(ToRank::Abort(m)) => Err((failed_reading(from, &m), from, true)),
-            Ok(ToRank::End) => Err((format!("rank {from} ended its frames early (a bug)"), from, true)),
-            Err(e) => Err((e.to_string(), from, false)),
-        };
+    match next_message(world, from, stop, rank) {
+        Ok(ToRank::Part(part)) => Ok(*part),
+        Ok(ToRank::Stop(r)) => Err((stopped_by(r as usize), r as usize, true)),
+        Ok(ToRank::Abort(m)) => Err((failed_reading(from, &m), from, true)),
+        Ok(ToRank::End) => Err((format!("rank {from} ended its frames early (a bug)"), from, true)),
+        Err(e) => Err((e.to_string(), from, false)),
     }
 }
 

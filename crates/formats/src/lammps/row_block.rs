@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use super::dump::{DumpHeader, RowSelection};
 use crate::error::IoError;
-use crate::mercury::text::{parse_f64, shorten};
+use crate::mercury::text::{parse_f64, parse_whole};
 
 /// Lines read before they are parsed: ≈ 1 MB of a 20-column dump, eight tasks; large enough
 /// that starting the parallel tasks (≈ 10 µs a block) is below 1 % of parsing them, small
@@ -230,21 +230,6 @@ fn parse_line(
 /// for large ids) is refused: its digits are lost.
 #[inline]
 fn parse_id(tok: &str, column: &str, path: &Path, line: usize) -> Result<u64, IoError> {
-    if let Ok(v) = tok.parse::<u64>() {
-        return Ok(v);
-    }
-    if !tok.contains(['e', 'E']) {
-        if let Ok(v) = tok.parse::<f64>() {
-            if v >= 0.0 && v.fract() == 0.0 && v < 9.007_199_254_740_992e15 {
-                return Ok(v as u64);
-            }
-        }
-    }
-    Err(IoError::InvalidNumber {
-        file: path.to_path_buf(),
-        line,
-        column: column.to_string(),
-        expected: "an integer id (large ids need dump_modify format float %.10g or wider)",
-        found: shorten(tok),
-    })
+    let hint = "an integer id (large ids need dump_modify format float %.10g or wider)";
+    parse_whole(tok, path, line, column, hint)
 }

@@ -130,6 +130,17 @@ pub(crate) fn parse_f64(tok: &str, file: &Path, line: usize, column: &str) -> Re
 /// A non-negative integer (an index or id): digits, or a float with an integral value written
 /// without an exponent (`16.0`).
 pub(crate) fn parse_u64(tok: &str, file: &Path, line: usize, column: &str) -> Result<u64, IoError> {
+    parse_whole(tok, file, line, column, "a non-negative integer")
+}
+
+/// [`parse_u64`] with the error's `expected` text given (a reader's own hint).
+pub(crate) fn parse_whole(
+    tok: &str,
+    file: &Path,
+    line: usize,
+    column: &str,
+    expected: &'static str,
+) -> Result<u64, IoError> {
     if let Ok(v) = tok.parse::<u64>() {
         return Ok(v);
     }
@@ -144,7 +155,7 @@ pub(crate) fn parse_u64(tok: &str, file: &Path, line: usize, column: &str) -> Re
         file: file.to_path_buf(),
         line,
         column: column.to_string(),
-        expected: "a non-negative integer",
+        expected,
         found: shorten(tok),
     })
 }
